@@ -8,8 +8,8 @@ compiled decoder (after one warm-up on a small capture, as in a running cell): b
 then with the numpy reference of the camera-projector steps (``speedup`` compares those
 two). Prints one JSON line:
 ``{"decode_s", "decode_projector_s", "reference_s", "speedup", "peak_rss_gb", "points"}``.
-Targets (2 cores): decode_projector_s <= 5; decode_s well inside the 15 s a measurement
-takes to acquire; peak_rss_gb < 8 (the decoding process: images in memory plus decoding).
+Targets (2 cores): decode_s <= 5 (the default decode, stereo included); peak_rss_gb < 8 (the
+decoding process: images in memory plus decoding).
 
     .venv/bin/python bench/decode.py [--scale 1.0]
 """

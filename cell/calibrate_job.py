@@ -25,7 +25,7 @@ from cell.site import Site
 from headdriver.board_points import dense_samples, detect_corners, grey_image, projector_corners
 from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import RawCapture
-from headdriver.decode import DecodeSettings, _camera_info, _decode_pixels, load_stack
+from headdriver.decode import DecodeSettings, _camera_info, decode_pixels, frame_images
 from headdriver.head_calibration import BoardView, calibrate_head
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
@@ -57,8 +57,8 @@ def board_view(capture: RawCapture, board, projector_size: tuple[int, int], *, s
         info = _camera_info(capture, record["name"])
         corners = detect_corners(grey_image(_white_image(capture, record["name"]), bayer_pattern=info.bayer_pattern,
                                             black_level=info.black_level_dn), board)
-        stack = load_stack(capture, record["name"], len(frames))
-        maps = [_decode_pixels(stack, layout_of(frames, axis), info, settings, length)[0]
+        images = frame_images(capture, record["name"], len(frames))
+        maps = [decode_pixels(images, layout_of(frames, axis), info, settings, length).position
                 for axis, length in (("x", projector_size[0]), ("y", projector_size[1]))]
         radius = max(4, round(20 * info.width / 3376))
         cameras.append(corners)

@@ -17,7 +17,8 @@ from headdriver.patterns import sequence_from_list
 from headdriver.scan import Scan
 from headdriver.sequence_layout import SequenceLayout, layout_of
 from headdriver.stereo import stereo_triangulate
-from headdriver.triangulation import compact, grid_normals, triangulate
+from headdriver.point_lists import compact_pixels, first_rows
+from headdriver.triangulation import triangulate
 
 logger = logging.getLogger("scancell.headdriver")
 
@@ -69,7 +70,7 @@ class CameraMaps:
     modulation and mean (DN), chosen exposure index (-1: none), how many pixels each exposure
     alone would pass (unsaturated, above the noise test) and per pixel a bit per exposure that
     does (``usable``),
-    the filtered mask, points (h, w, 3), normals (h, w, 3), predicted sigma (mm), the sigma
+    the filtered mask, points (h, w, 3) head frame, predicted sigma (mm), the sigma
     of the projector column (px) and whether the point came from the two cameras (``stereo``)."""
 
     position: np.ndarray
@@ -80,7 +81,6 @@ class CameraMaps:
     usable: np.ndarray
     valid: np.ndarray
     points: np.ndarray
-    normals: np.ndarray
     sigma_mm: np.ndarray
     sigma_px: np.ndarray
     stereo: np.ndarray
@@ -102,35 +102,62 @@ def _camera_info(capture: RawCapture, name: str) -> SensorInfo:
     return SensorInfo(**{k: record[k] for k in SensorInfo.__dataclass_fields__})
 
 
-def load_stack(capture: RawCapture, camera: str, frame_count: int) -> np.ndarray:
-    """(exposures, frames, h, w) uint16 raw images of one camera, by pattern index."""
-    exposures = capture.metadata["exposures_ms"]
-    stack = None
-    for e, exposure_ms in enumerate(exposures):
+BAND_ROWS = 64
+"""Rows decoded at a time: the band's 48 frames (20 MB at full width) are copied into one
+reused buffer, which stays in cache while the compiled kernel reads each pixel's frames."""
+
+
+def frame_images(capture: RawCapture, camera: str, frame_count: int) -> list[list[np.ndarray]]:
+    """[exposure][pattern index] raw (h, w) images of one camera, as stored (8 or 16 bit)."""
+    images = []
+    for exposure_ms in capture.metadata["exposures_ms"]:
         records = {r.pattern_index: r for r in capture.select(camera=camera, kind="fringe", exposure_ms=exposure_ms)}
         missing = sorted(set(range(frame_count)) - set(records))
         if missing:
             raise ValueError(f"capture has no {camera} frames {missing} at {exposure_ms} ms: it is incomplete")
-        for index in range(frame_count):
-            image = capture.image(records[index].file)
-            if stack is None:
-                stack = np.empty((len(exposures), frame_count) + image.shape, dtype=np.uint16)
-            stack[e, index] = image
-    return stack
+        images.append([capture.image(records[index].file) for index in range(frame_count)])
+    return images
 
 
-def _decode_pixels(stack: np.ndarray, layout: SequenceLayout, info: SensorInfo, settings: DecodeSettings,
-                   projector_width: int) -> tuple[np.ndarray, ...]:
-    """(position, modulation, mean, exposure, usable bits) per pixel, HDR chosen."""
-    shape = stack.shape[2:]
-    position, modulation, mean = (np.empty(shape, np.float32) for _ in range(3))
-    exposure, usable = np.empty(shape, np.int8), np.empty(shape, np.uint8)
-    decode_hdr(stack, layout.phase, np.cos(layout.shifts), np.sin(layout.shifts), layout.gray, layout.gray_inverse,
-               layout.complement, layout.complement_inverse, layout.white, layout.black,
-               float(layout.period_px), float(projector_width), settings.edge_margin_px, float(info.black_level_dn),
-               (1 << info.bit_depth) - 1, 1.0 / info.electrons_per_dn, info.read_noise_e / info.electrons_per_dn,
-               settings.min_modulation_to_noise, position, modulation, mean, exposure, usable)
-    return position, modulation, mean, exposure, usable
+def load_stack(capture: RawCapture, camera: str, frame_count: int) -> np.ndarray:
+    """(exposures, frames, h, w) uint16 raw images of one camera, by pattern index."""
+    return np.array(frame_images(capture, camera, frame_count), dtype=np.uint16)
+
+
+@dataclass(frozen=True)
+class PixelDecode:
+    """Per pixel (h, w) of one camera, HDR chosen: projector column (px, NaN: none), its
+    predicted sigma (px), modulation B and mean A (DN above black), the chosen exposure
+    (-1: none) and a bit per exposure that passed alone (see :func:`decode_hdr`)."""
+
+    position: np.ndarray
+    sigma_px: np.ndarray
+    modulation: np.ndarray
+    mean: np.ndarray
+    exposure: np.ndarray
+    usable: np.ndarray
+
+
+def decode_pixels(images: np.ndarray | list[list[np.ndarray]], layout: SequenceLayout, info: SensorInfo,
+                  settings: DecodeSettings, projector_width: int) -> PixelDecode:
+    """Decode one camera's ``images`` ((exposures, frames, h, w) array, or [exposure][frame]
+    (h, w) images) band by band of BAND_ROWS rows. The images are not modified."""
+    exposures, frames = len(images), len(images[0])
+    h, w = images[0][0].shape
+    out = PixelDecode(*(np.empty((h, w), np.float32) for _ in range(4)), np.empty((h, w), np.int8), np.empty((h, w), np.uint8))
+    band = np.empty((exposures, frames, min(BAND_ROWS, h), w), dtype=np.uint16)
+    for y0 in range(0, h, BAND_ROWS):
+        rows = min(BAND_ROWS, h - y0)
+        for e in range(exposures):
+            for f in range(frames):
+                band[e, f, :rows] = images[e][f][y0:y0 + rows]
+        rows_out = [a[y0:y0 + rows] for a in (out.position, out.modulation, out.mean, out.exposure, out.usable, out.sigma_px)]
+        decode_hdr(band[:, :, :rows], layout.phase, np.cos(layout.shifts), np.sin(layout.shifts), layout.gray, layout.gray_inverse,
+                   layout.complement, layout.complement_inverse, layout.white, layout.black,
+                   float(layout.period_px), float(projector_width), settings.edge_margin_px, float(info.black_level_dn),
+                   (1 << info.bit_depth) - 1, 1.0 / info.electrons_per_dn, info.read_noise_e / info.electrons_per_dn,
+                   settings.min_modulation_to_noise, *rows_out)
+    return out
 
 
 def decode_camera(capture: RawCapture, index: int, calibration: HeadCalibration, settings: DecodeSettings) -> CameraMaps:
@@ -139,76 +166,68 @@ def decode_camera(capture: RawCapture, index: int, calibration: HeadCalibration,
     info = _camera_info(capture, name)
     frames = sequence_from_list(capture.metadata["sequence"])
     layout = layout_of(frames)
-    stack = load_stack(capture, name, len(frames))
-    position, modulation, mean, exposure, usable = _decode_pixels(stack, layout, info, settings, calibration.projector.width)
-    del stack
+    pixels = decode_pixels(frame_images(capture, name, len(frames)), layout, info, settings, calibration.projector.width)
+    position = pixels.position
     valid = np.empty(position.shape, dtype=bool)
     threshold_px = settings.filter_threshold_rad * layout.period_px / (2 * np.pi)
     discontinuity_filter(position, threshold_px, settings.filter_max_differing, valid)
     camera = calibration.for_sensor(index, info.width, info.height)
     T_head_cam = calibration.T_head_cams[index]
     points, sensitivity = triangulate(position, valid, camera, T_head_cam, calibration.projector)
-    normals = np.full_like(points, np.nan)
-    if not _stereo_follows(capture, settings):  # otherwise with_stereo computes them from its points
-        grid_normals(points, T_head_cam[:3, 3].astype(np.float32), normals)
-    sigma_phase = np.sqrt(2.0 / layout.steps) * info.noise_dn(mean + info.black_level_dn) / np.maximum(modulation, 1e-6)
-    sigma_px = (sigma_phase * layout.period_px / (2 * np.pi)).astype(np.float32)
-    usable_per_exposure = np.array([((usable >> e) & 1).sum() for e in range(len(capture.metadata["exposures_ms"]))])
-    return CameraMaps(position, modulation, mean, exposure, usable_per_exposure, usable, valid & np.isfinite(points[..., 2]),
-                      points, normals, sensitivity * sigma_px, sigma_px, np.zeros(position.shape, dtype=bool))
+    usable_per_exposure = np.array([np.count_nonzero(pixels.usable & (1 << e)) for e in range(len(capture.metadata["exposures_ms"]))])
+    valid &= np.isfinite(points[..., 2])
+    sensitivity *= pixels.sigma_px  # now the predicted sigma, mm
+    return CameraMaps(position, pixels.modulation, pixels.mean, pixels.exposure, usable_per_exposure, pixels.usable,
+                      valid, points, sensitivity, pixels.sigma_px, np.zeros(position.shape, dtype=bool))
 
 
 def with_stereo(maps: list[CameraMaps], calibration: HeadCalibration, max_shift_mm: float) -> list[CameraMaps]:
     """Each camera's maps with its points re-triangulated against the other camera through
-    equal phase where the other camera decoded the spot (see :mod:`headdriver.stereo`)."""
+    equal phase where the other camera decoded the spot (see :mod:`headdriver.stereo`).
+    The maps' points and sigma are updated in place (decode made them)."""
     cameras = [calibration.for_sensor(i, m.position.shape[1], m.position.shape[0]) for i, m in enumerate(maps)]
     columns = [np.where(m.valid, m.position, np.nan).astype(np.float32) for m in maps]
     out = []
     for a, b in ((0, 1), (1, 0)):
         m = maps[a]  # its points are NaN wherever it is not valid
-        result = stereo_triangulate(columns[a], m.points, cameras[a], calibration.T_head_cams[a], columns[b], maps[b].sigma_px,
-                                    cameras[b], calibration.T_head_cams[b], max_shift_mm=max_shift_mm)
-        points = result.points
-        sigma = np.where(result.matched, result.sensitivity * np.hypot(m.sigma_px, result.partner_noise), m.sigma_mm)
-        normals = np.empty_like(points)
-        grid_normals(points, calibration.T_head_cams[a][:3, 3].astype(np.float32), normals)
-        out.append(replace(m, points=points, normals=normals, sigma_mm=sigma, valid=m.valid & ~result.rejected,
-                           stereo=result.matched))
+        result = stereo_triangulate(columns[a], m.points, cameras[a], calibration.T_head_cams[a], columns[b], cameras[b],
+                                    calibration.T_head_cams[b], m.sigma_px, maps[b].sigma_px, max_shift_mm=max_shift_mm,
+                                    out=(m.points, m.sigma_mm))
+        m.valid &= ~result.rejected
+        out.append(replace(m, stereo=result.matched))
     return out
 
 
-def scan_from_maps(maps: list[CameraMaps], metadata: dict) -> Scan:
-    """The valid pixels of every camera as one point list."""
-    n = int(sum(m.valid.sum() for m in maps))
+def scan_from_maps(maps: list[CameraMaps], calibration: HeadCalibration, metadata: dict) -> Scan:
+    """The valid pixels of every camera as one point list, with grid normals."""
+    n = int(sum(np.count_nonzero(m.valid) for m in maps))
     points, normals = np.empty((n, 3), np.float32), np.empty((n, 3), np.float32)
     modulation, sigma = np.empty(n, np.float32), np.empty(n, np.float32)
     camera, pixel = np.empty(n, np.uint8), np.empty((n, 2), np.uint16)
     row = 0
     for index, m in enumerate(maps):
-        row = compact(m.valid, m.points, m.normals, m.modulation, m.sigma_mm.astype(np.float32), index,
-                      points, normals, modulation, sigma, camera, pixel, row)
+        compact_pixels(m.valid, m.points, calibration.T_head_cams[index][:3, 3].astype(np.float32), m.modulation,
+                       m.sigma_mm.astype(np.float32, copy=False), index, first_rows(m.valid, row),
+                       points, normals, modulation, sigma, camera, pixel)
+        row += int(np.count_nonzero(m.valid))
     return Scan(points, normals, modulation, sigma, camera, pixel, metadata=metadata)
-
-
-def _stereo_follows(capture: RawCapture, settings: DecodeSettings) -> bool:
-    """Whether the camera-projector points will be re-triangulated camera to camera."""
-    return settings.triangulation == "stereo" and len(capture.metadata["cameras"]) == 2
 
 
 def _sigma_limit(maps: CameraMaps, settings: DecodeSettings) -> np.ndarray | float:
     """Per pixel, the largest predicted sigma (mm) a point may have to be kept."""
     if settings.triangulation != "stereo":
-        return settings.max_sigma_mm
-    return np.where(maps.stereo, settings.max_sigma_mm, settings.max_sigma_projector_mm)
+        return np.float32(settings.max_sigma_mm)
+    return np.where(maps.stereo, np.float32(settings.max_sigma_mm), np.float32(settings.max_sigma_projector_mm))
 
 
 def decode_capture(capture: RawCapture, calibration: HeadCalibration, settings: DecodeSettings = DecodeSettings()) -> tuple[Scan, list[CameraMaps]]:
     """The scan of a capture (both cameras merged, head frame) and each camera's maps."""
     calibration.check_cameras(tuple(str(c.get("serial", "unknown")) for c in capture.metadata["cameras"]))
     maps = [decode_camera(capture, i, calibration, settings) for i in range(len(capture.metadata["cameras"]))]
-    if _stereo_follows(capture, settings):
+    if settings.triangulation == "stereo" and len(maps) == 2:
         maps = with_stereo(maps, calibration, settings.stereo_max_shift_mm)
-    maps = [replace(m, valid=m.valid & (m.sigma_mm <= _sigma_limit(m, settings))) for m in maps]
+    for m in maps:
+        m.valid &= m.sigma_mm <= _sigma_limit(m, settings)
     metadata = {"capture_id": capture.metadata.get("id"), "calibration_id": calibration.id,
                 "triangulation": settings.triangulation}
-    return scan_from_maps(maps, metadata), maps
+    return scan_from_maps(maps, calibration, metadata), maps

@@ -90,7 +90,7 @@ def _period_index(stack, e, gray, gray_inverse, complement, complement_inverse, 
 @numba.njit(parallel=True, fastmath=True, cache=True)
 def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complement, complement_inverse,
                white, black, period, projector_length, edge_margin, black_level, saturation_dn, shot_dn,
-               read_dn, min_ratio, out_x, out_modulation, out_mean, out_exposure, usable):  # pragma: no cover
+               read_dn, min_ratio, out_x, out_modulation, out_mean, out_exposure, usable, out_sigma_px):  # pragma: no cover
     """Decode every pixel of one camera from ``stack`` (exposures, frames, h, w) uint16.
 
     HDR: among the exposures where the pixel is unsaturated and its fringe modulation B is at
@@ -100,13 +100,17 @@ def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complemen
     also within ``edge_margin`` px of the projector image's edges, where the blurred fringes
     are cut off), B and A (DN above black) and the exposure index (-1: none). ``usable``
     (h, w) uint8 gets a bit per exposure that passed the saturation and noise test alone.
+    ``out_sigma_px``: the column's predicted 1 sigma (projector px) from the phase noise of
+    N steps, sqrt(2 / N) sigma_I / B in radians (NaN: none).
     """
     exposures, frames, h, w = stack.shape
     steps = phase.shape[0]
+    px_per_rad = np.sqrt(2.0 / steps) * period / TWO_PI
     for y in numba.prange(h):
         sums = np.empty((exposures, 4))
         for x in range(w):
             out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = np.nan, 0.0, 0.0, -1
+            out_sigma_px[y, x] = np.nan
             candidates = 0
             for e in range(exposures):
                 s, c, a, saturated = _fringe_sums(stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x)
@@ -131,6 +135,8 @@ def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complemen
                 position = period * (k + phi / TWO_PI)
                 if edge_margin <= position <= projector_length - 1.0 - edge_margin:
                     out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = position, best_b, sums[best, 2], best
+                    noise = np.sqrt(max(sums[best, 2], 0.0) * shot_dn + read_dn * read_dn)
+                    out_sigma_px[y, x] = px_per_rad * noise / best_b
                 break
 
 

@@ -30,13 +30,12 @@ CONVERGED_PX = 1e-3
 class StereoResult:
     """For camera A's pixels (h, w): points (h, w, 3) float32 head frame (the stereo point
     where matched, the guess where no partner was found, NaN where rejected or no guess),
-    ``sensitivity`` mm along the ray per projector column of mismatch, ``partner_noise``
-    sigma (projector px) of B's interpolated column, ``matched`` True where stereo placed
-    the point, ``rejected`` True where it found a false match."""
+    ``sigma_mm`` the predicted 1 sigma along the ray where matched (elsewhere the guess's, or
+    NaN), ``matched`` True where stereo placed the point, ``rejected`` True where it found a
+    false match."""
 
     points: np.ndarray
-    sensitivity: np.ndarray
-    partner_noise: np.ndarray
+    sigma_mm: np.ndarray
     matched: np.ndarray
     rejected: np.ndarray
 
@@ -69,10 +68,12 @@ def _sample(position, noise, u, v):  # pragma: no cover - compiled
 
 
 @numba.njit(parallel=True, cache=True)
-def stereo_depths(position_a, points, rays, R_a, t_a, position_b, noise_b, R_b, t_b, intrinsics_b, max_shift_mm,
-                  sensitivity, partner_noise, state):  # pragma: no cover - compiled
+def stereo_depths(position_a, noise_a, points, rays, R_a, t_a, position_b, noise_b, R_b, t_b, intrinsics_b, max_shift_mm,
+                  sigma_mm, state):  # pragma: no cover - compiled
     """Per pixel of A with a finite guess in ``points`` (h, w, 3) head frame, replaced in
-    place by the result (NaN for a false match): Newton along A's ray
+    place by the result (NaN for a false match) and, where matched, its ``sigma_mm`` (the
+    depth per column of mismatch times the two columns' noise ``noise_a`` and B's
+    interpolated ``noise_b``, px): Newton along A's ray
     (``rays`` (h*w, 3) unit, A's frame; ``R_a``, ``t_a`` A to head) until B's column
     (``position_b``; ``R_b``, ``t_b`` head to B; ``intrinsics_b`` fx fy cx cy k1 k2 p1 p2 k3)
     equals A's. ``state``: 0 no guess, 1 matched, 2 no partner, 3 false match."""
@@ -121,26 +122,34 @@ def stereo_depths(position_a, points, rays, R_a, t_a, position_b, noise_b, R_b, 
                 continue
             state[y, x] = 1
             points[y, x, 0], points[y, x, 1], points[y, x, 2] = t_a[0] + s * dx, t_a[1] + s * dy, t_a[2] + s * dz
-            sensitivity[y, x] = 1.0 / abs(slope)
-            partner_noise[y, x] = sigma
+            sigma_mm[y, x] = np.sqrt(noise_a[y, x] ** 2 + sigma * sigma) / abs(slope)
 
 
 def stereo_triangulate(position_a: np.ndarray, guess_a: np.ndarray, camera_a: CameraModel, T_head_a: np.ndarray,
-                       position_b: np.ndarray, noise_b: np.ndarray, camera_b: CameraModel, T_head_b: np.ndarray,
-                       *, max_shift_mm: float) -> StereoResult:
+                       position_b: np.ndarray, camera_b: CameraModel, T_head_b: np.ndarray, noise_a: np.ndarray,
+                       noise_b: np.ndarray, *, max_shift_mm: float,
+                       out: tuple[np.ndarray, np.ndarray] | None = None) -> StereoResult:
     """Camera A's points through equal phase with camera B.
 
     position_a, position_b: (h, w) float32 projector columns (NaN: none); guess_a (h, w, 3)
-    float32 head frame, A's camera-projector points; noise_b (h, w) sigma of B's columns, px.
+    float32 head frame, A's camera-projector points; noise_a, noise_b (h, w) float32 sigma
+    of the columns, px. ``out``: (points (h, w, 3), sigma_mm (h, w)) float32 C-contiguous
+    arrays to write the result into, holding the guess and its sigma (they may be
+    ``guess_a`` itself, as with numpy's ``out=``); otherwise new arrays are made and the
+    inputs are not modified.
     """
     h, w = position_a.shape
-    points = np.array(guess_a, dtype=np.float32, order="C")  # a copy: the input is never modified
-    sensitivity, partner = np.full((h, w), np.nan, np.float32), np.full((h, w), np.nan, np.float32)
+    if out is None:
+        out = (np.array(guess_a, dtype=np.float32, order="C"), np.full((h, w), np.nan, np.float32))
+    points, sigma_mm = out
+    if points.dtype != np.float32 or sigma_mm.dtype != np.float32 or not (points.flags.c_contiguous and sigma_mm.flags.c_contiguous):
+        raise ValueError("out must be C-contiguous float32 arrays")
     state = np.empty((h, w), dtype=np.uint8)
     T_b_head = np.linalg.inv(T_head_b)
     intrinsics = np.array([camera_b.fx, camera_b.fy, camera_b.cx, camera_b.cy, *camera_b.distortion], dtype=np.float64)
-    stereo_depths(position_a, points, camera_a.pixel_grid_rays(), np.ascontiguousarray(T_head_a[:3, :3]), T_head_a[:3, 3].copy(),
+    stereo_depths(position_a, np.ascontiguousarray(noise_a, dtype=np.float32), points, camera_a.pixel_grid_rays(),
+                  np.ascontiguousarray(T_head_a[:3, :3]), T_head_a[:3, 3].copy(),
                   np.ascontiguousarray(position_b, dtype=np.float32), np.ascontiguousarray(noise_b, dtype=np.float32),
                   np.ascontiguousarray(T_b_head[:3, :3]), T_b_head[:3, 3].copy(), intrinsics, float(max_shift_mm),
-                  sensitivity, partner, state)
-    return StereoResult(points, sensitivity, partner, state == 1, state == 3)
+                  sigma_mm, state)
+    return StereoResult(points, sigma_mm, state == 1, state == 3)

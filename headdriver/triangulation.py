@@ -1,5 +1,5 @@
 """Triangulation of a camera pixel with the projector's plane (surface, with distortion) of
-equal phase, and normals from the organised pixel grid. Head frame (the projector's), mm."""
+equal phase. Head frame (the projector's), mm."""
 
 from __future__ import annotations
 
@@ -64,27 +64,6 @@ def triangulate_columns(position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3,
             sensitivity[y, x] = 1.0 / abs(slope)
 
 
-@numba.njit(parallel=True, cache=True)
-def grid_normals(points, camera_centre, normals):  # pragma: no cover - compiled
-    """Unit normals (h, w, 3) from the organised points' grid neighbours, facing the camera
-    at ``camera_centre`` (3,); NaN where a neighbour is missing."""
-    h, w, _ = points.shape
-    for y in numba.prange(h):
-        for x in range(w):
-            normals[y, x, 0] = normals[y, x, 1] = normals[y, x, 2] = np.nan
-            if y == 0 or x == 0 or y == h - 1 or x == w - 1 or not np.isfinite(points[y, x, 2]):
-                continue
-            ax, ay, az = points[y, x + 1, 0] - points[y, x - 1, 0], points[y, x + 1, 1] - points[y, x - 1, 1], points[y, x + 1, 2] - points[y, x - 1, 2]
-            bx, by, bz = points[y + 1, x, 0] - points[y - 1, x, 0], points[y + 1, x, 1] - points[y - 1, x, 1], points[y + 1, x, 2] - points[y - 1, x, 2]
-            nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-            length = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if not np.isfinite(length) or length == 0.0:
-                continue
-            facing = (camera_centre[0] - points[y, x, 0]) * nx + (camera_centre[1] - points[y, x, 1]) * ny + (camera_centre[2] - points[y, x, 2]) * nz
-            sign = 1.0 if facing >= 0 else -1.0
-            normals[y, x, 0], normals[y, x, 1], normals[y, x, 2] = sign * nx / length, sign * ny / length, sign * nz / length
-
-
 def triangulate(position: np.ndarray, valid: np.ndarray, camera: CameraModel, T_head_cam: np.ndarray, projector: CameraModel) -> tuple[np.ndarray, np.ndarray]:
     """Points (h, w, 3) float32 head frame and sensitivity (h, w) mm/px for one camera."""
     h, w = position.shape
@@ -94,23 +73,3 @@ def triangulate(position: np.ndarray, valid: np.ndarray, camera: CameraModel, T_
     triangulate_columns(position, valid, camera.pixel_grid_rays(), R, T_head_cam[:3, 3].astype(np.float64),
                         projector.fx, projector.cx, *projector.distortion, points, sensitivity)
     return points, sensitivity
-
-
-@numba.njit(cache=True)
-def compact(valid, points, normals, modulation, sigma, camera_index, out_points, out_normals, out_modulation,
-            out_sigma, out_camera, out_pixel, start):  # pragma: no cover - compiled
-    """Copy the valid pixels' values into point lists from row ``start``; returns the next row."""
-    h, w = valid.shape
-    row = start
-    for y in range(h):
-        for x in range(w):
-            if valid[y, x]:
-                for k in range(3):
-                    out_points[row, k] = points[y, x, k]
-                    out_normals[row, k] = normals[y, x, k]
-                out_modulation[row] = modulation[y, x]
-                out_sigma[row] = sigma[y, x]
-                out_camera[row] = camera_index
-                out_pixel[row, 0], out_pixel[row, 1] = x, y
-                row += 1
-    return row

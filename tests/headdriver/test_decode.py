@@ -37,10 +37,10 @@ def _decode(frames, images, *, min_ratio: float = 5.0, edge_margin: float = 0.0)
     stack = images[None] if images.ndim == 3 else images
     shape = stack.shape[2:]
     position, modulation, mean = (np.empty(shape, np.float32) for _ in range(3))
-    exposure, usable = np.empty(shape, np.int8), np.empty(shape, np.uint8)
+    exposure, usable, sigma_px = np.empty(shape, np.int8), np.empty(shape, np.uint8), np.empty(shape, np.float32)
     decode_hdr(stack, layout.phase, np.cos(layout.shifts), np.sin(layout.shifts), layout.gray, layout.gray_inverse,
                layout.complement, layout.complement_inverse, layout.white, layout.black, float(layout.period_px),
-               float(WIDTH), edge_margin, 64.0, 4095, 0.27, 2.7, min_ratio, position, modulation, mean, exposure, usable)
+               float(WIDTH), edge_margin, 64.0, 4095, 0.27, 2.7, min_ratio, position, modulation, mean, exposure, usable, sigma_px)
     return position, modulation, exposure
 
 
@@ -132,7 +132,7 @@ def test_an_8_bit_capture_from_elsewhere_decodes(tmp_path: Path) -> None:
     import cv2
 
     from headdriver.capture_io import read_capture
-    from headdriver.decode import DecodeSettings, _camera_info, _decode_pixels, load_stack
+    from headdriver.decode import DecodeSettings, _camera_info, decode_pixels, load_stack
     from headdriver.patterns import sequence_from_list, sequence_to_list
 
     frames = list(standard_sequence(SequenceSpec(steps=4), (WIDTH, 800)))
@@ -151,7 +151,7 @@ def test_an_8_bit_capture_from_elsewhere_decodes(tmp_path: Path) -> None:
     capture = read_capture(tmp_path)
     decoded_frames = sequence_from_list(capture.metadata["sequence"])
     stack = load_stack(capture, "cam0", len(decoded_frames))
-    position = _decode_pixels(stack, layout_of(decoded_frames), _camera_info(capture, "cam0"), DecodeSettings(), WIDTH)[0]
+    position = decode_pixels(stack, layout_of(decoded_frames), _camera_info(capture, "cam0"), DecodeSettings(), WIDTH).position
     decoded = np.isfinite(position)
     assert decoded.mean() > 0.9
     assert np.abs(position[decoded] - x_true[decoded]).max() < 0.6  # 8-bit quantisation, no wrong periods

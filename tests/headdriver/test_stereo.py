@@ -54,14 +54,21 @@ def test_equal_phase_puts_every_point_on_the_plane(scene) -> None:
     (points_a, columns_a), (_, columns_b) = scene
     guess = _shifted_along_rays(points_a, 0, 0.4)  # a camera-projector point 0.4 mm off
     noise = np.full(columns_b.shape, 0.02, np.float32)
-    result = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, noise, CAMERAS[1], T_HEAD_CAMS[1],
+    result = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, CAMERAS[1], T_HEAD_CAMS[1], noise, noise,
                                 max_shift_mm=1.0)
     assert result.matched.mean() > 0.5, "the cameras overlap on most of the plane"
     error = np.linalg.norm(result.points[result.matched] - points_a[result.matched], axis=1)
     assert error.max() < 2e-3, f"stereo points off the plane's exact points by up to {error.max():.1e} mm"
-    # B's column bilinearly interpolated from four pixels of sigma 0.02: 0.01-0.02 px
-    assert np.all((result.partner_noise[result.matched] >= 0.0099) & (result.partner_noise[result.matched] <= 0.0201))
-    assert np.all(result.sensitivity[result.matched] > 0)
+    # The depth moved by a 0.1 px change of A's column gives the depth per column; the noise
+    # is that times A's 0.02 px with B's column interpolated from four pixels of 0.02 px
+    # (0.01-0.02 px): 0.0224-0.0283 px.
+    moved = stereo_triangulate(columns_a + 0.1, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, CAMERAS[1], T_HEAD_CAMS[1],
+                               noise, noise, max_shift_mm=1.0)
+    both = result.matched & moved.matched
+    per_column = np.linalg.norm(moved.points[both] - result.points[both], axis=1) / 0.1
+    noise_px = result.sigma_mm[both] / per_column
+    assert both.mean() > 0.5
+    assert np.all((noise_px >= 0.0223) & (noise_px <= 0.0284)), (noise_px.min(), noise_px.max())
 
 
 def test_pixels_without_a_partner_are_left_to_the_projector(scene) -> None:
@@ -70,8 +77,8 @@ def test_pixels_without_a_partner_are_left_to_the_projector(scene) -> None:
     hidden[:, : hidden.shape[1] // 2] = np.nan  # camera B saw nothing on its left half
     guess = points_a.astype(np.float32)
     noise = np.full(columns_b.shape, 0.02, np.float32)
-    full = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, noise, CAMERAS[1], T_HEAD_CAMS[1], max_shift_mm=1.0)
-    half = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], hidden, noise, CAMERAS[1], T_HEAD_CAMS[1], max_shift_mm=1.0)
+    full = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, CAMERAS[1], T_HEAD_CAMS[1], noise, noise, max_shift_mm=1.0)
+    half = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], hidden, CAMERAS[1], T_HEAD_CAMS[1], noise, noise, max_shift_mm=1.0)
     lost = full.matched & ~half.matched
     assert lost.sum() > 1000
     assert not half.rejected[lost].any(), "a missing partner is not a false match"
@@ -82,7 +89,7 @@ def test_a_depth_far_from_the_projector_point_is_a_false_match(scene) -> None:
     (points_a, columns_a), (_, columns_b) = scene
     guess = _shifted_along_rays(points_a, 0, 3.0)
     noise = np.full(columns_b.shape, 0.02, np.float32)
-    result = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, noise, CAMERAS[1], T_HEAD_CAMS[1],
+    result = stereo_triangulate(columns_a, guess, CAMERAS[0], T_HEAD_CAMS[0], columns_b, CAMERAS[1], T_HEAD_CAMS[1], noise, noise,
                                 max_shift_mm=1.0)
     assert result.rejected.sum() > 1000 and not result.matched.any()
     assert np.isnan(result.points[result.rejected]).all()

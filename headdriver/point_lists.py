@@ -1,0 +1,52 @@
+"""From per-pixel maps to point lists: the valid pixels of each camera in row-major order,
+with normals from the organised pixel grid. Head frame, mm."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, inline="always")
+def _grid_normal(points, y, x, camera_centre):  # pragma: no cover - compiled
+    """Unit normal at pixel (y, x) from its four grid neighbours, facing ``camera_centre``;
+    NaN at the border or where a neighbour is missing."""
+    h, w, _ = points.shape
+    if y == 0 or x == 0 or y == h - 1 or x == w - 1:
+        return np.nan, np.nan, np.nan
+    ax, ay, az = points[y, x + 1, 0] - points[y, x - 1, 0], points[y, x + 1, 1] - points[y, x - 1, 1], points[y, x + 1, 2] - points[y, x - 1, 2]
+    bx, by, bz = points[y + 1, x, 0] - points[y - 1, x, 0], points[y + 1, x, 1] - points[y - 1, x, 1], points[y + 1, x, 2] - points[y - 1, x, 2]
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if not np.isfinite(length) or length == 0.0:
+        return np.nan, np.nan, np.nan
+    facing = (camera_centre[0] - points[y, x, 0]) * nx + (camera_centre[1] - points[y, x, 1]) * ny + (camera_centre[2] - points[y, x, 2]) * nz
+    scale = (1.0 if facing >= 0 else -1.0) / length
+    return nx * scale, ny * scale, nz * scale
+
+
+@numba.njit(parallel=True, cache=True)
+def compact_pixels(valid, points, camera_centre, modulation, sigma, camera_index, first_rows, out_points, out_normals,
+                   out_modulation, out_sigma, out_camera, out_pixel):  # pragma: no cover - compiled
+    """Copy the valid pixels of one camera into the point lists: image row y starts at list
+    row ``first_rows[y]``. ``points`` (h, w, 3) head frame; normals from the grid (facing
+    ``camera_centre`` (3,)); ``valid``, ``modulation``, ``sigma`` (h, w)."""
+    h, w = valid.shape
+    for y in numba.prange(h):
+        row = first_rows[y]
+        for x in range(w):
+            if valid[y, x]:
+                for k in range(3):
+                    out_points[row, k] = points[y, x, k]
+                out_normals[row, 0], out_normals[row, 1], out_normals[row, 2] = _grid_normal(points, y, x, camera_centre)
+                out_modulation[row] = modulation[y, x]
+                out_sigma[row] = sigma[y, x]
+                out_camera[row] = camera_index
+                out_pixel[row, 0], out_pixel[row, 1] = x, y
+                row += 1
+
+
+def first_rows(valid: np.ndarray, start: int) -> np.ndarray:
+    """(h,) int64: the list row where each image row's valid pixels begin, from ``start``."""
+    counts = np.count_nonzero(valid, axis=1)
+    return start + np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
