@@ -47,7 +47,9 @@ class DecodeSettings:
     is on. Those are spots only one camera sees from this pose (steep relief, rims): a loss
     that depends on the view, so overlapping measurements see them from elsewhere, while a
     dark pigment is dark from every pose. On a sphere their rim points, at 60-70 deg, widened
-    the probing form from 0.029 mm (stereo points) to 0.059 mm.
+    the probing form from 0.028 mm (stereo points) to 0.059 mm with no limit and to 0.052 mm
+    at 0.03 mm; at 0.02 mm it is 0.046 mm, and the demo section keeps 99.0 % of the points
+    it keeps at 0.03 mm.
     """
 
     min_modulation_to_noise: float = 5.0
@@ -57,7 +59,7 @@ class DecodeSettings:
     triangulation: str = "stereo"
     stereo_max_shift_mm: float = 1.0
     max_sigma_mm: float = 0.05
-    max_sigma_projector_mm: float = 0.03
+    max_sigma_projector_mm: float = 0.02
 
     def __post_init__(self) -> None:
         if self.triangulation not in ("stereo", "projector"):
