@@ -1,4 +1,5 @@
-"""One measurement: the fringe sequence at every exposure, then one colour image per light.
+"""One measurement: the fringe sequence at every exposure, then one colour image with every
+light off (the room's ambient light, to subtract) and one per light.
 
 Works on any :class:`cell.devices.bundle.CellDevices`, real or virtual. Both cameras are
 triggered together (two threads, as two real cameras expose at once). However it ends, the
@@ -52,7 +53,7 @@ def acquire(devices: CellDevices, settings: MeasurementSettings, *, progress: Pr
     """Run one measurement and return it in memory (not yet written)."""
     frames = settings.frames(devices.projector.resolution)
     lights = devices.lights.names if settings.colour_lights is None else settings.colour_lights
-    total = len(frames) * len(settings.exposures_ms) + len(lights)
+    total = len(frames) * len(settings.exposures_ms) + (len(lights) + 1 if lights else 0)
     images: dict[str, np.ndarray] = {}
     records: list[FrameRecord] = []
     started = time.time()
@@ -86,16 +87,18 @@ def _fringe_images(pool, devices, settings, frames, images, records, progress, t
 
 
 def _colour_images(pool, devices, settings, lights, images, records, progress, done, total) -> None:  # type: ignore[no-untyped-def]
-    for light in lights:
-        devices.lights.switch_on(light)
+    for light in ((None,) + tuple(lights)) if lights else ():
+        if light is not None:
+            devices.lights.switch_on(light)
         for camera, image in zip(devices.cameras, _capture_both(pool, devices, settings.colour_exposure_ms)):
-            file = f"{camera.name}/colour_{light}.png"
+            file = f"{camera.name}/colour_{light or 'ambient'}.png"
             images[file] = image
-            records.append(FrameRecord(file, camera.name, "colour", settings.colour_exposure_ms, light=light))
+            kind = "colour" if light is not None else "ambient"
+            records.append(FrameRecord(file, camera.name, kind, settings.colour_exposure_ms, light=light))
         devices.lights.all_off()
         done += 1
         if progress:
-            progress(done, total, f"colour under {light}")
+            progress(done, total, f"colour under {light}" if light else "ambient light only")
 
 
 def _metadata(devices: CellDevices, settings: MeasurementSettings, frames: tuple[PatternFrame, ...], started: float) -> dict:

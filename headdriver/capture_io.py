@@ -7,6 +7,7 @@ Layout (format ``scancell-raw-capture``, version 1; see README "Raw capture form
                                 every frame with its file and SHA-256, poses, timings
       cam0/fringe_e0_f00.png    16-bit PNG, raw Bayer values right-aligned (12-bit: 0..4095);
                                 8-bit images (from other systems) are read too
+      cam0/colour_ambient.png   every light off, at the colour exposure
       cam0/colour_head-left.png ...
       cam1/...
 
@@ -44,8 +45,9 @@ class CaptureFormatError(ValueError):
 
 @dataclass(frozen=True)
 class FrameRecord:
-    """One image of a capture: ``kind`` is ``fringe`` (with ``pattern_index``) or ``colour``
-    (with ``light``)."""
+    """One image of a capture: ``kind`` is ``fringe`` (with ``pattern_index``), ``colour``
+    (with ``light``) or ``ambient`` (every light and the projector off, at the colour
+    exposure: what the room's own light adds to the colour images)."""
 
     file: str
     camera: str

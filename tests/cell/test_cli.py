@@ -45,7 +45,7 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     capture = report["stages"]["capture"]
-    assert capture["check"]["checksums_verified"] and capture["check"]["frames"] == 108
+    assert capture["check"]["checksums_verified"] and capture["check"]["frames"] == 110
     camera = capture["check"]["cameras"]["cam0"]
     assert camera["usable_fraction_any_exposure"] >= camera["usable_fraction_best_single"] > 0.2
     errors = capture["virtual_cell_pose_errors"]
