@@ -19,12 +19,14 @@ LIGHT_NAMES = HEAD_LIGHTS + COLUMN_LIGHTS
 
 @dataclass(frozen=True)
 class LightPlacement:
-    """A light's position and aim; ``frame`` is ``head`` or ``base``, mm."""
+    """A light's position and aim; ``frame`` is ``head`` or ``base``, mm. The panels are
+    Lambertian emitters (``emission_exponent`` 1: cos of the angle off the aim)."""
 
     name: str
     frame: str
     position_mm: tuple[float, float, float]
     aim_mm: tuple[float, float, float]
+    emission_exponent: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -72,6 +72,17 @@ class SimTruth:
                 lab[inside] = mixture_lab(weights, section.pigments)
         return lab
 
+    def lights_in_head(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Where each measuring light really is now: name -> (position (3,), unit axis (3,)),
+        head frame, mm."""
+        from cell.sim.view import place_sources
+
+        pose = self.rig_pose()
+        T_head_room = np.linalg.inv(pose.T_room_head)
+        placed = place_sources(self._world.illumination, pose, self._world.head)
+        return {name: (T_head_room[:3, :3] @ p.position + T_head_room[:3, 3], T_head_room[:3, :3] @ p.axis)
+                for name, p in placed.items() if name != "projector"}
+
     def place_charuco(self, T_room_board: np.ndarray, spec=None) -> None:  # type: ignore[no-untyped-def]
         """Put the virtual ChArUco board up at ``T_room_board`` (as an operator mounts it)."""
         from cell.artefacts import CharucoSpec
