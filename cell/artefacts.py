@@ -76,13 +76,16 @@ class PatchChartSpec:
 
 
 def colorchecker_spec() -> PatchChartSpec:
-    """The X-Rite ColorChecker Classic (24 patches, 6 x 4) with colour-science's
-    'ColorChecker N Ohta' reference spectra."""
+    """The X-Rite ColorChecker Classic's 24 patches (6 x 4) with colour-science's
+    'ColorChecker N Ohta' reference spectra, at the size of the Passport's Classic target
+    (135 x 93 mm): the full-size chart (279 x 216 mm) is larger than the head's measurement
+    field at its working distance (about 250 x 180 mm)."""
     shape = colour.SpectralShape(380, 780, 5)
     sds = colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"]
     names = tuple(sds.keys())
     spectra = np.stack([np.asarray(sds[n].copy().align(shape).values) for n in names])
-    return PatchChartSpec("ColorChecker Classic", names, spectra, columns=6)
+    return PatchChartSpec("ColorChecker Classic (Passport size)", names, spectra, columns=6, patch_mm=18.0, gap_mm=3.0,
+                          border_mm=6.0)
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from cell.backends import HardwareUnavailableError
+from cell.colour_chart import ColourChartError
 from cell.site_schema import SiteFileError
 from headdriver.calibration import CalibrationFileError
 from headdriver.capture_io import CaptureFormatError
@@ -16,11 +17,12 @@ from headdriver.sequence_layout import SequenceError
 from headdriver.device import DeviceError
 from headdriver.head_calibration import CalibrationError
 from planning.safety import PoseRejected
+from scancolour.calibration_file import ColourCalibrationError
 
 REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
-                HardwareUnavailableError, FileExistsError)
+                HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError)
 
 
 def default_site() -> Path:
@@ -48,13 +50,17 @@ def build_parser() -> argparse.ArgumentParser:
     capture.add_argument("--out", type=Path, required=True, help="new folder for the capture (must not exist)")
     capture.add_argument("--section", default="north-panel-A", help="section of the site to face")
     capture.add_argument("--at", type=float, nargs=2, metavar=("U_MM", "V_MM"), help="spot in section coordinates (default: centre)")
-    calibrate = commands.add_parser("calibrate", help="calibrate the head (from views of the ChArUco board)")
-    calibrate.add_argument("what", choices=["head"], help="what to calibrate")
+    calibrate = commands.add_parser("calibrate", help="calibrate the head (ChArUco board) or colour (ColorChecker)")
+    calibrate.add_argument("what", choices=["head", "colour"], help="what to calibrate")
     _add_cell_options(calibrate)
-    calibrate.add_argument("--sim", action="store_true", help="use the virtual cell (it puts the board up itself)")
+    calibrate.add_argument("--sim", action="store_true", help="use the virtual cell (it puts the board or chart up itself)")
     calibrate.add_argument("--section", default="north-panel-A", help="section in front of which the board stands")
     calibrate.add_argument("--views", type=int, default=16, help="board views to take (default 16; at least 6 usable)")
-    calibrate.add_argument("--out", type=Path, default=Path("head-calibration.json"), help="calibration file to write")
+    calibrate.add_argument("--calibration", type=Path, default=Path("head-calibration.json"),
+                           help="colour: the head calibration to measure the chart with (default head-calibration.json)")
+    calibrate.add_argument("--out", type=Path, default=None,
+                           help="calibration file to write (default head-calibration.json, or colour-calibration.json "
+                                "beside the head calibration)")
     verify = commands.add_parser("verify", help="acceptance test after VDI/VDE 2634-2 on the virtual cell")
     _add_cell_options(verify)
     verify.add_argument("--sim", action="store_true", help="use the virtual cell (it places the artefacts itself)")
@@ -99,6 +105,10 @@ def _capture(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    if args.what == "colour":
+        from cell.cli_colour import calibrate_colour
+
+        return calibrate_colour(args)
     from cell.backends import open_cell
     from cell.calibrate_job import calibrate_head_job
     from cell.site import load_site
@@ -111,8 +121,9 @@ def _calibrate(args: argparse.Namespace) -> int:
         calibration = calibrate_head_job(devices, site, section=args.section, views=args.views, place_board=place)
     finally:
         devices.close()
-    calibration.save(args.out)
-    print(json.dumps({"calibration": str(args.out), "id": calibration.id, **calibration.report}))
+    out = args.out or Path("head-calibration.json")
+    calibration.save(out)
+    print(json.dumps({"calibration": str(out), "id": calibration.id, **calibration.report}))
     return 0
 
 

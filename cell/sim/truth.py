@@ -90,6 +90,20 @@ class SimTruth:
 
         self.room.place(charuco_board(T_room_board, spec or CharucoSpec()))
 
+    def place_colour_chart(self, T_head_chart: np.ndarray, spec=None) -> None:  # type: ignore[no-untyped-def]
+        """Put the virtual ColorChecker (or another chart ``spec``) up in front of the head
+        where ``T_head_chart`` (4, 4) asks, as an operator mounts it by the head's laser
+        pointers: relative to where the head really is, a few mm and about a degree off."""
+        from scipy.spatial.transform import Rotation
+
+        from cell.artefacts import colorchecker_spec
+        from cell.sim.artefacts import PatchChart
+
+        mounting = np.eye(4)
+        mounting[:3, :3] = Rotation.from_euler("xyz", [0.8, -0.6, 1.2], degrees=True).as_matrix()
+        mounting[:3, 3] = [3.5, -2.5, 2.0]
+        self.room.place(PatchChart(self.rig_pose().T_room_head @ T_head_chart @ mounting, spec or colorchecker_spec()))
+
     def remove_artefact(self, name: str) -> None:
         self.room.remove(name)
 

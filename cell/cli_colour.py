@@ -1,0 +1,51 @@
+"""The colour commands of `cell`: `calibrate colour` and `colour-check`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from cell.backends import open_cell
+from cell.site import load_site
+from headdriver.calibration import CalibrationFileError, HeadCalibration
+
+
+def _head_calibration(path: Path) -> HeadCalibration:
+    if not path.is_file():
+        raise CalibrationFileError(f"{path}: no head calibration there; colour is measured through it. "
+                                   "Run `cell calibrate head` first (with --sim on the virtual cell), or pass --calibration FILE")
+    return HeadCalibration.load(path)
+
+
+def pair_summary(calibration) -> list[dict]:  # type: ignore[no-untyped-def]
+    """Per camera-light pair: the selected form, training and leave-one-out dE2000."""
+    out = []
+    for pair in calibration.pairs:
+        report = pair.selected
+        out.append({"camera": pair.camera, "light": pair.light, "form": pair.model.form.name,
+                    "train_mean_de2000": round(report.train_mean_de2000, 3), "train_max_de2000": round(report.train_max_de2000, 3),
+                    "loo_mean_de2000": round(report.loo_mean_de2000, 3), "loo_max_de2000": round(report.loo_max_de2000, 3)})
+    return out
+
+
+def calibrate_colour(args: argparse.Namespace) -> int:
+    """`cell calibrate colour`: measure the ColorChecker, fit the 12 models, save them."""
+    from cell.colour_calibration import calibrate_colour_job
+
+    from cell.cli import default_site
+
+    head = _head_calibration(args.calibration)
+    site = load_site(args.site or default_site())
+    devices, truth = open_cell(site, sim=args.sim, scale=args.scale or 1.0, seed=args.seed)
+    devices.connect()
+    try:
+        place = truth.place_colour_chart if truth is not None else None
+        calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=place)
+    finally:
+        devices.close()
+    out = args.out or args.calibration.with_name("colour-calibration.json")
+    calibration.save(out)
+    print(json.dumps({"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id,
+                      "pairs": pair_summary(calibration)}, indent=1))
+    return 0

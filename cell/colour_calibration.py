@@ -1,0 +1,126 @@
+"""Colour calibration: the ColorChecker measured under each of the six lights by both
+cameras, and one colour model per camera and light (12 pairs), chosen by leave-one-out.
+
+The chart is measured like any surface (fringes for its geometry, the ambient frame, one
+image per light). Its patches are found from geometry (:mod:`cell.colour_chart`); each
+patch's camera RGB is corrected for the light it received at each pixel
+(:mod:`scancolour.lighting`) and its median taken over the patch's core. The chart's
+reference spectra give the target XYZ under D65.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from datetime import datetime
+
+import colour
+import numpy as np
+
+from cell.artefacts import PatchChartSpec, colorchecker_spec
+from cell.calibration_views import head_looking_at, target_frame
+from cell.colour_chart import ColourChartError, LocatedChart, locate_chart
+from cell.colour_lights import REFERENCE_DISTANCE_MM, lights_in_head
+from cell.devices.bundle import CellDevices
+from cell.measure import MeasurementSettings, acquire
+from cell.positioning import Station, move_head, set_up
+from cell.site import Site
+from headdriver.calibration import HeadCalibration
+from headdriver.capture_io import RawCapture
+from headdriver.colour_images import ColourImage, demosaiced, rgb_at
+from headdriver.decode import _camera_info, decode_capture
+from headdriver.head_design import NOMINAL_HEAD
+from scancolour.calibration_file import ColourCalibration, PairCalibration
+from scancolour.lighting import LightGeometry, relative_irradiance
+from scancolour.models import select_colour_model
+from scancolour.reference import ILLUMINANT, OBSERVER, reference_xyz, white_xy
+
+logger = logging.getLogger("scancell.cell")
+
+CHART_SETTINGS = MeasurementSettings()
+"""Fringes for the chart's geometry, the ambient frame and one image per light."""
+CHART_SHAPE = colour.SpectralShape(380, 780, 5)
+"""The wavelengths of the chart's reference spectra (:class:`cell.artefacts.PatchChartSpec`)."""
+MAX_SATURATED_FRACTION = 0.2
+"""A patch core with more saturated pixels than this under some light is refused."""
+
+
+def colour_images(capture: RawCapture, camera: str) -> tuple[dict[str, ColourImage], ColourImage]:
+    """Each light's demosaiced image of ``camera`` and its ambient frame."""
+    info = _camera_info(capture, camera)
+    ambient = capture.select(camera=camera, kind="ambient")
+    if not ambient:
+        raise ColourChartError(f"capture has no ambient frame for {camera}: colour needs it (measure again with this version)")
+    images = {r.light: demosaiced(capture.image(r.file), info) for r in capture.select(camera=camera, kind="colour")}
+    return images, demosaiced(capture.image(ambient[0].file), info)
+
+
+def patch_rgb(located: LocatedChart, camera: int, image: ColourImage, ambient: ColourImage, light: LightGeometry,
+              spec: PatchChartSpec) -> np.ndarray:
+    """(k, 3) each patch's median camera RGB, corrected to the light's reference."""
+    pixels = located.cameras[camera]
+    out = np.empty((len(spec.names), 3))
+    for index, rows in enumerate(located.patch_rows[camera]):
+        rgb, saturated = rgb_at(image, ambient, pixels.pixels[rows])
+        if len(rows) < 20 or saturated.mean() > MAX_SATURATED_FRACTION:
+            raise ColourChartError(f"patch {spec.names[index]!r}: {len(rows)} pixels in camera {camera}, "
+                             f"{saturated.mean():.0%} saturated under {light.name}; move the chart into both cameras' "
+                             "view or lower the colour exposure")
+        irradiance = relative_irradiance(pixels.points[rows], np.tile(located.normal, (len(rows), 1)), light)
+        out[index] = np.median(rgb[~saturated] / irradiance[~saturated, None], axis=0)
+    return out
+
+
+def fit_pairs(capture: RawCapture, located: LocatedChart, lights: dict[str, LightGeometry], spec: PatchChartSpec,
+              shape: colour.SpectralShape) -> tuple[PairCalibration, ...]:
+    """Every camera-light pair's model from one measurement of the chart."""
+    xyz, xy = reference_xyz(spec.spectra, shape), white_xy(shape)
+    pairs = []
+    for index, record in enumerate(capture.metadata["cameras"]):
+        images, ambient = colour_images(capture, record["name"])
+        for name, image in images.items():
+            rgb = patch_rgb(located, index, image, ambient, lights[name], spec)
+            model, reports = select_colour_model(rgb, xyz, illuminant_xy=xy, observer=OBSERVER)
+            pairs.append(PairCalibration(record["name"], name, model, reports, rgb, xyz))
+            logger.info("%s under %s: %s", record["name"], name, model.form.name)
+    return tuple(pairs)
+
+
+def locate(capture: RawCapture, maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec) -> LocatedChart:  # type: ignore[type-arg]
+    """The chart's patches in each camera of a decoded measurement of it."""
+    brightness = []
+    for record in capture.metadata["cameras"]:
+        images, ambient = colour_images(capture, record["name"])
+        first = images[next(iter(images))]
+        brightness.append(lambda pixels, image=first, ambient=ambient: rgb_at(image, ambient, pixels)[0][:, 1])
+    located = locate_chart([(m.points, m.valid) for m in maps], brightness, T_head_chart, spec)
+    logger.info("colour chart found %.1f, %.1f mm from its nominal place", *located.shift_mm)
+    return located
+
+
+def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: HeadCalibration, *, section: str,
+                         place_chart: Callable[[np.ndarray], None] | None = None,
+                         spec: PatchChartSpec | None = None) -> ColourCalibration:
+    """Measure the chart in front of ``section`` and fit the 12 models.
+
+    The head first moves to face the spot in front of the section; then ``place_chart``
+    (T_head_chart) has the chart put up centred in front of it at the working distance
+    (the virtual cell places it; on hardware the operator mounts it by the laser pointers).
+    """
+    spec = spec or colorchecker_spec()
+    station = Station.first_of(site, section)
+    set_up(devices, station)
+    T_room_chart = target_frame(station, spec.size_mm)
+    T_room_head = head_looking_at(T_room_chart, np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0]), (0.0, 0.0, 0.0, 1.0))
+    move_head(devices, station, T_room_head, label="colour chart")
+    T_head_chart = np.linalg.inv(T_room_head) @ T_room_chart
+    if place_chart is not None:
+        place_chart(T_head_chart)
+    capture = acquire(devices, CHART_SETTINGS)
+    _, maps = decode_capture(capture, head_calibration)
+    located = locate(capture, maps, T_head_chart, spec)
+    lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
+    pairs = fit_pairs(capture, located, lights, spec, CHART_SHAPE)
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    return ColourCalibration(f"colour-{stamp}", head_calibration.id, spec.name, ILLUMINANT, OBSERVER,
+                             REFERENCE_DISTANCE_MM, pairs)
