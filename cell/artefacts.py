@@ -88,6 +88,18 @@ def colorchecker_spec() -> PatchChartSpec:
                           border_mm=6.0)
 
 
+def cie2017_sample_specs() -> tuple[PatchChartSpec, PatchChartSpec]:
+    """The 99 CIE 2017 colour-fidelity samples (CIE 224:2017) as two charts of 50 and 49
+    patches (10 x 5, 208 x 108 mm each): reflectances that are not on the ColorChecker, for
+    checking colour models on colours they were not fitted on."""
+    from colour.quality.cfi2017 import load_TCS_CIE2017
+
+    samples = load_TCS_CIE2017(colour.SpectralShape(380, 780, 5))
+    spectra, names = np.asarray(samples.values, dtype=np.float64).T, tuple(str(n) for n in samples.labels)
+    return tuple(PatchChartSpec(f"CIE 2017 samples {k + 1} of 2", names[50 * k:50 * (k + 1)], spectra[50 * k:50 * (k + 1)],
+                                columns=10, patch_mm=16.0, gap_mm=4.0, border_mm=6.0) for k in range(2))  # type: ignore[return-value]
+
+
 @dataclass(frozen=True)
 class SphereSpec:
     """A matte sphere (VDI/VDE 2634-2 probing error); certified diameter. Frame origin: centre."""

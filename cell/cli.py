@@ -10,6 +10,7 @@ from pathlib import Path
 
 from cell.backends import HardwareUnavailableError
 from cell.colour_chart import ColourChartError
+from cell.point_colour import ColourCaptureError
 from cell.site_schema import SiteFileError
 from headdriver.calibration import CalibrationFileError
 from headdriver.capture_io import CaptureFormatError
@@ -22,7 +23,8 @@ from scancolour.calibration_file import ColourCalibrationError
 REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
-                HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError)
+                HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError,
+                ColourCaptureError)
 
 
 def default_site() -> Path:

@@ -19,16 +19,17 @@ import numpy as np
 
 from cell.artefacts import PatchChartSpec, colorchecker_spec
 from cell.calibration_views import head_looking_at, target_frame
-from cell.colour_chart import ColourChartError, LocatedChart, locate_chart
+from cell.colour_chart import MIN_CORE_PIXELS, ColourChartError, LocatedChart, locate_chart
 from cell.colour_lights import REFERENCE_DISTANCE_MM, lights_in_head
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
+from cell.point_colour import colour_images
 from cell.positioning import Station, move_head, set_up
 from cell.site import Site
 from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import RawCapture
-from headdriver.colour_images import ColourImage, demosaiced, rgb_at
-from headdriver.decode import _camera_info, decode_capture
+from headdriver.colour_images import ColourImage, rgb_at
+from headdriver.decode import decode_capture
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration, PairCalibration
 from scancolour.lighting import LightGeometry, relative_irradiance
@@ -41,34 +42,30 @@ CHART_SETTINGS = MeasurementSettings()
 """Fringes for the chart's geometry, the ambient frame and one image per light."""
 CHART_SHAPE = colour.SpectralShape(380, 780, 5)
 """The wavelengths of the chart's reference spectra (:class:`cell.artefacts.PatchChartSpec`)."""
+CHART_STANDOFF_MM = 100.0
+"""How far in front of the wall a colour chart is put up: clear of the relief (up to the
+site's ``relief_mm``) even tilted."""
 MAX_SATURATED_FRACTION = 0.2
 """A patch core with more saturated pixels than this under some light is refused."""
 
 
-def colour_images(capture: RawCapture, camera: str) -> tuple[dict[str, ColourImage], ColourImage]:
-    """Each light's demosaiced image of ``camera`` and its ambient frame."""
-    info = _camera_info(capture, camera)
-    ambient = capture.select(camera=camera, kind="ambient")
-    if not ambient:
-        raise ColourChartError(f"capture has no ambient frame for {camera}: colour needs it (measure again with this version)")
-    images = {r.light: demosaiced(capture.image(r.file), info) for r in capture.select(camera=camera, kind="colour")}
-    return images, demosaiced(capture.image(ambient[0].file), info)
-
-
 def patch_rgb(located: LocatedChart, camera: int, image: ColourImage, ambient: ColourImage, light: LightGeometry,
-              spec: PatchChartSpec) -> np.ndarray:
-    """(k, 3) each patch's median camera RGB, corrected to the light's reference."""
+              spec: PatchChartSpec) -> tuple[np.ndarray, float]:
+    """(k, 3) each patch's median camera RGB, corrected to the light's reference (NaN for
+    a patch that saturated under this light), and the light's median relative irradiance
+    over the patches."""
     pixels = located.cameras[camera]
-    out = np.empty((len(spec.names), 3))
+    out, irradiances = np.full((len(spec.names), 3), np.nan), []
     for index, rows in enumerate(located.patch_rows[camera]):
+        if len(rows) < MIN_CORE_PIXELS:
+            raise ColourChartError(f"patch {spec.names[index]!r}: only {len(rows)} pixels in camera {camera}; "
+                                   "move the chart into both cameras' view")
         rgb, saturated = rgb_at(image, ambient, pixels.pixels[rows])
-        if len(rows) < 20 or saturated.mean() > MAX_SATURATED_FRACTION:
-            raise ColourChartError(f"patch {spec.names[index]!r}: {len(rows)} pixels in camera {camera}, "
-                             f"{saturated.mean():.0%} saturated under {light.name}; move the chart into both cameras' "
-                             "view or lower the colour exposure")
         irradiance = relative_irradiance(pixels.points[rows], np.tile(located.normal, (len(rows), 1)), light)
-        out[index] = np.median(rgb[~saturated] / irradiance[~saturated, None], axis=0)
-    return out
+        irradiances.append(irradiance)
+        if saturated.mean() <= MAX_SATURATED_FRACTION:
+            out[index] = np.median(rgb[~saturated] / irradiance[~saturated, None], axis=0)
+    return out, float(np.median(np.concatenate(irradiances)))
 
 
 def fit_pairs(capture: RawCapture, located: LocatedChart, lights: dict[str, LightGeometry], spec: PatchChartSpec,
@@ -79,9 +76,13 @@ def fit_pairs(capture: RawCapture, located: LocatedChart, lights: dict[str, Ligh
     for index, record in enumerate(capture.metadata["cameras"]):
         images, ambient = colour_images(capture, record["name"])
         for name, image in images.items():
-            rgb = patch_rgb(located, index, image, ambient, lights[name], spec)
+            rgb, irradiance = patch_rgb(located, index, image, ambient, lights[name], spec)
+            saturated = [spec.names[k] for k in np.flatnonzero(np.isnan(rgb[:, 0]))]
+            if saturated:
+                raise ColourChartError(f"{record['name']} under {name}: patches {', '.join(saturated)} saturate; "
+                                       "lower the colour exposure (MeasurementSettings.colour_exposure_ms)")
             model, reports = select_colour_model(rgb, xyz, illuminant_xy=xy, observer=OBSERVER)
-            pairs.append(PairCalibration(record["name"], name, model, reports, rgb, xyz))
+            pairs.append(PairCalibration(record["name"], name, model, reports, rgb, xyz, irradiance))
             logger.info("%s under %s: %s", record["name"], name, model.form.name)
     return tuple(pairs)
 
@@ -110,7 +111,7 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     spec = spec or colorchecker_spec()
     station = Station.first_of(site, section)
     set_up(devices, station)
-    T_room_chart = target_frame(station, spec.size_mm)
+    T_room_chart = target_frame(station, spec.size_mm, standoff_mm=CHART_STANDOFF_MM)
     T_room_head = head_looking_at(T_room_chart, np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0]), (0.0, 0.0, 0.0, 1.0))
     move_head(devices, station, T_room_head, label="colour chart")
     T_head_chart = np.linalg.inv(T_room_head) @ T_room_chart

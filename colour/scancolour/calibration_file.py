@@ -39,7 +39,9 @@ def _report_from_dict(d: dict[str, Any]) -> FitReport:
 class PairCalibration:
     """The model of one camera and light, what it was fitted from, and the selection
     report. ``patch_rgb`` (k, 3): corrected linear RGB of the chart's k patches;
-    ``patch_xyz`` (k, 3) their reference XYZ (D65, 2 deg, 0-1)."""
+    ``patch_xyz`` (k, 3) their reference XYZ (D65, 2 deg, 0-1); ``chart_irradiance`` the
+    light's median relative irradiance on the chart (how well it reaches where it was
+    calibrated; see :mod:`scancolour.per_point`)."""
 
     camera: str
     light: str
@@ -47,6 +49,7 @@ class PairCalibration:
     reports: tuple[FitReport, ...]
     patch_rgb: np.ndarray
     patch_xyz: np.ndarray
+    chart_irradiance: float
 
     @property
     def selected(self) -> FitReport:
@@ -55,13 +58,15 @@ class PairCalibration:
     def to_dict(self) -> dict[str, Any]:
         return {"camera": self.camera, "light": self.light, "model": self.model.to_dict(),
                 "reports": [_report_to_dict(r) for r in self.reports],
-                "patch_rgb": self.patch_rgb.tolist(), "patch_xyz": self.patch_xyz.tolist()}
+                "patch_rgb": self.patch_rgb.tolist(), "patch_xyz": self.patch_xyz.tolist(),
+                "chart_irradiance": self.chart_irradiance}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PairCalibration:
         reports = tuple(_report_from_dict(r) for r in d["reports"])
         return cls(str(d["camera"]), str(d["light"]), ColourModel.from_dict(d["model"]), reports,
-                   np.asarray(d["patch_rgb"], dtype=np.float64), np.asarray(d["patch_xyz"], dtype=np.float64))
+                   np.asarray(d["patch_rgb"], dtype=np.float64), np.asarray(d["patch_xyz"], dtype=np.float64),
+                   float(d["chart_irradiance"]))
 
 
 @dataclass(frozen=True)

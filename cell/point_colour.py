@@ -1,0 +1,70 @@
+"""Per-point colour of a decoded measurement: every point gets XYZ and CIELab from the six
+lights' images of the camera that measured it (see :mod:`scancolour.per_point`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from headdriver.capture_io import RawCapture
+from headdriver.colour_images import ColourImage, demosaiced, rgb_at
+from headdriver.decode import _camera_info
+from headdriver.scan import Scan
+from scancolour.calibration_file import ColourCalibration
+from scancolour.lighting import LightGeometry, relative_irradiance
+from scancolour.per_point import ColourSettings, PointColour, point_colour
+
+
+class ColourCaptureError(ValueError):
+    """A capture lacks what colour needs (its ambient frame, a light's image)."""
+
+
+def colour_images(capture: RawCapture, camera: str) -> tuple[dict[str, ColourImage], ColourImage]:
+    """Each light's demosaiced image of ``camera`` and its ambient frame."""
+    info = _camera_info(capture, camera)
+    ambient = capture.select(camera=camera, kind="ambient")
+    if not ambient:
+        raise ColourCaptureError(f"capture has no ambient frame for {camera}: colour needs it (measure again with this version)")
+    images = {r.light: demosaiced(capture.image(r.file), info) for r in capture.select(camera=camera, kind="colour")}
+    return images, demosaiced(capture.image(ambient[0].file), info)
+
+
+def _normals_or_towards_head(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Normals (n, 3), with the direction to the head's origin where a normal is unknown
+    (at the edge of the measured area)."""
+    missing = ~np.isfinite(normals).all(axis=1)
+    out = normals.astype(np.float64, copy=True)
+    out[missing] = -points[missing] / np.linalg.norm(points[missing], axis=1, keepdims=True)
+    return out
+
+
+def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: ColourCalibration,
+                  lights: dict[str, LightGeometry], settings: ColourSettings) -> tuple[np.ndarray, PointColour]:
+    """The rows of ``scan`` measured by camera index ``camera`` and their colour."""
+    name = capture.metadata["cameras"][camera]["name"]
+    rows = np.flatnonzero(scan.camera == camera)
+    pairs = [p for p in calibration.pairs if p.camera == name]
+    images, ambient = colour_images(capture, name)
+    missing = [p.light for p in pairs if p.light not in images]
+    if missing:
+        raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
+    points = scan.points[rows].astype(np.float64)
+    normals = _normals_or_towards_head(points, scan.normals[rows])
+    rgb, saturated = np.empty((len(rows), len(pairs), 3)), np.empty((len(rows), len(pairs)), dtype=bool)
+    irradiance = np.empty((len(rows), len(pairs)))
+    for j, pair in enumerate(pairs):
+        rgb[:, j], saturated[:, j] = rgb_at(images[pair.light], ambient, scan.pixel[rows])
+        irradiance[:, j] = relative_irradiance(points, normals, lights[pair.light])
+    colour = point_colour(rgb, saturated, irradiance, [p.chart_irradiance for p in pairs], [p.model for p in pairs],
+                          illuminant_xy=pairs[0].model.illuminant_xy, settings=settings)
+    return rows, colour
+
+
+def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration, lights: dict[str, LightGeometry],
+                settings: ColourSettings = ColourSettings()) -> PointColour:
+    """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``."""
+    xyz, lab = np.full((len(scan), 3), np.nan), np.full((len(scan), 3), np.nan)
+    images = np.zeros(len(scan), dtype=np.uint8)
+    for camera in range(len(capture.metadata["cameras"])):
+        rows, colour = camera_colour(capture, scan, camera, calibration, lights, settings)
+        xyz[rows], lab[rows], images[rows] = colour.xyz, colour.lab, colour.images
+    return PointColour(xyz, lab, images)

@@ -1,0 +1,67 @@
+"""Per-point colour: each light's image corrected for the light the point received, turned
+into XYZ and CIELab by that camera-light pair's model, and the lights combined.
+
+An image is dropped for a point where it saturated or where its light barely reaches the
+point (its irradiance there below ``min_irradiance_ratio`` of what it gave on the chart it
+was calibrated on): scaling a faint signal up would only scale its noise. Documentary data:
+nothing here smooths or averages between points or measurements.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import colour
+import numpy as np
+
+from scancolour.combine import combine_lab
+from scancolour.models import ColourModel
+
+
+@dataclass(frozen=True)
+class ColourSettings:
+    """``min_irradiance_ratio``: an image is used for a point only where its light's
+    irradiance there is at least this fraction of the light's irradiance on the calibration
+    chart. ``ab_statistic``: "median" or "mean" of a* and b* over the images kept by
+    lightness (see :mod:`scancolour.combine`)."""
+
+    min_irradiance_ratio: float = 0.25
+    ab_statistic: str = "median"
+
+
+@dataclass(frozen=True)
+class PointColour:
+    """Per point: ``xyz`` (n, 3) CIE XYZ (D65, 2 deg, 0-1), ``lab`` (n, 3) CIELab, both NaN
+    where no image was usable; ``images`` (n,) uint8 how many lights' images were usable."""
+
+    xyz: np.ndarray
+    lab: np.ndarray
+    images: np.ndarray
+
+
+def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.ndarray, settings: ColourSettings) -> np.ndarray:
+    """(n, k) bool: unsaturated, lit well enough, and with signal in every channel."""
+    return ~saturated & (irradiance_ratio >= settings.min_irradiance_ratio) & (rgb > 0).all(axis=2)
+
+
+def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, chart_irradiance: Sequence[float],
+                 models: Sequence[ColourModel], *, illuminant_xy: np.ndarray,
+                 settings: ColourSettings = ColourSettings()) -> PointColour:
+    """Colour of n points from k lights' images.
+
+    rgb: (n, k, 3) linear camera RGB of the light alone (ambient removed); saturated: (n, k)
+    bool; irradiance: (n, k) each light's relative irradiance at each point
+    (:func:`scancolour.lighting.relative_irradiance`); chart_irradiance: (k,) the same on
+    the chart the models were fitted on; models: (k,) each light's model for this camera.
+    """
+    rgb, irradiance = np.asarray(rgb, dtype=np.float64), np.asarray(irradiance, dtype=np.float64)
+    usable = usable_images(rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], settings)
+    lab = np.full(rgb.shape, np.nan)
+    for j, model in enumerate(models):
+        rows = np.flatnonzero(usable[:, j])
+        xyz = model.apply(rgb[rows, j] / irradiance[rows, j, None])
+        lab[rows, j] = colour.XYZ_to_Lab(xyz, illuminant_xy)
+    combined = combine_lab(lab, usable, ab_statistic=settings.ab_statistic)
+    xyz = np.asarray(colour.Lab_to_XYZ(combined.lab, illuminant_xy), dtype=np.float64)
+    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8))
