@@ -72,6 +72,15 @@ def build_parser() -> argparse.ArgumentParser:
                              "the head is calibrated first and the result saved there)")
     verify.add_argument("--views", type=int, default=16, help="board views when calibrating first")
     verify.add_argument("--section", default="north-panel-A", help="section to measure and stand the artefacts before")
+    check = commands.add_parser("colour-check", help="the colour pipeline against colours it was not fitted on (virtual cell)")
+    _add_cell_options(check)
+    check.add_argument("--sim", action="store_true", help="use the virtual cell (it puts the charts up itself)")
+    check.add_argument("--json", action="store_true", help="print one JSON object on one line")
+    check.add_argument("--calibration", type=Path, default=Path("head-calibration.json"), help="head calibration (default head-calibration.json)")
+    check.add_argument("--colour-calibration", type=Path, default=None,
+                       help="colour calibration (default colour-calibration.json beside the head calibration; "
+                            "if it does not exist, colour is calibrated first and saved there)")
+    check.add_argument("--section", default="north-panel-A", help="section to measure and put the charts up before")
     decode = commands.add_parser("decode", help="decode a raw capture folder into a scan (PLY, head frame)")
     decode.add_argument("capture", type=Path, help="capture folder (written by `cell capture` or described the same way)")
     decode.add_argument("--calibration", type=Path, required=True, help="head calibration file (JSON)")
@@ -160,6 +169,12 @@ def _verify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _colour_check(args: argparse.Namespace) -> int:
+    from cell.cli_colour import colour_check
+
+    return colour_check(args)
+
+
 def _decode(args: argparse.Namespace) -> int:
     from headdriver.calibration import HeadCalibration
     from headdriver.capture_io import read_capture
@@ -187,6 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     handler = {"demo": _demo, "capture": _capture, "calibrate": _calibrate, "decode": _decode, "verify": _verify,
+               "colour-check": _colour_check,
                "doctor": _doctor}[args.command]
     try:
         return handler(args)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from cell.backends import open_cell
@@ -48,4 +49,34 @@ def calibrate_colour(args: argparse.Namespace) -> int:
     calibration.save(out)
     print(json.dumps({"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id,
                       "pairs": pair_summary(calibration)}, indent=1))
+    return 0
+
+
+def colour_check(args: argparse.Namespace) -> int:
+    """`cell colour-check --sim`: held-out colours, the floor, highlights and consistency."""
+    from cell.backends import HardwareUnavailableError
+    from cell.cli import default_site
+    from cell.colour_calibration import calibrate_colour_job
+    from cell.colour_check import run_colour_check
+    from scancolour.calibration_file import ColourCalibration
+
+    if not args.sim:
+        raise HardwareUnavailableError("the colour check puts virtual charts up; run it with --sim")
+    head = _head_calibration(args.calibration)
+    site = load_site(args.site or default_site())
+    devices, truth = open_cell(site, sim=True, scale=args.scale or 1.0, seed=args.seed)
+    colour_file = args.colour_calibration or args.calibration.with_name("colour-calibration.json")
+    devices.connect()
+    try:
+        if colour_file.is_file():
+            calibration = ColourCalibration.load(colour_file)
+        else:
+            print(f"{colour_file} does not exist: calibrating colour first", file=sys.stderr)
+            calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=truth.place_colour_chart)
+            truth.remove_artefact(calibration.chart)
+            calibration.save(colour_file)
+        result = run_colour_check(devices, truth, site, head, calibration, section=args.section)
+    finally:
+        devices.close()
+    print(json.dumps({"scale": args.scale or 1.0, **result}, indent=None if args.json else 1))
     return 0

@@ -21,11 +21,13 @@ from cell.artefacts import PatchChartSpec, cie2017_sample_specs
 from cell.calibration_views import head_looking_at, target_frame
 from cell.colour_calibration import CHART_SHAPE, CHART_STANDOFF_MM, locate, patch_rgb
 from cell.colour_chart import LocatedChart
+from cell.colour_check_section import OVERLAP_SPOTS_MM, consistency_de2000, measure_section_colour, specular_de2000
 from cell.colour_lights import lights_in_head
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
 from cell.point_colour import colour_images, scan_colour
 from cell.positioning import Station, move_head, set_up
+from cell.progress import ProgressLine
 from cell.site import Site
 from headdriver.calibration import HeadCalibration
 from headdriver.decode import decode_capture
@@ -113,7 +115,7 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     scan, maps = decode_capture(capture, head)
     located = locate(capture, maps, T_head_chart, spec)
     lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
-    lab = scan_colour(capture, scan, calibration, lights).lab
+    lab = scan_colour(capture, scan, calibration, head, lights).lab
     xyz, xy = reference_xyz(spec.spectra, CHART_SHAPE), white_xy(CHART_SHAPE)
     reference = colour.XYZ_to_Lab(xyz, xy)
     measured = patch_labs(scan, lab, located, [m.valid.shape for m in maps])
@@ -126,10 +128,19 @@ def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibrat
     """The figures of `cell colour-check` (one JSON object)."""
     station = Station.first_of(site, section)
     set_up(devices, station)
-    charts = [measure_held_out(devices, truth, station, head, calibration, spec, tilt)
-              for spec, tilt in zip(cie2017_sample_specs(), HELD_OUT_TILTS_DEG)]
+    progress, total = ProgressLine("colour check"), len(HELD_OUT_TILTS_DEG) + len(OVERLAP_SPOTS_MM)
+    charts = []
+    for spec, tilt in zip(cie2017_sample_specs(), HELD_OUT_TILTS_DEG):
+        charts.append(measure_held_out(devices, truth, station, head, calibration, spec, tilt))
+        progress(len(charts), total, spec.name)
     de = np.concatenate([c.de2000 for c in charts])
     floor = np.concatenate([c.floor_de2000 for c in charts])
+    sections = []
+    for spot in OVERLAP_SPOTS_MM:
+        sections.append(measure_section_colour(devices, truth, station, head, calibration, spot))
+        progress(len(charts) + len(sections), total, f"{station.section.name} at {spot}")
+    specular, highlighted_points = specular_de2000(sections[0])
+    consistency, same_points = consistency_de2000(*sections)
     selected = [p.selected for p in calibration.pairs]
     return {
         "colour_calibration_id": calibration.id,
@@ -137,4 +148,6 @@ def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibrat
         "train_max_de2000": float(np.max([r.train_max_de2000 for r in selected])),
         "heldout_mean_de2000": float(de.mean()), "heldout_max_de2000": float(de.max()),
         "floor_mean_de2000": float(floor.mean()),
+        "specular_mean_de2000": specular, "consistency_median_de2000": consistency,
+        "highlighted_points": highlighted_points, "same_points": same_points,
     }

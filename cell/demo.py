@@ -1,8 +1,9 @@
 """`cell demo`: the main job on the virtual cell, stage by stage, ending in report.json.
 
-Stages so far: calibrate the head from board views; capture one measurement of the demo
-section and check it from its images; decode it with that calibration. Colour, planning and
-alignment add their stages as they arrive. Figures against the virtual truth are marked
+Stages so far: calibrate the head from board views; calibrate colour from the ColorChecker;
+capture one measurement of the demo section and check it from its images; decode it with
+that calibration and colour every point; the colour check's figures. Planning and alignment
+add their stages as they arrive. Figures against the virtual truth are marked
 ``virtual_cell_*``.
 """
 
@@ -20,10 +21,17 @@ from cell.backends import open_cell
 from cell.capture_check import check_capture
 from cell.calibrate_job import calibrate_head_job
 from cell.capture_job import CaptureRequest, take_capture
+from cell.cli_colour import pair_summary
+from cell.colour_calibration import calibrate_colour_job
+from cell.colour_check import run_colour_check
+from cell.colour_lights import lights_in_head
+from cell.point_colour import scan_colour
 from cell.site import load_site
 from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import read_capture
 from headdriver.decode import decode_capture
+from headdriver.head_design import NOMINAL_HEAD
+from scancolour.calibration_file import ColourCalibration
 
 logger = logging.getLogger("scancell.cell")
 DEMO_SECTION = "north-panel-A"
@@ -41,13 +49,15 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
     devices.connect()
     try:
         calibration = _calibrate(devices, site, truth, out, report)
+        colour_calibration = _calibrate_colour(devices, site, truth, calibration, out, report)
         capture, folder = take_capture(devices, site, CaptureRequest(DEMO_SECTION, None, None, out / "captures" / run_id), source="virtual")
         report["stages"]["capture"] = {
             "capture": str(folder), "acquisition_s": capture.metadata["timings"]["acquisition_s"],
             "check": check_capture(folder),
             "virtual_cell_pose_errors": truth.pose_chain_report(capture.metadata["pose"]),
         }
-        _decode(folder, calibration, truth, out / "scans" / f"{run_id}.ply", report)
+        _decode(folder, calibration, colour_calibration, truth, out / "scans" / f"{run_id}.ply", report)
+        _colour_check(devices, site, truth, calibration, colour_calibration, report)
     finally:
         devices.close()
     report["duration_s"] = round(time.monotonic() - started, 1)
@@ -66,9 +76,30 @@ def _calibrate(devices, site, truth, out: Path, report: dict) -> HeadCalibration
     return calibration
 
 
-def _decode(folder: Path, calibration: HeadCalibration, truth, scan_path: Path, report: dict) -> None:  # type: ignore[no-untyped-def]
+def _calibrate_colour(devices, site, truth, head: HeadCalibration, out: Path, report: dict) -> ColourCalibration:  # type: ignore[no-untyped-def]
     started = time.monotonic()
-    scan, maps = decode_capture(read_capture(folder), calibration)
+    calibration = calibrate_colour_job(devices, site, head, section=DEMO_SECTION, place_chart=truth.place_colour_chart)
+    truth.remove_artefact(calibration.chart)
+    path = out / "colour-calibration.json"
+    calibration.save(path)
+    report["stages"]["calibrate_colour"] = {"calibration": str(path), "id": calibration.id, "pairs": pair_summary(calibration),
+                                            "duration_s": round(time.monotonic() - started, 1)}
+    return calibration
+
+
+def _colour_check(devices, site, truth, head: HeadCalibration, calibration: ColourCalibration, report: dict) -> None:  # type: ignore[no-untyped-def]
+    started = time.monotonic()
+    figures = run_colour_check(devices, truth, site, head, calibration, section=DEMO_SECTION)
+    report["stages"]["colour_check"] = {**figures, "duration_s": round(time.monotonic() - started, 1)}
+
+
+def _decode(folder: Path, calibration: HeadCalibration, colour_calibration: ColourCalibration, truth, scan_path: Path,  # type: ignore[no-untyped-def]
+            report: dict) -> None:
+    started = time.monotonic()
+    capture = read_capture(folder)
+    scan, maps = decode_capture(capture, calibration)
+    lights = lights_in_head(np.asarray(capture.metadata["pose"]["T_base_flange_reported"]), NOMINAL_HEAD.T_flange_head())
+    scan = scan.with_colour(scan_colour(capture, scan, colour_calibration, calibration, lights).lab)
     scan_path.parent.mkdir(parents=True, exist_ok=True)
     scan.save_ply(scan_path)
     report["stages"]["decode"] = {
@@ -76,6 +107,7 @@ def _decode(folder: Path, calibration: HeadCalibration, truth, scan_path: Path, 
         "valid_fraction_hdr": [round(float(m.valid.mean()), 4) for m in maps],
         "valid_fraction_best_single": [round(float(m.usable_per_exposure.max() / m.valid.size), 4) for m in maps],
         "predicted_sigma_median_mm": round(float(np.nanmedian(scan.sigma_mm)), 4),
+        "coloured_fraction": round(float(np.isfinite(scan.lab).all(axis=1).mean()), 4),
         "virtual_cell_relief": truth.relief_report(scan, DEMO_SECTION),
     }
 
@@ -101,6 +133,10 @@ def summary_lines(report: dict) -> list[str]:
                  f"{1000 * relief['relief_mean_mm']:.0f} um, {relief['outlier_fraction']:.1e} beyond 0.2 mm; after a rigid "
                  f"fit of {1000 * relief['fit_shift_mm']:.0f} um / {relief['fit_rotation_deg']:.3f} deg (the head-frame datum): "
                  f"RMS {1000 * relief['relief_rms_fitted_mm']:.0f} um")
+    colour = report["stages"]["colour_check"]
+    lines.append(f"colour       held-out CIE 2017 samples {colour['heldout_mean_de2000']:.2f} mean / "
+                 f"{colour['heldout_max_de2000']:.2f} max dE2000 (camera floor {colour['floor_mean_de2000']:.2f}); "
+                 f"highlights {colour['specular_mean_de2000']:.2f}; overlap consistency {colour['consistency_median_de2000']:.2f}")
     errors = capture["virtual_cell_pose_errors"]
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "

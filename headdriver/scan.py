@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -11,13 +11,15 @@ PLY_FIELDS = (
     ("x", "f4"), ("y", "f4"), ("z", "f4"), ("nx", "f4"), ("ny", "f4"), ("nz", "f4"),
     ("modulation", "f4"), ("sigma_mm", "f4"), ("camera", "u1"), ("px", "u2"), ("py", "u2"),
 )
+COLOUR_FIELDS = (("cielab_l", "f4"), ("cielab_a", "f4"), ("cielab_b", "f4"))
 
 
 @dataclass(frozen=True)
 class Scan:
     """``points`` (n, 3) float32 mm, head frame; ``normals`` (n, 3) float32 unit (NaN where
     unknown); ``modulation`` (n,) DN; ``sigma_mm`` (n,) predicted 1-sigma error along the
-    camera ray from the phase noise; ``camera`` (n,) uint8; ``pixel`` (n, 2) uint16 (x, y)."""
+    camera ray from the phase noise; ``camera`` (n,) uint8; ``pixel`` (n, 2) uint16 (x, y);
+    ``lab`` (n, 3) float32 CIELab (D65, 2 deg; NaN where no colour), or None before colour."""
 
     points: np.ndarray
     normals: np.ndarray
@@ -26,22 +28,36 @@ class Scan:
     camera: np.ndarray
     pixel: np.ndarray
     metadata: dict = field(default_factory=dict)
+    lab: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.points)
 
+    def with_colour(self, lab: np.ndarray) -> Scan:
+        """The same scan with per-point CIELab ``lab`` (n, 3)."""
+        if np.shape(lab) != (len(self), 3):
+            raise ValueError(f"lab must be ({len(self)}, 3), got {np.shape(lab)}")
+        return replace(self, lab=np.asarray(lab, dtype=np.float32))
+
+    def _fields(self) -> tuple[tuple[str, str], ...]:
+        return PLY_FIELDS + (COLOUR_FIELDS if self.lab is not None else ())
+
     def save_ply(self, path: Path | str) -> Path:
         """Binary little-endian PLY with every field; written atomically."""
         path = Path(path)
-        table = np.empty(len(self), dtype=[(name, "<" + kind) for name, kind in PLY_FIELDS])
+        fields = self._fields()
+        table = np.empty(len(self), dtype=[(name, "<" + kind) for name, kind in fields])
         for k, name in enumerate("xyz"):
             table[name] = self.points[:, k]
             table["n" + name] = self.normals[:, k]
         table["modulation"], table["sigma_mm"], table["camera"] = self.modulation, self.sigma_mm, self.camera
         table["px"], table["py"] = self.pixel[:, 0], self.pixel[:, 1]
+        if self.lab is not None:
+            for k, (name, _) in enumerate(COLOUR_FIELDS):
+                table[name] = self.lab[:, k]
         types = {"f4": "float", "u1": "uchar", "u2": "ushort"}
         header = ["ply", "format binary_little_endian 1.0", "comment scancell scan, head frame, mm",
-                  f"element vertex {len(self)}", *[f"property {types[k]} {n}" for n, k in PLY_FIELDS], "end_header"]
+                  f"element vertex {len(self)}", *[f"property {types[k]} {n}" for n, k in fields], "end_header"]
         partial = path.with_name(path.name + ".partial")
         with open(partial, "wb") as handle:
             handle.write(("\n".join(header) + "\n").encode())
@@ -53,9 +69,13 @@ class Scan:
     def load_ply(cls, path: Path | str) -> Scan:
         data = Path(path).read_bytes()
         end = data.index(b"end_header\n") + len(b"end_header\n")
-        count = int(next(line.split()[2] for line in data[:end].decode().splitlines() if line.startswith("element vertex")))
-        table = np.frombuffer(data[end:], dtype=[(name, "<" + kind) for name, kind in PLY_FIELDS], count=count)
+        header = data[:end].decode().splitlines()
+        count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
+        coloured = any(line.endswith(" cielab_l") for line in header)
+        fields = PLY_FIELDS + (COLOUR_FIELDS if coloured else ())
+        table = np.frombuffer(data[end:], dtype=[(name, "<" + kind) for name, kind in fields], count=count)
         points = np.stack([table[c] for c in "xyz"], axis=1)
         normals = np.stack([table["n" + c] for c in "xyz"], axis=1)
         pixel = np.stack([table["px"], table["py"]], axis=1)
-        return cls(points, normals, table["modulation"].copy(), table["sigma_mm"].copy(), table["camera"].copy(), pixel)
+        lab = np.stack([table[name] for name, _ in COLOUR_FIELDS], axis=1) if coloured else None
+        return cls(points, normals, table["modulation"].copy(), table["sigma_mm"].copy(), table["camera"].copy(), pixel, lab=lab)

@@ -60,3 +60,17 @@ def relative_irradiance(points: np.ndarray, normals: np.ndarray, light: LightGeo
     off_axis = -direction @ np.asarray(light.axis, dtype=np.float64)
     emission = np.clip(off_axis, 0.0, None) ** light.emission_exponent
     return emission * np.clip(incidence, 0.0, None) * (light.reference_distance_mm / distance) ** 2
+
+
+def mirror_angle_deg(points: np.ndarray, normals: np.ndarray, camera_centre_mm: np.ndarray, light: LightGeometry) -> np.ndarray:
+    """(n,) degrees between each point's normal and the half-way vector of the directions to
+    the light and to the camera at ``camera_centre_mm`` (3,): 0 where the camera sees the
+    light's mirror image, so a glossy finish shows a highlight at small angles.
+    points: (n, 3) head frame, mm; normals: (n, 3) unit."""
+    points = np.asarray(points, dtype=np.float64)
+    to_light = np.asarray(light.position_mm, dtype=np.float64) - points
+    to_camera = np.asarray(camera_centre_mm, dtype=np.float64) - points
+    half = to_light / np.linalg.norm(to_light, axis=1, keepdims=True) + to_camera / np.linalg.norm(to_camera, axis=1, keepdims=True)
+    half /= np.linalg.norm(half, axis=1, keepdims=True)
+    cosine = np.abs(np.einsum("ij,ij->i", np.asarray(normals, dtype=np.float64), half))
+    return np.degrees(np.arccos(np.clip(cosine, 0.0, 1.0)))

@@ -169,7 +169,7 @@ def fit_checked(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarra
     target = _xyz_to_lab(xyz, xy) if form.targets_lab else xyz
     matrix, _, rank, _ = np.linalg.lstsq(expand(rgb, form), target, rcond=None)
     if rank < form.terms:
-        logger.warning("%s: design matrix has rank %d < %d terms", form.name, rank, form.terms)
+        logger.debug("%s: design matrix has rank %d < %d terms (leave-one-out will judge it)", form.name, rank, form.terms)
     return ColourModel(form, matrix, xy, observer)
 
 

@@ -23,40 +23,60 @@ from scancolour.models import ColourModel
 class ColourSettings:
     """``min_irradiance_ratio``: an image is used for a point only where its light's
     irradiance there is at least this fraction of the light's irradiance on the calibration
-    chart. ``ab_statistic``: "median" or "mean" of a* and b* over the images kept by
-    lightness (see :mod:`scancolour.combine`)."""
+    chart. ``specular_cone_deg``: an image is not used where the camera looks within this
+    angle of the light's mirror direction (:func:`scancolour.lighting.mirror_angle_deg`):
+    there a glossy finish shows the light, not its colour. Lacquer's highlight lobe is about
+    5 deg wide and reaches 2.5 times that; the rest is the normals' own uncertainty. Where
+    fewer than ``min_images`` images would be left, the ones farthest from the mirror
+    direction are kept. ``ab_statistic``: "median" or "mean" of a* and b* over the images
+    kept by lightness (see :mod:`scancolour.combine`)."""
 
     min_irradiance_ratio: float = 0.25
+    specular_cone_deg: float = 15.0
+    min_images: int = 2
     ab_statistic: str = "median"
 
 
 @dataclass(frozen=True)
 class PointColour:
     """Per point: ``xyz`` (n, 3) CIE XYZ (D65, 2 deg, 0-1), ``lab`` (n, 3) CIELab, both NaN
-    where no image was usable; ``images`` (n,) uint8 how many lights' images were usable."""
+    where no image was usable; ``images`` (n,) uint8 how many lights' images were usable;
+    ``image_lab`` (n, k, 3) each image's own CIELab (NaN where unusable), when asked for."""
 
     xyz: np.ndarray
     lab: np.ndarray
     images: np.ndarray
+    image_lab: np.ndarray | None = None
 
 
-def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.ndarray, settings: ColourSettings) -> np.ndarray:
-    """(n, k) bool: unsaturated, lit well enough, and with signal in every channel."""
-    return ~saturated & (irradiance_ratio >= settings.min_irradiance_ratio) & (rgb > 0).all(axis=2)
+def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.ndarray, mirror_deg: np.ndarray,
+                  settings: ColourSettings) -> np.ndarray:
+    """(n, k) bool: unsaturated, lit well enough, with signal in every channel, and outside
+    the specular cone (or among the ``min_images`` farthest from it)."""
+    lit = ~saturated & (irradiance_ratio >= settings.min_irradiance_ratio) & (rgb > 0).all(axis=2)
+    outside = lit & (mirror_deg >= settings.specular_cone_deg)
+    short = outside.sum(axis=1) < settings.min_images
+    if short.any():
+        angles = np.where(lit[short], mirror_deg[short], -np.inf)
+        rank = np.argsort(np.argsort(-angles, axis=1), axis=1)
+        outside[short] = lit[short] & (rank < settings.min_images)
+    return outside
 
 
-def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, chart_irradiance: Sequence[float],
-                 models: Sequence[ColourModel], *, illuminant_xy: np.ndarray,
-                 settings: ColourSettings = ColourSettings()) -> PointColour:
+def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, mirror_deg: np.ndarray,
+                 chart_irradiance: Sequence[float], models: Sequence[ColourModel], *, illuminant_xy: np.ndarray,
+                 settings: ColourSettings = ColourSettings(), keep_images: bool = False) -> PointColour:
     """Colour of n points from k lights' images.
 
     rgb: (n, k, 3) linear camera RGB of the light alone (ambient removed); saturated: (n, k)
     bool; irradiance: (n, k) each light's relative irradiance at each point
-    (:func:`scancolour.lighting.relative_irradiance`); chart_irradiance: (k,) the same on
-    the chart the models were fitted on; models: (k,) each light's model for this camera.
+    (:func:`scancolour.lighting.relative_irradiance`); mirror_deg: (n, k) each light's
+    mirror angle (:func:`scancolour.lighting.mirror_angle_deg`); chart_irradiance: (k,) the same on
+    the chart the models were fitted on; models: (k,) each light's model for this camera;
+    ``keep_images``: also return each image's CIELab (for inspection; k times the memory).
     """
     rgb, irradiance = np.asarray(rgb, dtype=np.float64), np.asarray(irradiance, dtype=np.float64)
-    usable = usable_images(rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], settings)
+    usable = usable_images(rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], mirror_deg, settings)
     lab = np.full(rgb.shape, np.nan)
     for j, model in enumerate(models):
         rows = np.flatnonzero(usable[:, j])
@@ -64,4 +84,4 @@ def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray,
         lab[rows, j] = colour.XYZ_to_Lab(xyz, illuminant_xy)
     combined = combine_lab(lab, usable, ab_statistic=settings.ab_statistic)
     xyz = np.asarray(colour.Lab_to_XYZ(combined.lab, illuminant_xy), dtype=np.float64)
-    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8))
+    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8), lab if keep_images else None)

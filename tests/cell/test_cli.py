@@ -12,6 +12,7 @@ import numpy as np
 from cell.cli import main
 from headdriver.capture_io import read_capture
 from headdriver.patterns import sequence_from_list
+from headdriver.scan import Scan
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -54,7 +55,11 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     decoded = report["stages"]["decode"]
     assert decoded["points"] > 100_000 and Path(decoded["scan"]).is_file()
     assert decoded["virtual_cell_relief"]["relief_rms_mm"] < 0.1
-    assert "report.json" in result.stdout
+    assert decoded["coloured_fraction"] > 0.99
+    assert Scan.load_ply(decoded["scan"]).lab is not None
+    assert len(report["stages"]["calibrate_colour"]["pairs"]) == 12
+    assert report["stages"]["colour_check"]["heldout_mean_de2000"] < 2.0
+    assert "report.json" in result.stdout and "held-out CIE 2017" in result.stdout
 
 
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
@@ -63,7 +68,6 @@ def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
     from cell.capture_job import CaptureRequest, take_capture
     from cell.site import load_site
     from headdriver.calibration import HeadCalibration
-    from headdriver.scan import Scan
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = open_cell(site, sim=True, scale=0.1, seed=4)

@@ -51,3 +51,14 @@ def test_a_light_moved_into_another_frame_lights_the_moved_points_alike() -> Non
 def test_a_light_with_a_bad_axis_is_refused() -> None:
     with pytest.raises(ValueError, match="unit vector"):
         LightGeometry("bad", (0.0, 0.0, 0.0), (0.0, 0.0, 2.0))
+
+
+def test_the_mirror_angle_is_zero_where_the_camera_sees_the_lights_reflection() -> None:
+    from scancolour.lighting import mirror_angle_deg
+
+    light = LightGeometry("panel", (-100.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    camera = np.array([100.0, 0.0, 0.0])
+    points = np.array([[0.0, 0.0, 500.0], [0.0, 0.0, 500.0]])
+    tilt = np.radians(10.0)
+    normals = np.array([[0.0, 0.0, -1.0], [np.sin(tilt), 0.0, -np.cos(tilt)]])  # facing back; tilted by 10 deg
+    np.testing.assert_allclose(mirror_angle_deg(points, normals, camera, light), [0.0, 10.0], atol=1e-9)

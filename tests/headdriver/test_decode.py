@@ -122,6 +122,11 @@ def test_scan_ply_round_trip(tmp_path: Path) -> None:
     back = Scan.load_ply(scan.save_ply(tmp_path / "scan.ply"))
     for name in ("points", "normals", "modulation", "sigma_mm", "camera", "pixel"):
         np.testing.assert_array_equal(getattr(back, name), getattr(scan, name))
+    assert back.lab is None
+    coloured = scan.with_colour(np.column_stack([rng.uniform(0, 100, n), rng.normal(0, 30, (n, 2))]))
+    back = Scan.load_ply(coloured.save_ply(tmp_path / "coloured.ply"))
+    np.testing.assert_array_equal(back.lab, coloured.lab)
+    np.testing.assert_array_equal(back.points, scan.points)
 
 
 def test_an_8_bit_capture_from_elsewhere_decodes(tmp_path: Path) -> None:
