@@ -44,7 +44,7 @@ CHUNK_POINTS = 1_000_000
 
 def _chunk_colour(rows: np.ndarray, scan: Scan, centre: np.ndarray, pairs: list, images: dict[str, ColourImage],  # type: ignore[type-arg]
                   ambient: ColourImage, lights: dict[str, LightGeometry], settings: ColourSettings,
-                  keep_images: bool) -> PointColour:
+                  keep_signals: bool) -> PointColour:
     points = scan.points[rows].astype(np.float64)
     normals = _normals_or_towards_head(points, scan.normals[rows])
     rgb, saturated = np.empty((len(rows), len(pairs), 3)), np.empty((len(rows), len(pairs)), dtype=bool)
@@ -54,11 +54,11 @@ def _chunk_colour(rows: np.ndarray, scan: Scan, centre: np.ndarray, pairs: list,
         irradiance[:, j] = relative_irradiance(points, normals, lights[pair.light])
         mirror[:, j] = mirror_angle_deg(points, normals, centre, lights[pair.light])
     return point_colour(rgb, saturated, irradiance, mirror, [p.chart_irradiance for p in pairs], [p.model for p in pairs],
-                        illuminant_xy=pairs[0].model.illuminant_xy, settings=settings, keep_images=keep_images)
+                        illuminant_xy=pairs[0].model.illuminant_xy, settings=settings, keep_signals=keep_signals)
 
 
 def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: ColourCalibration, head: HeadCalibration,
-                  lights: dict[str, LightGeometry], settings: ColourSettings, keep_images: bool = False) -> tuple[np.ndarray, PointColour]:
+                  lights: dict[str, LightGeometry], settings: ColourSettings, keep_signals: bool = False) -> tuple[np.ndarray, PointColour]:
     """The rows of ``scan`` measured by camera index ``camera`` and their colour."""
     name = capture.metadata["cameras"][camera]["name"]
     rows = np.flatnonzero(scan.camera == camera)
@@ -68,24 +68,24 @@ def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: Col
     if missing:
         raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
     centre = head.T_head_cams[camera][:3, 3]
-    chunks = [_chunk_colour(rows[k:k + CHUNK_POINTS], scan, centre, pairs, images, ambient, lights, settings, keep_images)
-              for k in range(0, len(rows), CHUNK_POINTS)] or [_chunk_colour(rows, scan, centre, pairs, images, ambient, lights, settings, keep_images)]
-    image_lab = np.concatenate([c.image_lab for c in chunks]) if keep_images else None
-    return rows, PointColour(*(np.concatenate([getattr(c, f) for c in chunks]) for f in ("xyz", "lab", "images")), image_lab)
+    chunks = [_chunk_colour(rows[k:k + CHUNK_POINTS], scan, centre, pairs, images, ambient, lights, settings, keep_signals)
+              for k in range(0, len(rows), CHUNK_POINTS)] or [_chunk_colour(rows, scan, centre, pairs, images, ambient, lights, settings, keep_signals)]
+    signals = np.concatenate([c.image_signal for c in chunks]) if keep_signals else None
+    return rows, PointColour(*(np.concatenate([getattr(c, f) for c in chunks]) for f in ("xyz", "lab", "images")), signals)
 
 
 def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration, head: HeadCalibration,
                 lights: dict[str, LightGeometry], settings: ColourSettings = ColourSettings(),
-                keep_images: bool = False) -> PointColour:
+                keep_signals: bool = False) -> PointColour:
     """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``
-    (and each light's own CIELab with ``keep_images``, in the calibration's light order)."""
+    (and each image's corrected signal with ``keep_signals``, in the calibration's light order)."""
     xyz, lab = np.full((len(scan), 3), np.nan), np.full((len(scan), 3), np.nan)
     images = np.zeros(len(scan), dtype=np.uint8)
     per_image = None
     for camera in range(len(capture.metadata["cameras"])):
-        rows, colour = camera_colour(capture, scan, camera, calibration, head, lights, settings, keep_images)
+        rows, colour = camera_colour(capture, scan, camera, calibration, head, lights, settings, keep_signals)
         xyz[rows], lab[rows], images[rows] = colour.xyz, colour.lab, colour.images
-        if keep_images:
-            per_image = np.full((len(scan),) + colour.image_lab.shape[1:], np.nan) if per_image is None else per_image
-            per_image[rows] = colour.image_lab
+        if keep_signals:
+            per_image = np.full((len(scan),) + colour.image_signal.shape[1:], np.nan, np.float32) if per_image is None else per_image
+            per_image[rows] = colour.image_signal
     return PointColour(xyz, lab, images, per_image)

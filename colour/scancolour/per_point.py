@@ -41,12 +41,14 @@ class ColourSettings:
 class PointColour:
     """Per point: ``xyz`` (n, 3) CIE XYZ (D65, 2 deg, 0-1), ``lab`` (n, 3) CIELab, both NaN
     where no image was usable; ``images`` (n,) uint8 how many lights' images were usable;
-    ``image_lab`` (n, k, 3) each image's own CIELab (NaN where unusable), when asked for."""
+    ``image_signal`` (n, k) float32, when asked for: each image's green signal divided by
+    its light's relative irradiance (+inf where it saturated, NaN where its light barely
+    reaches the point), before any image is left out for being near the mirror direction."""
 
     xyz: np.ndarray
     lab: np.ndarray
     images: np.ndarray
-    image_lab: np.ndarray | None = None
+    image_signal: np.ndarray | None = None
 
 
 def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.ndarray, mirror_deg: np.ndarray,
@@ -63,9 +65,15 @@ def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.n
     return outside
 
 
+def _signals(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, lit: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        signal = rgb[..., 1] / irradiance
+    return np.where(saturated, np.inf, np.where(lit, signal, np.nan)).astype(np.float32)
+
+
 def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, mirror_deg: np.ndarray,
                  chart_irradiance: Sequence[float], models: Sequence[ColourModel], *, illuminant_xy: np.ndarray,
-                 settings: ColourSettings = ColourSettings(), keep_images: bool = False) -> PointColour:
+                 settings: ColourSettings = ColourSettings(), keep_signals: bool = False) -> PointColour:
     """Colour of n points from k lights' images.
 
     rgb: (n, k, 3) linear camera RGB of the light alone (ambient removed); saturated: (n, k)
@@ -73,9 +81,10 @@ def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray,
     (:func:`scancolour.lighting.relative_irradiance`); mirror_deg: (n, k) each light's
     mirror angle (:func:`scancolour.lighting.mirror_angle_deg`); chart_irradiance: (k,) the same on
     the chart the models were fitted on; models: (k,) each light's model for this camera;
-    ``keep_images``: also return each image's CIELab (for inspection; k times the memory).
+    ``keep_signals``: also return each image's corrected signal (to inspect highlights).
     """
     rgb, irradiance = np.asarray(rgb, dtype=np.float64), np.asarray(irradiance, dtype=np.float64)
+    usable_ratio = irradiance / np.asarray(chart_irradiance)[None, :] >= settings.min_irradiance_ratio
     usable = usable_images(rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], mirror_deg, settings)
     lab = np.full(rgb.shape, np.nan)
     for j, model in enumerate(models):
@@ -84,4 +93,4 @@ def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray,
         lab[rows, j] = colour.XYZ_to_Lab(xyz, illuminant_xy)
     combined = combine_lab(lab, usable, ab_statistic=settings.ab_statistic)
     xyz = np.asarray(colour.Lab_to_XYZ(combined.lab, illuminant_xy), dtype=np.float64)
-    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8), lab if keep_images else None)
+    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8), _signals(rgb, saturated, irradiance, usable_ratio) if keep_signals else None)
