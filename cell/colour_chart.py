@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from cell.artefacts import PatchChartSpec
+from headdriver.artefact_fits import find_plane
 
 RASTER_MM = 1.0
 """Cell size of the chart-plane raster the layout is matched in."""
@@ -73,22 +74,17 @@ def chart_pixels(points: np.ndarray, valid: np.ndarray, T_head_chart: np.ndarray
 
 
 def fitted_plane_frame(T_head_chart: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """The chart frame turned so that its z axis is the normal of the plane fitted to
-    ``points`` (n, 3) head frame (trimmed least squares), its origin moved onto that plane."""
-    keep = np.ones(len(points), dtype=bool)
-    for _ in range(3):
-        centre = points[keep].mean(axis=0)
-        normal = np.linalg.svd(points[keep] - centre, full_matrices=False)[2][2]
-        distance = (points - centre) @ normal
-        keep = np.abs(distance) < max(3 * np.std(distance[keep]), 0.05)
-    z_axis = T_head_chart[:3, 2]
-    normal = normal if normal @ z_axis > 0 else -normal
+    """The chart frame turned so that its z axis is the normal of the plane found in
+    ``points`` (n, 3) head frame (RANSAC, refitted on its inliers), its origin moved onto
+    that plane."""
+    plane = find_plane(points)
+    normal = plane.normal if plane.normal @ T_head_chart[:3, 2] > 0 else -plane.normal
     x_axis = T_head_chart[:3, 0] - (T_head_chart[:3, 0] @ normal) * normal
     x_axis /= np.linalg.norm(x_axis)
     T = np.eye(4)
     T[:3, :3] = np.stack([x_axis, np.cross(normal, x_axis), normal], axis=1)
     origin = T_head_chart[:3, 3]
-    T[:3, 3] = origin - ((origin - centre) @ normal) * normal
+    T[:3, 3] = origin - ((origin - plane.point) @ normal) * normal
     return T
 
 

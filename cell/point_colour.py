@@ -69,7 +69,7 @@ def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: Col
         raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
     centre = head.T_head_cams[camera][:3, 3]
     chunks = [_chunk_colour(rows[k:k + CHUNK_POINTS], scan, centre, pairs, images, ambient, lights, settings, keep_signals)
-              for k in range(0, len(rows), CHUNK_POINTS)] or [_chunk_colour(rows, scan, centre, pairs, images, ambient, lights, settings, keep_signals)]
+              for k in range(0, max(len(rows), 1), CHUNK_POINTS)]
     signals = np.concatenate([c.image_signal for c in chunks]) if keep_signals else None
     return rows, PointColour(*(np.concatenate([getattr(c, f) for c in chunks]) for f in ("xyz", "lab", "images")), signals)
 

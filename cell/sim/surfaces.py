@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cell.sim.decoration import Decoration, MaterialSample
+from cell.sim.decoration import MaterialSample
 from cell.sim.pigments import Finish, Pigment, historic_finishes, historic_pigments
 
 Region = tuple[float, float, float, float]

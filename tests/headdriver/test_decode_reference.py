@@ -20,7 +20,7 @@ def test_compiled_decoder_matches_the_numpy_reference(cell_facing) -> None:
     layout, info, settings = layout_of(frames), _camera_info(capture, "cam0"), DecodeSettings()
     stack = load_stack(capture, "cam0", len(frames))
     pixels = decode_pixels(stack, layout, info, settings, 1280)
-    position, modulation, exposure = pixels.position, pixels.modulation, pixels.exposure
+    position, exposure = pixels.position, pixels.exposure
     reference = decode_hdr_reference(stack, layout, projector_length=1280, edge_margin=settings.edge_margin_px,
                                      black_level=info.black_level_dn, saturation_dn=4095, shot_dn=1 / info.electrons_per_dn,
                                      read_dn=info.read_noise_e / info.electrons_per_dn, min_ratio=settings.min_modulation_to_noise)

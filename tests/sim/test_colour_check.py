@@ -9,7 +9,6 @@ import pytest
 import cell.colour_check as check
 from cell.colour_calibration import calibrate_colour_job
 from cell.colour_check_section import measure_section_colour
-from cell.positioning import Station
 from headdriver.calibration import HeadCalibration
 from scancolour.per_point import ColourSettings
 

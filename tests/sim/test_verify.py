@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.positioning import Station, set_up
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.verify import PLACEMENTS, run_verify
 from headdriver.calibration import HeadCalibration
