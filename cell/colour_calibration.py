@@ -23,7 +23,7 @@ from cell.colour_chart import MIN_CORE_PIXELS, ColourChartError, LocatedChart, l
 from cell.colour_lights import REFERENCE_DISTANCE_MM, lights_in_head
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
-from cell.point_colour import colour_images
+from cell.point_colour import CameraImages, capture_colour_images
 from cell.positioning import Station, move_head, set_up
 from cell.site import Site
 from headdriver.calibration import HeadCalibration
@@ -68,13 +68,14 @@ def patch_rgb(located: LocatedChart, camera: int, image: ColourImage, ambient: C
     return out, float(np.median(np.concatenate(irradiances)))
 
 
-def fit_pairs(capture: RawCapture, located: LocatedChart, lights: dict[str, LightGeometry], spec: PatchChartSpec,
-              shape: colour.SpectralShape) -> tuple[PairCalibration, ...]:
-    """Every camera-light pair's model from one measurement of the chart."""
+def fit_pairs(capture: RawCapture, camera_images: list[CameraImages], located: LocatedChart, lights: dict[str, LightGeometry],
+              spec: PatchChartSpec, shape: colour.SpectralShape) -> tuple[PairCalibration, ...]:
+    """Every camera-light pair's model from one measurement of the chart (its
+    :func:`~cell.point_colour.capture_colour_images`)."""
     xyz, xy = reference_xyz(spec.spectra, shape), white_xy(shape)
     pairs = []
     for index, record in enumerate(capture.metadata["cameras"]):
-        images, ambient = colour_images(capture, record["name"])
+        images, ambient = camera_images[index]
         for name, image in images.items():
             rgb, irradiance = patch_rgb(located, index, image, ambient, lights[name], spec)
             saturated = [spec.names[k] for k in np.flatnonzero(np.isnan(rgb[:, 0]))]
@@ -87,11 +88,11 @@ def fit_pairs(capture: RawCapture, located: LocatedChart, lights: dict[str, Ligh
     return tuple(pairs)
 
 
-def locate(capture: RawCapture, maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec) -> LocatedChart:  # type: ignore[type-arg]
-    """The chart's patches in each camera of a decoded measurement of it."""
+def locate(camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec) -> LocatedChart:  # type: ignore[type-arg]
+    """The chart's patches in each camera of a decoded measurement of it (its maps and
+    :func:`~cell.point_colour.capture_colour_images`)."""
     brightness = []
-    for record in capture.metadata["cameras"]:
-        images, ambient = colour_images(capture, record["name"])
+    for images, ambient in camera_images:
         first = images[next(iter(images))]
         brightness.append(lambda pixels, image=first, ambient=ambient: rgb_at(image, ambient, pixels)[0][:, 1])
     located = locate_chart([(m.points, m.valid) for m in maps], brightness, T_head_chart, spec)
@@ -119,9 +120,10 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
         place_chart(T_head_chart)
     capture = acquire(devices, CHART_SETTINGS)
     _, maps = decode_capture(capture, head_calibration)
-    located = locate(capture, maps, T_head_chart, spec)
+    images = capture_colour_images(capture)
+    located = locate(images, maps, T_head_chart, spec)
     lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
-    pairs = fit_pairs(capture, located, lights, spec, CHART_SHAPE)
+    pairs = fit_pairs(capture, images, located, lights, spec, CHART_SHAPE)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     return ColourCalibration(f"colour-{stamp}", head_calibration.id, spec.name, ILLUMINANT, OBSERVER,
                              REFERENCE_DISTANCE_MM, pairs)

@@ -25,7 +25,7 @@ from cell.colour_check_section import OVERLAP_SPOTS_MM, consistency_de2000, meas
 from cell.colour_lights import lights_in_head
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
-from cell.point_colour import colour_images, scan_colour
+from cell.point_colour import CameraImages, capture_colour_images, scan_colour
 from cell.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
 from cell.site import Site
@@ -80,13 +80,12 @@ def patch_labs(scan: Scan, lab: np.ndarray, located: LocatedChart, shapes: list[
     return out
 
 
-def floor_labs(capture, located: LocatedChart, lights: dict, xyz: np.ndarray, spec: PatchChartSpec,  # type: ignore[no-untyped-def]
-               xy: np.ndarray) -> list[np.ndarray]:
+def floor_labs(camera_images: list[CameraImages], located: LocatedChart, lights: dict, xyz: np.ndarray,  # type: ignore[type-arg]
+               spec: PatchChartSpec, xy: np.ndarray) -> list[np.ndarray]:
     """Per camera (k, 3): the lights combined, each light's colour from the best 3x3 fitted
     on these patches themselves."""
     out = []
-    for camera, record in enumerate(capture.metadata["cameras"]):
-        images, ambient = colour_images(capture, record["name"])
+    for camera, (images, ambient) in enumerate(camera_images):
         labs = []
         for name, image in images.items():
             rgb, _ = patch_rgb(located, camera, image, ambient, lights[name], spec)
@@ -113,13 +112,14 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     finally:
         truth.remove_artefact(spec.name)
     scan, maps = decode_capture(capture, head)
-    located = locate(capture, maps, T_head_chart, spec)
+    images = capture_colour_images(capture)
+    located = locate(images, maps, T_head_chart, spec)
     lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
-    lab = scan_colour(capture, scan, calibration, head, lights).lab
+    lab = scan_colour(capture, scan, calibration, head, lights, images=images).lab
     xyz, xy = reference_xyz(spec.spectra, CHART_SHAPE), white_xy(CHART_SHAPE)
     reference = colour.XYZ_to_Lab(xyz, xy)
     measured = patch_labs(scan, lab, located, [m.valid.shape for m in maps])
-    floor = np.mean([colour.delta_E(f, reference, method="CIE 2000") for f in floor_labs(capture, located, lights, xyz, spec, xy)], axis=0)
+    floor = np.mean([colour.delta_E(f, reference, method="CIE 2000") for f in floor_labs(images, located, lights, xyz, spec, xy)], axis=0)
     return ChartResult(measured, reference, colour.delta_E(measured, reference, method="CIE 2000"), floor)
 
 

@@ -29,6 +29,16 @@ def colour_images(capture: RawCapture, camera: str) -> tuple[dict[str, ColourIma
     return images, demosaiced(capture.image(ambient[0].file), info)
 
 
+CameraImages = tuple[dict[str, ColourImage], ColourImage]
+"""One camera's colour images by light, and its ambient frame."""
+
+
+def capture_colour_images(capture: RawCapture) -> list[CameraImages]:
+    """:func:`colour_images` of every camera of ``capture``, in its camera order (demosaic
+    once, use for locating a chart, fitting and colouring alike)."""
+    return [colour_images(capture, record["name"]) for record in capture.metadata["cameras"]]
+
+
 def _normals_or_towards_head(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Normals (n, 3), with the direction to the head's origin where a normal is unknown
     (at the edge of the measured area)."""
@@ -57,13 +67,14 @@ def _chunk_colour(rows: np.ndarray, scan: Scan, centre: np.ndarray, pairs: list,
                         illuminant_xy=pairs[0].model.illuminant_xy, settings=settings, keep_signals=keep_signals)
 
 
-def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: ColourCalibration, head: HeadCalibration,
-                  lights: dict[str, LightGeometry], settings: ColourSettings, keep_signals: bool = False) -> tuple[np.ndarray, PointColour]:
-    """The rows of ``scan`` measured by camera index ``camera`` and their colour."""
-    name = capture.metadata["cameras"][camera]["name"]
+def camera_colour(name: str, camera_images: CameraImages, scan: Scan, camera: int, calibration: ColourCalibration,
+                  head: HeadCalibration, lights: dict[str, LightGeometry], settings: ColourSettings,
+                  keep_signals: bool = False) -> tuple[np.ndarray, PointColour]:
+    """The rows of ``scan`` measured by camera index ``camera`` (called ``name``, with its
+    ``camera_images``) and their colour."""
     rows = np.flatnonzero(scan.camera == camera)
     pairs = [p for p in calibration.pairs if p.camera == name]
-    images, ambient = colour_images(capture, name)
+    images, ambient = camera_images
     missing = [p.light for p in pairs if p.light not in images]
     if missing:
         raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
@@ -76,16 +87,18 @@ def camera_colour(capture: RawCapture, scan: Scan, camera: int, calibration: Col
 
 def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration, head: HeadCalibration,
                 lights: dict[str, LightGeometry], settings: ColourSettings = ColourSettings(),
-                keep_signals: bool = False) -> PointColour:
+                keep_signals: bool = False, images: list[CameraImages] | None = None) -> PointColour:
     """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``
-    (and each image's corrected signal with ``keep_signals``, in the calibration's light order)."""
+    (and each image's corrected signal with ``keep_signals``, in the calibration's light order).
+    ``images``: the capture's :func:`capture_colour_images`, if already made."""
+    images = capture_colour_images(capture) if images is None else images
     xyz, lab = np.full((len(scan), 3), np.nan), np.full((len(scan), 3), np.nan)
-    images = np.zeros(len(scan), dtype=np.uint8)
+    used = np.zeros(len(scan), dtype=np.uint8)
     per_image = None
-    for camera in range(len(capture.metadata["cameras"])):
-        rows, colour = camera_colour(capture, scan, camera, calibration, head, lights, settings, keep_signals)
-        xyz[rows], lab[rows], images[rows] = colour.xyz, colour.lab, colour.images
+    for camera, record in enumerate(capture.metadata["cameras"]):
+        rows, colour = camera_colour(record["name"], images[camera], scan, camera, calibration, head, lights, settings, keep_signals)
+        xyz[rows], lab[rows], used[rows] = colour.xyz, colour.lab, colour.images
         if keep_signals:
             per_image = np.full((len(scan),) + colour.image_signal.shape[1:], np.nan, np.float32) if per_image is None else per_image
             per_image[rows] = colour.image_signal
-    return PointColour(xyz, lab, images, per_image)
+    return PointColour(xyz, lab, used, per_image)

@@ -148,13 +148,14 @@ def decode_pixels(images: np.ndarray | list[list[np.ndarray]], layout: SequenceL
     h, w = images[0][0].shape
     out = PixelDecode(*(np.empty((h, w), np.float32) for _ in range(4)), np.empty((h, w), np.int8), np.empty((h, w), np.uint8))
     band = np.empty((exposures, frames, min(BAND_ROWS, h), w), dtype=np.uint16)
+    cos_shift, sin_shift = np.cos(layout.shifts), np.sin(layout.shifts)
     for y0 in range(0, h, BAND_ROWS):
         rows = min(BAND_ROWS, h - y0)
         for e in range(exposures):
             for f in range(frames):
                 band[e, f, :rows] = images[e][f][y0:y0 + rows]
         rows_out = [a[y0:y0 + rows] for a in (out.position, out.modulation, out.mean, out.exposure, out.usable, out.sigma_px)]
-        decode_hdr(band[:, :, :rows], layout.phase, np.cos(layout.shifts), np.sin(layout.shifts), layout.gray, layout.gray_inverse,
+        decode_hdr(band[:, :, :rows], layout.phase, cos_shift, sin_shift, layout.gray, layout.gray_inverse,
                    layout.complement, layout.complement_inverse, layout.white, layout.black,
                    float(layout.period_px), float(projector_width), settings.edge_margin_px, float(info.black_level_dn),
                    (1 << info.bit_depth) - 1, 1.0 / info.electrons_per_dn, info.read_noise_e / info.electrons_per_dn,
