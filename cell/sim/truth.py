@@ -58,8 +58,10 @@ class SimTruth:
         return pose_chain_report(self, pose_record)
 
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
-        """True CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3) that lie on a
-        decorated section (from its pigments' spectral reflectances); NaN elsewhere."""
+        """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
+        that lie on a decorated section; NaN elsewhere. The body colour, specular reflection
+        excluded (docs/decisions/0009): the pigments' mixed spectral reflectance times the
+        finish's diffuse scale (1 for paint and lacquer, small for gilding)."""
         from cell.sim.pigments import mixture_lab
 
         lab = np.full((len(points), 3), np.nan)
@@ -68,8 +70,9 @@ class SimTruth:
             inside = (local[:, 0] >= 0) & (local[:, 0] <= section.size_mm[0])
             inside &= (local[:, 1] >= 0) & (local[:, 1] <= section.size_mm[1]) & (np.abs(local[:, 2]) < 20.0)
             if inside.any():
-                weights = section.materials(points[inside]).weights
-                lab[inside] = mixture_lab(weights, section.pigments)
+                material = section.materials(points[inside])
+                diffuse_scale = np.array([f.diffuse_scale for f in section.finishes])[material.finish]
+                lab[inside] = mixture_lab(material.weights * diffuse_scale[:, None], section.pigments)
         return lab
 
     def lights_in_head(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:

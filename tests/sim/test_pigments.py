@@ -104,3 +104,28 @@ def test_truth_gives_the_painted_colour_of_the_section() -> None:
     black = truth.surface_lab(section.to_room(np.array([[660.0, 240.0, 0.0]])))[0]
     assert black[0] < 25
     assert np.isnan(truth.surface_lab(np.array([[0.0, 0.0, 0.0]]))).all()
+
+
+def test_truth_of_gilding_is_its_body_colour_without_the_specular() -> None:
+    """Documentary colour excludes the specular reflection (docs/decisions/0009): on the
+    gilt frame the truth is the bole-and-ochre diffuse scaled by the gilt's diffuse_scale,
+    far darker than the same pigment painted matte."""
+    from pathlib import Path
+
+    from cell.sim.pigments import FINISH_INDEX, mixture_lab
+    from cell.sim.virtual_cell import build_virtual_cell
+    from cell.site import load_site
+
+    site = load_site(Path(__file__).resolve().parents[2] / "sites" / "demo-cabinet.toml")
+    _, truth = build_virtual_cell(site, scale=0.1)
+    section = truth.room.sections["north-panel-A"]
+    v = np.linspace(100, 600, 200)
+    points = section.to_room(np.stack([np.full_like(v, 20.0), v, np.zeros_like(v)], axis=1))
+    material = section.materials(points)
+    gilt = material.finish == FINISH_INDEX["gilt"]
+    assert gilt.sum() > 150
+    lab = truth.surface_lab(points[gilt])
+    matte_lab = mixture_lab(material.weights[gilt], section.pigments)
+    scale = historic_finishes()[FINISH_INDEX["gilt"]].diffuse_scale
+    np.testing.assert_allclose(lab, mixture_lab(material.weights[gilt] * scale, section.pigments), atol=1e-9)
+    assert (matte_lab[:, 0] - lab[:, 0] > 25).all()
