@@ -1,0 +1,37 @@
+"""Display colour: averaging overlapping measurements is for viewing, and marked as such."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scancolour.display import DISPLAY_ONLY_NOTE, display_colour
+
+
+def _measurement(rng: np.random.Generator, offset_mm: float, n: int = 4000) -> tuple[np.ndarray, np.ndarray]:
+    points = np.column_stack([rng.uniform(0, 20, n) + offset_mm, rng.uniform(0, 20, n), np.zeros(n)])
+    lab = np.array([50.0, 20.0, -10.0]) + rng.normal(0.0, 1.0, (n, 3))
+    return points, lab
+
+
+def test_overlapping_measurements_average_towards_the_common_colour_without_touching_the_data() -> None:
+    rng = np.random.default_rng(7)
+    (p0, c0), (p1, c1) = _measurement(rng, 0.0), _measurement(rng, 10.0)
+    c0[5] = np.nan
+    before = [c0.copy(), c1.copy()]
+    shown = display_colour([p0, p1], [c0, c1], radius_mm=0.5)
+    np.testing.assert_array_equal(c0, before[0])
+    np.testing.assert_array_equal(c1, before[1])
+    assert shown.note == DISPLAY_ONLY_NOTE and not shown.lab[0].flags.writeable
+    assert [len(m) for m in shown.lab] == [len(p0), len(p1)]
+    overlap = p0[:, 0] > 10.5
+    spread_shown = np.nanstd(shown.lab[0][overlap] - [50.0, 20.0, -10.0], axis=0)
+    assert (spread_shown < 0.5).all()  # about 1 / sqrt(neighbours) of the measured spread of 1
+    assert np.isfinite(shown.lab[0][5]).all()  # a colourless point shows its neighbours' colour
+
+
+def test_mismatched_inputs_are_refused() -> None:
+    with pytest.raises(ValueError, match="matching"):
+        display_colour([np.zeros((3, 3))], [np.zeros((2, 3))], radius_mm=1.0)
+    with pytest.raises(ValueError, match="radius_mm"):
+        display_colour([np.zeros((3, 3))], [np.zeros((3, 3))], radius_mm=0.0)
