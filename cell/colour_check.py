@@ -21,7 +21,7 @@ from cell.artefacts import PatchChartSpec, cie2017_sample_specs
 from cell.calibration_views import head_looking_at, target_frame
 from cell.colour_calibration import CHART_SHAPE, CHART_STANDOFF_MM, locate, patch_rgb
 from cell.colour_chart import LocatedChart
-from cell.colour_check_section import OVERLAP_SPOTS_MM, consistency_de2000, measure_section_colour, specular_de2000
+from cell.colour_check_section import OVERLAP_SPOTS_MM, consistency_de2000, finish_figures, measure_section_colour, specular_de2000
 from cell.colour_lights import lights_in_head
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
@@ -141,6 +141,7 @@ def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibrat
         progress(len(charts) + len(sections), total, f"{station.section.name} at {spot}")
     specular, highlighted_points = specular_de2000(sections[0])
     consistency, same_points = consistency_de2000(*sections)
+    by_finish = finish_figures(sections)
     selected = [p.selected for p in calibration.pairs]
     return {
         "colour_calibration_id": calibration.id,
@@ -150,4 +151,5 @@ def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibrat
         "floor_mean_de2000": float(floor.mean()),
         "specular_mean_de2000": specular, "consistency_median_de2000": consistency,
         "highlighted_points": highlighted_points, "same_points": same_points,
+        **by_finish,
     }

@@ -128,14 +128,24 @@ class SimTruth:
     def glossy_pixels(self, camera: int, section: str) -> np.ndarray:
         """(h, w) bool: pixels of camera ``camera`` that see a glossy (lacquer or gilt) part of
         the section now, lit by the projector (not in its shadow nor outside its image)."""
+        finish = self.finish_pixels(camera, section)
+        shiny = np.array([f.specular_reflectance.max() > 0 for f in self.room.sections[section].finishes])
+        return (finish >= 0) & shiny[np.maximum(finish, 0)]
+
+    def finish_names(self, section: str) -> tuple[str, ...]:
+        """The names of the section's finishes, by the index :meth:`finish_pixels` gives."""
+        return tuple(f.name for f in self.room.sections[section].finishes)
+
+    def finish_pixels(self, camera: int, section: str) -> np.ndarray:
+        """(h, w) int8: the finish index (see :meth:`finish_names`) each pixel of camera
+        ``camera`` sees on the section now, lit by the projector; -1 elsewhere."""
         view = self.views()[camera]
         surface = self.room.sections[section]
-        on = np.zeros(len(view.hits.points), dtype=bool)
+        out = np.full(len(view.hits.points), -1, dtype=np.int8)
         rows = np.flatnonzero(view.hits.surface >= 0)
         local = surface.to_plane(view.hits.points[rows])
         inside = (local[:, 0] >= 0) & (local[:, 0] <= surface.size_mm[0]) & (local[:, 1] >= 0) & (local[:, 1] <= surface.size_mm[1])
         rows = rows[inside & (np.abs(local[:, 2]) < 20.0)]
-        finish = surface.materials(view.hits.points[rows]).finish
-        shiny = np.array([f.specular_reflectance.max() > 0 for f in surface.finishes])
-        on[rows] = shiny[finish]
-        return on.reshape(view.shape) & (view.projection.u_px > -1e4)
+        out[rows] = surface.materials(view.hits.points[rows]).finish
+        out[~(view.projection.u_px.ravel() > -1e4)] = -1
+        return out.reshape(view.shape)

@@ -34,7 +34,7 @@ def test_held_out_colours_are_measured_near_what_the_camera_can_reach(colour_cel
 
 
 def _lacquer_lightness_error(section, settings_lab: np.ndarray) -> float:
-    lacquer = section.glossy & (np.linalg.norm(section.true_lab - [69.0, 16.0, 45.0], axis=1) > 3)  # not the gilt
+    lacquer = section.finish == section.finish_names.index("lacquer")
     rows = lacquer & np.isfinite(settings_lab).all(axis=1)
     return float(np.percentile(np.abs(settings_lab[rows, 0] - section.true_lab[rows, 0]), 90))
 
