@@ -43,3 +43,30 @@ def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tupl
     x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
     rgb = image.rgb[y, x].astype(np.float64) - ambient.rgb[y, x].astype(np.float64)
     return rgb, image.saturated[y, x] | ambient.saturated[y, x]
+
+
+def light_only(image: ColourImage, ambient: ColourImage, chroma_window_px: int = 1) -> ColourImage:
+    """The light's own camera RGB: ``image`` minus ``ambient``, (h, w, 3) float32 DN, with
+    each pixel's chromaticity (R/G and B/G) taken from the mean over the
+    ``chroma_window_px`` x ``chroma_window_px`` window around it and its green kept as is.
+
+    Lightness stays at the pixel; only the ratios between channels are pooled, the way
+    chroma is sampled coarser than luma in colour imaging: a camera pixel's own R, G and B
+    carry about 1 % shot noise each, which is about 2 units of a* and b*. A pixel is
+    saturated where any pixel of its window is. ``chroma_window_px`` 1: no pooling. A
+    pixel whose window's mean green is not positive gets NaN.
+    """
+    if chroma_window_px < 1 or chroma_window_px % 2 == 0:
+        raise ValueError(f"chroma_window_px must be an odd number >= 1, got {chroma_window_px}")
+    rgb = image.rgb.astype(np.float32) - ambient.rgb.astype(np.float32)
+    saturated = image.saturated | ambient.saturated
+    if chroma_window_px == 1:
+        return ColourImage(rgb, saturated)
+    kernel = (chroma_window_px, chroma_window_px)
+    mean = cv2.boxFilter(rgb, cv2.CV_32F, kernel, borderType=cv2.BORDER_REFLECT)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(mean[..., 1] > 0, rgb[..., 1] / mean[..., 1], np.nan).astype(np.float32)
+    mean *= scale[..., None]
+    mean[..., 1] = rgb[..., 1]
+    wide = cv2.dilate(saturated.astype(np.uint8), np.ones(kernel, np.uint8)).astype(bool)
+    return ColourImage(mean, wide)
