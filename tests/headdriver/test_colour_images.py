@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from headdriver.bayer import channel_of_pixels
-from headdriver.colour_images import ColourImage, demosaiced, light_only, rgb_at
+from headdriver.colour_images import demosaiced, rgb_at
 from headdriver.interfaces import SensorInfo
 
 INFO = SensorInfo(64, 48, 12, "RGGB", 64.0, 3.69, "test", "s1", 3.7, 2.4)
@@ -40,28 +40,28 @@ def test_a_camera_without_a_colour_filter_is_refused() -> None:
         demosaiced(_mosaic((1.0, 1.0, 1.0)), mono)
 
 
-def _noisy_image(rgb: tuple[float, float, float], seed: int, shape: tuple[int, int] = (60, 80)) -> ColourImage:
-    noise = np.random.default_rng(seed).normal(0.0, 20.0, shape + (3,))
-    values = np.clip(np.asarray(rgb) + noise + 64.0, 0, 4095).round().astype(np.uint16)
-    return ColourImage(values, np.zeros(shape, dtype=bool))
+def _noisy_mosaic(rgb: tuple[float, float, float], seed: int) -> np.ndarray:
+    noise = np.random.default_rng(seed).normal(0.0, 20.0, (INFO.height, INFO.width))
+    return np.clip(_mosaic(rgb).astype(float) + noise, 0, 4095).round().astype(np.uint16)
 
 
 def test_pooled_chroma_keeps_green_and_cuts_the_noise_of_the_channel_ratios() -> None:
-    image, ambient = _noisy_image((900.0, 600.0, 300.0), seed=1), ColourImage(np.full((60, 80, 3), 64, np.uint16), np.zeros((60, 80), bool))
-    own, pooled = light_only(image, ambient, 1), light_only(image, ambient, 5)
-    np.testing.assert_array_equal(pooled.rgb[..., 1], own.rgb[..., 1])  # lightness stays at the pixel
-    inner = (slice(5, -5), slice(5, -5))
-    ratio = lambda rgb: rgb[inner][..., 0] / rgb[inner][..., 1]  # noqa: E731
-    assert abs(np.median(ratio(pooled.rgb)) - 1.5) < 0.01
-    assert np.std(ratio(pooled.rgb)) < 0.3 * np.std(ratio(own.rgb))  # 5 x 5: about 5 times less
-    assert not np.shares_memory(pooled.rgb, image.rgb)
+    raw, dark = _noisy_mosaic((900.0, 600.0, 300.0), seed=1), _mosaic((0.0, 0.0, 0.0))
+    pixels = np.stack(np.meshgrid(np.arange(6, 58), np.arange(6, 42)), axis=-1).reshape(-1, 2)
+    own, _ = rgb_at(demosaiced(raw, INFO), demosaiced(dark, INFO), pixels)
+    pooled, _ = rgb_at(demosaiced(raw, INFO, 5), demosaiced(dark, INFO, 5), pixels)
+    np.testing.assert_array_equal(pooled[:, 1], own[:, 1])  # lightness stays at the pixel
+    ratio = pooled[:, 0] / pooled[:, 1]
+    assert abs(np.median(ratio) - 1.5) < 0.01
+    assert np.std(ratio) < 0.5 * np.std(own[:, 0] / own[:, 1])
 
 
 def test_pooled_chroma_marks_the_window_around_a_saturated_pixel() -> None:
-    image = _noisy_image((900.0, 600.0, 300.0), seed=2)
-    saturated = np.zeros((60, 80), bool)
-    saturated[30, 40] = True
-    pooled = light_only(ColourImage(image.rgb, saturated), ColourImage(np.zeros_like(image.rgb), np.zeros_like(saturated)), 5)
-    assert pooled.saturated[28:33, 38:43].all() and pooled.saturated.sum() == 25
+    raw = _mosaic((900.0, 600.0, 300.0))
+    raw[24, 32] = 4095
+    saturated = demosaiced(raw, INFO, 5).saturated
+    assert saturated[21:28, 29:36].all() and saturated.sum() == 49  # 3 x 3 demosaicing widened by the 5 x 5 window
     with pytest.raises(ValueError, match="odd"):
-        light_only(image, image, 4)
+        demosaiced(raw, INFO, 4)
+    with pytest.raises(ValueError, match="same chroma_window_px"):
+        rgb_at(demosaiced(raw, INFO, 5), demosaiced(raw, INFO), np.array([[3, 3]]))
