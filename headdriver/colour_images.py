@@ -78,3 +78,33 @@ def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tupl
     pooled = mean * scale[:, None]
     pooled[:, 1] = rgb[:, 1]
     return pooled, saturated
+
+
+@dataclass(frozen=True)
+class ExposureStack:
+    """One light's images in one camera at several exposures, each with the ambient frame
+    of its exposure: ``images`` and ``ambients`` (e,) :class:`ColourImage`, ``exposures_ms``
+    (e,) shortest first. Values are given in DN at the shortest (the reference) exposure."""
+
+    images: tuple[ColourImage, ...]
+    ambients: tuple[ColourImage, ...]
+    exposures_ms: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if not len(self.images) == len(self.ambients) == len(self.exposures_ms) > 0:
+            raise ValueError("an exposure stack needs one image and one ambient frame per exposure")
+        if list(self.exposures_ms) != sorted(set(self.exposures_ms)):
+            raise ValueError(f"exposures must be distinct and shortest first, got {self.exposures_ms}")
+
+    def rgb_at(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera RGB (n, 3) float64 of the light alone at ``pixels`` (n, 2) integer (x, y),
+        in DN at the reference exposure, from the longest exposure that did not saturate at
+        each pixel (see :func:`rgb_at`); and (n,) bool where every exposure saturated."""
+        rgb = np.zeros((len(pixels), 3))
+        left = np.ones(len(pixels), dtype=bool)
+        for image, ambient, exposure in reversed(list(zip(self.images, self.ambients, self.exposures_ms))):
+            values, saturated = rgb_at(image, ambient, pixels)
+            take = left & ~saturated
+            rgb[take] = values[take] * (self.exposures_ms[0] / exposure)
+            left &= saturated
+        return rgb, left

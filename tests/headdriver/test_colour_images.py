@@ -65,3 +65,19 @@ def test_pooled_chroma_marks_the_window_around_a_saturated_pixel() -> None:
         demosaiced(raw, INFO, 4)
     with pytest.raises(ValueError, match="same chroma_window_px"):
         rgb_at(demosaiced(raw, INFO, 5), demosaiced(raw, INFO), np.array([[3, 3]]))
+
+
+def test_an_exposure_stack_takes_the_longest_unsaturated_exposure_in_reference_units() -> None:
+    from headdriver.colour_images import ExposureStack
+
+    dark = demosaiced(_mosaic((0.0, 0.0, 0.0)), INFO)
+    short = demosaiced(_mosaic((900.0, 800.0, 400.0)), INFO)
+    long_raw = _mosaic((3640.0, 3240.0, 1640.0))
+    long_raw[:, 32:] = 4095  # the right half saturates at the long exposure
+    stack = ExposureStack((short, demosaiced(long_raw, INFO)), (dark, dark), (150.0, 600.0))
+    pixels = np.array([[10, 20], [50, 20]])
+    rgb, saturated = stack.rgb_at(pixels)
+    np.testing.assert_allclose(rgb, [[910.0, 810.0, 410.0], [900.0, 800.0, 400.0]], atol=0.5)  # long, then short
+    assert not saturated.any()
+    with pytest.raises(ValueError, match="shortest first"):
+        ExposureStack((short, short), (dark, dark), (600.0, 150.0))
