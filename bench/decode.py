@@ -1,15 +1,23 @@
-"""Benchmark: decode one full-resolution measurement, compiled decoder vs plain numpy.
+"""Benchmark: decode and colour one full-resolution measurement, compiled vs plain numpy.
 
-A virtual capture (2 x 3376 x 2704, three exposures, the 16-frame sequence) is rendered and
-written once to a temporary folder. A fresh process then loads its images into memory (not
-timed) and decodes them: HDR, phase filter and triangulation of both cameras, first with the
-compiled decoder (after one warm-up on a small capture, as in a running cell): by default
-(stereo triangulation, ``decode_s``) and camera-projector only (``decode_projector_s``),
-then with the numpy reference of the camera-projector steps (``speedup`` compares those
-two). Prints one JSON line:
-``{"decode_s", "decode_projector_s", "reference_s", "speedup", "peak_rss_gb", "points"}``.
-Targets (2 cores): decode_s <= 5 (the default decode, stereo included); peak_rss_gb < 8 (the
-decoding process: images in memory plus decoding).
+A virtual capture (2 x 3376 x 2704, three exposures, the 16-frame sequence, the ambient
+frame and six lights' colour images) is rendered and written once to a temporary folder,
+and a colour calibration is made on a quarter-scale virtual cell. A fresh process then
+loads the capture's images into memory (not timed) and decodes them: HDR, phase filter and
+triangulation of both cameras, first with the compiled decoder (after one warm-up on a
+small capture, as in a running cell): by default (stereo triangulation, ``decode_s``) and
+camera-projector only (``decode_projector_s``), then with the numpy reference of the
+camera-projector steps (``speedup`` compares those two). Then it colours the decoded scan
+as the cell does (:func:`cell.point_colour.scan_colour`, demosaicing included:
+``colour_s``; ``colour_images_s`` is the demosaicing alone) and times the numpy reference
+of per-point colour on a subsample (``colour_numpy_s_per_mpoint``, seconds per million
+points; ``colour_agrees_with_numpy``: the subsample's colour is the same). Prints one JSON
+line: ``{"decode_s", "decode_projector_s", "reference_s", "speedup", "colour_s",
+"colour_images_s", "colour_numpy_s_per_mpoint", "colour_agrees_with_numpy",
+"coloured_fraction", "peak_rss_gb", "colour_peak_rss_gb", "points"}``. Targets (2 cores):
+decode_s <= 5 (the default decode, stereo included); colour_s <= 2; peak_rss_gb < 8 (the
+decoding process: fringe images in memory plus decoding; ``colour_peak_rss_gb`` includes
+colouring, with the colour images also in memory).
 
     .venv/bin/python bench/decode.py [--scale 1.0]
 """
@@ -34,7 +42,7 @@ from headdriver.decode import DecodeSettings, _camera_info, decode_capture
 from headdriver.decode_reference import decode_hdr_reference, discontinuity_filter_reference, triangulate_reference
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
-folder, calibration_file, warmup = sys.argv[1:4]
+folder, calibration_file, warmup, colour_file = sys.argv[1:5]
 calibration = HeadCalibration.load(calibration_file)
 decode_capture(read_capture(warmup), calibration)
 capture = read_capture(folder)
@@ -62,8 +70,46 @@ for i, name in enumerate(c["name"] for c in capture.metadata["cameras"]):
     points = triangulate_reference(position, valid, calibration.for_sensor(i, info.width, info.height), calibration.T_head_cams[i], calibration.projector)
     points = points[np.isfinite(points[..., 2])]
 reference_s = time.perf_counter() - started
+from cell.colour_lights import lights_in_head
+from cell.point_colour import capture_colour_images, scan_colour, _normals_or_towards_head
+from headdriver.colour_images import rgb_at
+from headdriver.head_design import NOMINAL_HEAD
+from scancolour.calibration_file import ColourCalibration
+from scancolour.lighting import mirror_angle_deg, relative_irradiance
+from scancolour.per_point import point_colour
+colour_calibration = ColourCalibration.load(colour_file)
+lights = lights_in_head(np.asarray(capture.metadata["pose"]["T_base_flange_reported"]), NOMINAL_HEAD.T_flange_head())
+warm = read_capture(warmup)
+warm_scan, _ = decode_capture(warm, calibration)
+scan_colour(warm, warm_scan, colour_calibration, calibration, lights)  # compiled code loaded, as in a running cell
+capture._images.update({r.file: capture.image(r.file) for r in capture.frames if r.kind in ("colour", "ambient")})
+started = time.perf_counter()
+colour = scan_colour(capture, scan, colour_calibration, calibration, lights)
+colour_s = time.perf_counter() - started
+started = time.perf_counter()
+images = capture_colour_images(capture)
+colour_images_s = time.perf_counter() - started
+colour_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+rows = np.flatnonzero(scan.camera == 0)[::max(1, len(scan) // 200_000)]
+name = capture.metadata["cameras"][0]["name"]
+pairs = [p for p in colour_calibration.pairs if p.camera == name]
+by_light, ambient = images[0]
+started = time.perf_counter()
+points = scan.points[rows].astype(np.float64)
+normals = _normals_or_towards_head(points, scan.normals[rows])
+centre = calibration.T_head_cams[0][:3, 3]
+measured = [rgb_at(by_light[p.light], ambient, scan.pixel[rows]) for p in pairs]
+reference = point_colour(np.stack([m[0] for m in measured], axis=1), np.stack([m[1] for m in measured], axis=1),
+                         np.stack([relative_irradiance(points, normals, lights[p.light]) for p in pairs], axis=1),
+                         np.stack([mirror_angle_deg(points, normals, centre, lights[p.light]) for p in pairs], axis=1),
+                         [p.chart_irradiance for p in pairs], [p.model for p in pairs], illuminant_xy=pairs[0].model.illuminant_xy)
+colour_numpy_s_per_mpoint = (time.perf_counter() - started) / len(rows) * 1e6
+fast = colour.lab[rows]
+agree = bool(np.array_equal(reference.images, colour.images[rows]) and np.allclose(reference.lab, fast, atol=1e-4, rtol=0, equal_nan=True))
 print(json.dumps({"decode_s": decode_s, "decode_projector_s": projector_s, "reference_s": reference_s, "peak_rss_gb": peak,
-                  "points": len(scan)}))
+                  "points": len(scan), "colour_s": colour_s, "colour_images_s": colour_images_s,
+                  "colour_numpy_s_per_mpoint": colour_numpy_s_per_mpoint, "colour_agrees_with_numpy": agree,
+                  "coloured_fraction": float(np.isfinite(colour.lab).all(axis=1).mean()), "colour_peak_rss_gb": colour_peak}))
 """
 
 
@@ -82,6 +128,24 @@ def _write_capture(scale: float, out: Path, seed: int) -> Path:
     return folder
 
 
+def _write_colour_calibration(out: Path) -> Path:
+    """A colour calibration made on a quarter-scale virtual cell (its models hold at any scale)."""
+    from cell.colour_calibration import calibrate_colour_job
+    from cell.sim.virtual_cell import build_virtual_cell
+    from cell.site import load_site
+    from headdriver.calibration import HeadCalibration
+
+    site = load_site(REPO / "sites" / "demo-cabinet.toml")
+    devices, truth = build_virtual_cell(site, scale=0.25, seed=5)
+    devices.connect()
+    head = truth.head
+    calibration = HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector)
+    colour = calibrate_colour_job(devices, site, calibration, section="north-panel-A", place_chart=truth.place_colour_chart)
+    truth.remove_artefact(colour.chart)
+    colour.save(out)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", type=float, default=1.0)
@@ -89,13 +153,19 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="scancell-bench-decode-") as tmp:
         folder = _write_capture(args.scale, Path(tmp) / "capture", seed=5)
         warmup = _write_capture(0.1, Path(tmp) / "warmup" / "capture", seed=5)
-        child = subprocess.run([sys.executable, "-c", CHILD, str(folder), str(Path(tmp) / "head.json"), str(warmup)],
+        colour = _write_colour_calibration(Path(tmp) / "colour.json")
+        child = subprocess.run([sys.executable, "-c", CHILD, str(folder), str(Path(tmp) / "head.json"), str(warmup), str(colour)],
                                cwd=REPO, capture_output=True, text=True, check=True)
     result = json.loads(child.stdout.strip().splitlines()[-1])
     result["speedup"] = result["reference_s"] / result["decode_projector_s"]
     print(json.dumps({"decode_s": round(result["decode_s"], 2), "decode_projector_s": round(result["decode_projector_s"], 2),
                       "reference_s": round(result["reference_s"], 2),
-                      "speedup": round(result["speedup"], 1), "peak_rss_gb": round(result["peak_rss_gb"], 2),
+                      "speedup": round(result["speedup"], 1), "colour_s": round(result["colour_s"], 2),
+                      "colour_images_s": round(result["colour_images_s"], 2),
+                      "colour_numpy_s_per_mpoint": round(result["colour_numpy_s_per_mpoint"], 2),
+                      "colour_agrees_with_numpy": result["colour_agrees_with_numpy"],
+                      "coloured_fraction": round(result["coloured_fraction"], 4), "peak_rss_gb": round(result["peak_rss_gb"], 2),
+                      "colour_peak_rss_gb": round(result["colour_peak_rss_gb"], 2),
                       "points": result["points"], "scale": args.scale}))
 
 

@@ -1,18 +1,20 @@
 """Per-point colour of a decoded measurement: every point gets XYZ and CIELab from the six
-lights' images of the camera that measured it (see :mod:`scancolour.per_point`)."""
+lights' images of the camera that measured it (see :mod:`scancolour.per_point`; computed
+by the compiled :func:`scancolour.fast_colour.colour_points`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from headdriver.capture_io import RawCapture
-from headdriver.colour_images import ColourImage, demosaiced, rgb_at
+from headdriver.colour_images import ColourImage, demosaiced
 from headdriver.decode import _camera_info
 from headdriver.scan import Scan
 from scancolour.calibration_file import ColourCalibration
 from headdriver.calibration import HeadCalibration
-from scancolour.lighting import LightGeometry, mirror_angle_deg, relative_irradiance
-from scancolour.per_point import ColourSettings, PointColour, point_colour
+from scancolour.fast_colour import colour_points
+from scancolour.lighting import LightGeometry
+from scancolour.per_point import ColourSettings, PointColour
 
 
 class ColourCaptureError(ValueError):
@@ -41,30 +43,36 @@ def capture_colour_images(capture: RawCapture) -> list[CameraImages]:
 
 def _normals_or_towards_head(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Normals (n, 3), with the direction to the head's origin where a normal is unknown
-    (at the edge of the measured area)."""
+    (at the edge of the measured area); the numpy form of what
+    :func:`scancolour.fast_colour.colour_points` does itself."""
     missing = ~np.isfinite(normals).all(axis=1)
     out = normals.astype(np.float64, copy=True)
     out[missing] = -points[missing] / np.linalg.norm(points[missing], axis=1, keepdims=True)
     return out
 
 
-CHUNK_POINTS = 1_000_000
-"""Points coloured at a time (about 0.5 GB of working arrays for six lights)."""
+def _camera_rows(scan: Scan, camera: int) -> tuple[np.ndarray, slice | None]:
+    """The rows of ``scan`` measured by camera index ``camera``, and the same as a slice
+    where they are one run (as decoding writes them), else None."""
+    rows = np.flatnonzero(scan.camera == camera)
+    run = slice(int(rows[0]), int(rows[-1]) + 1) if len(rows) and rows[-1] - rows[0] + 1 == len(rows) else None
+    return rows, run
 
 
-def _chunk_colour(rows: np.ndarray, scan: Scan, centre: np.ndarray, pairs: list, images: dict[str, ColourImage],  # type: ignore[type-arg]
-                  ambient: ColourImage, lights: dict[str, LightGeometry], settings: ColourSettings,
-                  keep_signals: bool) -> PointColour:
-    points = scan.points[rows].astype(np.float64)
-    normals = _normals_or_towards_head(points, scan.normals[rows])
-    rgb, saturated = np.empty((len(rows), len(pairs), 3)), np.empty((len(rows), len(pairs)), dtype=bool)
-    irradiance, mirror = np.empty((len(rows), len(pairs))), np.empty((len(rows), len(pairs)))
-    for j, pair in enumerate(pairs):
-        rgb[:, j], saturated[:, j] = rgb_at(images[pair.light], ambient, scan.pixel[rows])
-        irradiance[:, j] = relative_irradiance(points, normals, lights[pair.light])
-        mirror[:, j] = mirror_angle_deg(points, normals, centre, lights[pair.light])
-    return point_colour(rgb, saturated, irradiance, mirror, [p.chart_irradiance for p in pairs], [p.model for p in pairs],
-                        illuminant_xy=pairs[0].model.illuminant_xy, settings=settings, keep_signals=keep_signals)
+def _colour_rows(name: str, camera_images: CameraImages, scan: Scan, rows: np.ndarray | slice, camera: int,
+                 calibration: ColourCalibration, head: HeadCalibration, lights: dict[str, LightGeometry],
+                 settings: ColourSettings, keep_signals: bool, out: PointColour | None = None) -> PointColour:
+    """Colour of the ``rows`` of ``scan`` (all measured by camera ``camera``, called ``name``),
+    written into ``out`` where given."""
+    pairs = [p for p in calibration.pairs if p.camera == name]
+    images, ambient = camera_images
+    missing = [p.light for p in pairs if p.light not in images]
+    if missing:
+        raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
+    return colour_points(scan.points[rows], scan.normals[rows], scan.pixel[rows], [images[p.light] for p in pairs], ambient,
+                         [lights[p.light] for p in pairs], head.T_head_cams[camera][:3, 3], [p.chart_irradiance for p in pairs],
+                         [p.model for p in pairs], illuminant_xy=pairs[0].model.illuminant_xy, settings=settings,
+                         keep_signals=keep_signals, out=out)
 
 
 def camera_colour(name: str, camera_images: CameraImages, scan: Scan, camera: int, calibration: ColourCalibration,
@@ -72,17 +80,9 @@ def camera_colour(name: str, camera_images: CameraImages, scan: Scan, camera: in
                   keep_signals: bool = False) -> tuple[np.ndarray, PointColour]:
     """The rows of ``scan`` measured by camera index ``camera`` (called ``name``, with its
     ``camera_images``) and their colour."""
-    rows = np.flatnonzero(scan.camera == camera)
-    pairs = [p for p in calibration.pairs if p.camera == name]
-    images, ambient = camera_images
-    missing = [p.light for p in pairs if p.light not in images]
-    if missing:
-        raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
-    centre = head.T_head_cams[camera][:3, 3]
-    chunks = [_chunk_colour(rows[k:k + CHUNK_POINTS], scan, centre, pairs, images, ambient, lights, settings, keep_signals)
-              for k in range(0, max(len(rows), 1), CHUNK_POINTS)]
-    signals = np.concatenate([c.image_signal for c in chunks]) if keep_signals else None
-    return rows, PointColour(*(np.concatenate([getattr(c, f) for c in chunks]) for f in ("xyz", "lab", "images")), signals)
+    rows, run = _camera_rows(scan, camera)
+    return rows, _colour_rows(name, camera_images, scan, rows if run is None else run, camera, calibration, head, lights,
+                              settings, keep_signals)
 
 
 def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration, head: HeadCalibration,
@@ -90,15 +90,27 @@ def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration,
                 keep_signals: bool = False, images: list[CameraImages] | None = None) -> PointColour:
     """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``
     (and each image's corrected signal with ``keep_signals``, in the calibration's light order).
-    ``images``: the capture's :func:`capture_colour_images`, if already made."""
+    ``images``: the capture's :func:`capture_colour_images`, if already made. Each camera's
+    run of rows is coloured in place in the result (compiled, in parallel over the points)."""
     images = capture_colour_images(capture) if images is None else images
-    xyz, lab = np.full((len(scan), 3), np.nan), np.full((len(scan), 3), np.nan)
-    used = np.zeros(len(scan), dtype=np.uint8)
-    per_image = None
-    for camera, record in enumerate(capture.metadata["cameras"]):
-        rows, colour = camera_colour(record["name"], images[camera], scan, camera, calibration, head, lights, settings, keep_signals)
-        xyz[rows], lab[rows], used[rows] = colour.xyz, colour.lab, colour.images
-        if keep_signals:
-            per_image = np.full((len(scan),) + colour.image_signal.shape[1:], np.nan, np.float32) if per_image is None else per_image
-            per_image[rows] = colour.image_signal
-    return PointColour(xyz, lab, used, per_image)
+    cameras = [record["name"] for record in capture.metadata["cameras"]]
+    lights_per_camera = max((sum(p.camera == name for p in calibration.pairs) for name in cameras), default=0)
+    out = PointColour(np.empty((len(scan), 3)), np.empty((len(scan), 3)), np.zeros(len(scan), dtype=np.uint8),
+                      np.empty((len(scan), lights_per_camera), np.float32) if keep_signals else None)
+    coloured = np.zeros(len(scan), dtype=bool)
+    for camera, name in enumerate(cameras):
+        rows, run = _camera_rows(scan, camera)
+        if run is not None:
+            view = PointColour(out.xyz[run], out.lab[run], out.images[run], None if out.image_signal is None else out.image_signal[run])
+            _colour_rows(name, images[camera], scan, run, camera, calibration, head, lights, settings, keep_signals, out=view)
+        elif len(rows):
+            colour = _colour_rows(name, images[camera], scan, rows, camera, calibration, head, lights, settings, keep_signals)
+            for field in ("xyz", "lab", "images", "image_signal"):
+                if getattr(out, field) is not None:
+                    getattr(out, field)[rows] = getattr(colour, field)
+        coloured[rows] = True
+    if not coloured.all():  # rows of no camera of the capture
+        out.xyz[~coloured], out.lab[~coloured] = np.nan, np.nan
+        if out.image_signal is not None:
+            out.image_signal[~coloured] = np.nan
+    return out
