@@ -17,6 +17,19 @@ _TO_BGR = {
     "GRBG": cv2.COLOR_BayerGB2BGR,
     "GBRG": cv2.COLOR_BayerGR2BGR,
 }
+_TO_RGB = {
+    "RGGB": cv2.COLOR_BayerBG2RGB,
+    "BGGR": cv2.COLOR_BayerRG2RGB,
+    "GRBG": cv2.COLOR_BayerGB2RGB,
+    "GBRG": cv2.COLOR_BayerGR2RGB,
+}
+
+
+def demosaic_rgb_code(bayer_pattern: str) -> int:
+    """The cv2.cvtColor code that turns a ``bayer_pattern`` mosaic into RGB (R first: no
+    channel-reversing copy of a full image afterwards)."""
+    demosaic_code(bayer_pattern)  # the same check and message
+    return _TO_RGB[bayer_pattern.upper()]
 
 
 def demosaic_code(bayer_pattern: str) -> int:

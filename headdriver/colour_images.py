@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from headdriver.bayer import demosaic_code
+from headdriver.bayer import demosaic_rgb_code
 from headdriver.interfaces import SensorInfo
 
 
@@ -44,8 +44,7 @@ def demosaiced(raw: np.ndarray, info: SensorInfo, chroma_window_px: int = 1) -> 
         raise ValueError(f"camera {info.serial} reports no Bayer pattern: it has no colour to measure")
     if chroma_window_px < 1 or chroma_window_px % 2 == 0:
         raise ValueError(f"chroma_window_px must be an odd number >= 1, got {chroma_window_px}")
-    bgr = cv2.cvtColor(np.ascontiguousarray(raw, dtype=np.uint16), demosaic_code(info.bayer_pattern))
-    rgb = np.ascontiguousarray(bgr[..., ::-1])
+    rgb = cv2.cvtColor(np.ascontiguousarray(raw, dtype=np.uint16), demosaic_rgb_code(info.bayer_pattern))
     full = (raw >= (1 << info.bit_depth) - 1).astype(np.uint8)
     reach = 3 + chroma_window_px - 1  # demosaicing's 3 x 3, widened by the window
     saturated = cv2.dilate(full, np.ones((reach, reach), np.uint8)).astype(bool)
