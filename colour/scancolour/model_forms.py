@@ -102,6 +102,8 @@ def expand(rgb: np.ndarray, form: ModelForm) -> np.ndarray:
         raise ValueError(f"rgb must have shape (n, 3), got {rgb.shape}")
     if form.kind == "linear":
         return rgb.copy()
+    if not len(rgb):  # colour-science's expansions cannot reshape zero rows
+        return np.empty((0, form.terms))
     if form.kind == "root-polynomial":
         return np.asarray(polynomial_expansion_Finlayson2015(rgb, form.degree), dtype=np.float64).reshape(len(rgb), -1)
     base = spow(rgb, 1.0 / 3.0) if form.targets_lab else rgb

@@ -48,3 +48,15 @@ def test_with_every_light_in_the_cone_the_two_farthest_are_used_and_faint_ones_n
                           illuminant_xy=D65_XY, settings=ColourSettings(min_irradiance_ratio=0.25))
     assert result.images[0] == 2  # lights 2 and 4; light 5 is farther but too faint
     np.testing.assert_allclose(result.xyz[0], TRUE_XYZ, atol=1e-9)
+
+
+def test_a_polynomial_light_that_reaches_no_point_is_skipped() -> None:
+    rng = np.random.default_rng(12)
+    chart = rng.uniform(0.05, 1.0, (24, 3))
+    cubic_lab = fit_colour_model(chart, chart @ M.T, ModelForm("cube-root-lab", 1), illuminant_xy=D65_XY)
+    irradiance = np.tile([1.0, 0.8, 0.6, 0.05, 0.9, 0.7], (3, 1))  # light 3 barely reaches any point
+    models = [_model()] * 3 + [cubic_lab] + [_model()] * 2
+    result = point_colour(_images(3, irradiance), np.zeros((3, 6), bool), irradiance, np.full((3, 6), 40.0), np.ones(6),
+                          models, illuminant_xy=D65_XY)
+    assert (result.images == 5).all()
+    np.testing.assert_allclose(result.xyz, np.tile(TRUE_XYZ, (3, 1)), atol=1e-9)
