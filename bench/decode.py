@@ -71,8 +71,7 @@ for i, name in enumerate(c["name"] for c in capture.metadata["cameras"]):
     points = points[np.isfinite(points[..., 2])]
 reference_s = time.perf_counter() - started
 from cell.colour_lights import lights_in_head
-from cell.point_colour import capture_colour_images, scan_colour, _normals_or_towards_head
-from headdriver.colour_images import rgb_at
+from cell.point_colour import capture_colour_images, scan_colour
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration
 from scancolour.lighting import mirror_angle_deg, relative_irradiance
@@ -93,12 +92,14 @@ colour_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
 rows = np.flatnonzero(scan.camera == 0)[::max(1, len(scan) // 200_000)]
 name = capture.metadata["cameras"][0]["name"]
 pairs = [p for p in colour_calibration.pairs if p.camera == name]
-by_light, ambient = images[0]
+by_light = images[0]
 started = time.perf_counter()
 points = scan.points[rows].astype(np.float64)
-normals = _normals_or_towards_head(points, scan.normals[rows])
+normals = scan.normals[rows].astype(np.float64)
+missing = ~np.isfinite(normals).all(axis=1)  # unknown normal: towards the head's origin, as the kernel does
+normals[missing] = -points[missing] / np.linalg.norm(points[missing], axis=1, keepdims=True)
 centre = calibration.T_head_cams[0][:3, 3]
-measured = [rgb_at(by_light[p.light], ambient, scan.pixel[rows]) for p in pairs]
+measured = [by_light[p.light].rgb_at(scan.pixel[rows]) for p in pairs]
 reference = point_colour(np.stack([m[0] for m in measured], axis=1), np.stack([m[1] for m in measured], axis=1),
                          np.stack([relative_irradiance(points, normals, lights[p.light]) for p in pairs], axis=1),
                          np.stack([mirror_angle_deg(points, normals, centre, lights[p.light]) for p in pairs], axis=1),

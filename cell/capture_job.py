@@ -37,7 +37,7 @@ def settings_for(site: Site) -> MeasurementSettings:
     return MeasurementSettings(
         exposures_ms=head.exposures_ms,
         sequence=SequenceSpec(head.phase_steps, head.period_px, head.complementary),
-        colour_exposure_ms=head.colour_exposure_ms,
+        colour_exposures_ms=head.colour_exposures_ms,
     )
 
 

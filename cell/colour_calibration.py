@@ -28,7 +28,7 @@ from cell.positioning import Station, move_head, set_up
 from cell.site import Site
 from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import RawCapture
-from headdriver.colour_images import ColourImage, rgb_at
+from headdriver.colour_images import ExposureStack
 from headdriver.decode import decode_capture
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration, PairCalibration
@@ -49,18 +49,18 @@ MAX_SATURATED_FRACTION = 0.2
 """A patch core with more saturated pixels than this under some light is refused."""
 
 
-def patch_rgb(located: LocatedChart, camera: int, image: ColourImage, ambient: ColourImage, light: LightGeometry,
+def patch_rgb(located: LocatedChart, camera: int, stack: ExposureStack, light: LightGeometry,
               spec: PatchChartSpec) -> tuple[np.ndarray, float]:
-    """(k, 3) each patch's median camera RGB, corrected to the light's reference (NaN for
-    a patch that saturated under this light), and the light's median relative irradiance
-    over the patches."""
+    """(k, 3) each patch's median camera RGB (DN at the reference exposure), corrected to
+    the light's reference (NaN for a patch that saturated under this light at every
+    exposure), and the light's median relative irradiance over the patches."""
     pixels = located.cameras[camera]
     out, irradiances = np.full((len(spec.names), 3), np.nan), []
     for index, rows in enumerate(located.patch_rows[camera]):
         if len(rows) < MIN_CORE_PIXELS:
             raise ColourChartError(f"patch {spec.names[index]!r}: only {len(rows)} pixels in camera {camera}; "
                                    "move the chart into both cameras' view")
-        rgb, saturated = rgb_at(image, ambient, pixels.pixels[rows])
+        rgb, saturated = stack.rgb_at(pixels.pixels[rows])
         irradiance = relative_irradiance(pixels.points[rows], np.tile(located.normal, (len(rows), 1)), light)
         irradiances.append(irradiance)
         if saturated.mean() <= MAX_SATURATED_FRACTION:
@@ -75,13 +75,12 @@ def fit_pairs(capture: RawCapture, camera_images: list[CameraImages], located: L
     xyz, xy = reference_xyz(spec.spectra, shape), white_xy(shape)
     pairs = []
     for index, record in enumerate(capture.metadata["cameras"]):
-        images, ambient = camera_images[index]
-        for name, image in images.items():
-            rgb, irradiance = patch_rgb(located, index, image, ambient, lights[name], spec)
+        for name, stack in camera_images[index].items():
+            rgb, irradiance = patch_rgb(located, index, stack, lights[name], spec)
             saturated = [spec.names[k] for k in np.flatnonzero(np.isnan(rgb[:, 0]))]
             if saturated:
                 raise ColourChartError(f"{record['name']} under {name}: patches {', '.join(saturated)} saturate; "
-                                       "lower the colour exposure (MeasurementSettings.colour_exposure_ms)")
+                                       "lower the shortest colour exposure (MeasurementSettings.colour_exposures_ms)")
             model, reports = select_colour_model(rgb, xyz, illuminant_xy=xy, observer=OBSERVER)
             pairs.append(PairCalibration(record["name"], name, model, reports, rgb, xyz, irradiance))
             logger.info("%s under %s: %s", record["name"], name, model.form.name)
@@ -92,9 +91,9 @@ def locate(camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarr
     """The chart's patches in each camera of a decoded measurement of it (its maps and
     :func:`~cell.point_colour.capture_colour_images`)."""
     brightness = []
-    for images, ambient in camera_images:
-        first = images[next(iter(images))]
-        brightness.append(lambda pixels, image=first, ambient=ambient: rgb_at(image, ambient, pixels)[0][:, 1])
+    for stacks in camera_images:
+        first = stacks[next(iter(stacks))]
+        brightness.append(lambda pixels, stack=first: stack.rgb_at(pixels)[0][:, 1])
     located = locate_chart([(m.points, m.valid) for m in maps], brightness, T_head_chart, spec)
     logger.info("colour chart found %.1f, %.1f mm from its nominal place", *located.shift_mm)
     return located

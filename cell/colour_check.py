@@ -85,10 +85,10 @@ def floor_labs(camera_images: list[CameraImages], located: LocatedChart, lights:
     """Per camera (k, 3): the lights combined, each light's colour from the best 3x3 fitted
     on these patches themselves."""
     out = []
-    for camera, (images, ambient) in enumerate(camera_images):
+    for camera, stacks in enumerate(camera_images):
         labs = []
-        for name, image in images.items():
-            rgb, _ = patch_rgb(located, camera, image, ambient, lights[name], spec)
+        for name, stack in stacks.items():
+            rgb, _ = patch_rgb(located, camera, stack, lights[name], spec)
             lab = np.full(rgb.shape, np.nan)
             unsaturated = np.isfinite(rgb[:, 0])
             model = fit_colour_model(rgb[unsaturated], xyz[unsaturated], ModelForm("linear", 1), illuminant_xy=xy)

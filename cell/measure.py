@@ -28,11 +28,17 @@ Progress = Callable[[int, int, str], None]
 @dataclass(frozen=True)
 class MeasurementSettings:
     """What one measurement takes: exposures, the pattern sequence (stripes along each of
-    ``axes``), colour exposures (an empty ``colour_lights`` takes no colour images)."""
+    ``axes``), colour exposures (an empty ``colour_lights`` takes no colour images).
+
+    ``colour_exposures_ms``: every light's image (and the ambient frame) is taken at each of
+    these, shortest first; the shortest is the colour reference, at which white stays below
+    saturation, the longer ones give dark surfaces the photons their a* and b* need
+    (docs/decisions/0009). Each point takes, per light, the longest exposure that did not
+    saturate there."""
 
     exposures_ms: tuple[float, ...] = (50.0, 200.0, 500.0)
     sequence: SequenceSpec = SequenceSpec()
-    colour_exposure_ms: float = 150.0
+    colour_exposures_ms: tuple[float, ...] = (150.0, 600.0)
     colour_lights: tuple[str, ...] | None = None
     axes: tuple[str, ...] = ("x",)
 
@@ -53,7 +59,7 @@ def acquire(devices: CellDevices, settings: MeasurementSettings, *, progress: Pr
     """Run one measurement and return it in memory (not yet written)."""
     frames = settings.frames(devices.projector.resolution)
     lights = devices.lights.names if settings.colour_lights is None else settings.colour_lights
-    total = len(frames) * len(settings.exposures_ms) + (len(lights) + 1 if lights else 0)
+    total = len(frames) * len(settings.exposures_ms) + ((len(lights) + 1) * len(settings.colour_exposures_ms) if lights else 0)
     images: dict[str, np.ndarray] = {}
     records: list[FrameRecord] = []
     started = time.time()
@@ -90,15 +96,16 @@ def _colour_images(pool, devices, settings, lights, images, records, progress, d
     for light in ((None,) + tuple(lights)) if lights else ():
         if light is not None:
             devices.lights.switch_on(light)
-        for camera, image in zip(devices.cameras, _capture_both(pool, devices, settings.colour_exposure_ms)):
-            file = f"{camera.name}/colour_{light or 'ambient'}.png"
-            images[file] = image
-            kind = "colour" if light is not None else "ambient"
-            records.append(FrameRecord(file, camera.name, kind, settings.colour_exposure_ms, light=light))
+        for e, exposure in enumerate(settings.colour_exposures_ms):
+            for camera, image in zip(devices.cameras, _capture_both(pool, devices, exposure)):
+                file = f"{camera.name}/colour_e{e}_{light or 'ambient'}.png"
+                images[file] = image
+                kind = "colour" if light is not None else "ambient"
+                records.append(FrameRecord(file, camera.name, kind, exposure, light=light))
+            done += 1
+            if progress:
+                progress(done, total, f"colour under {light} at {exposure:g} ms" if light else f"ambient light only at {exposure:g} ms")
         devices.lights.all_off()
-        done += 1
-        if progress:
-            progress(done, total, f"colour under {light}" if light else "ambient light only")
 
 
 def _metadata(devices: CellDevices, settings: MeasurementSettings, frames: tuple[PatternFrame, ...], started: float) -> dict:
@@ -108,6 +115,6 @@ def _metadata(devices: CellDevices, settings: MeasurementSettings, frames: tuple
         "projector": {"name": devices.projector.name, "width": width, "height": height},
         "sequence": sequence_to_list(frames),
         "exposures_ms": list(settings.exposures_ms),
-        "colour_exposure_ms": settings.colour_exposure_ms,
+        "colour_exposures_ms": list(settings.colour_exposures_ms),
         "timings": {"started_unix": started, "acquisition_s": round(time.time() - started, 3)},
     }

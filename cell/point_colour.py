@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from headdriver.capture_io import RawCapture
-from headdriver.colour_images import ColourImage, demosaiced
+from headdriver.capture_io import FrameRecord, RawCapture
+from headdriver.colour_images import CHROMA_WINDOW_PX, ExposureStack, demosaiced
 from headdriver.decode import _camera_info
 from headdriver.scan import Scan
 from scancolour.calibration_file import ColourCalibration
@@ -21,34 +21,34 @@ class ColourCaptureError(ValueError):
     """A capture lacks what colour needs (its ambient frame, a light's image)."""
 
 
-def colour_images(capture: RawCapture, camera: str) -> tuple[dict[str, ColourImage], ColourImage]:
-    """Each light's demosaiced image of ``camera`` and its ambient frame."""
+CameraImages = dict[str, ExposureStack]
+"""One camera's colour images: each light's exposure stack (sharing the ambient frames)."""
+
+
+def colour_images(capture: RawCapture, camera: str, chroma_window_px: int = CHROMA_WINDOW_PX) -> CameraImages:
+    """Each light's exposure stack of ``camera`` (its images at every colour exposure, each
+    with the ambient frame of that exposure, demosaiced with ``chroma_window_px``)."""
     info = _camera_info(capture, camera)
-    ambient = capture.select(camera=camera, kind="ambient")
-    if not ambient:
+    ambients = {r.exposure_ms: r for r in capture.select(camera=camera, kind="ambient")}
+    if not ambients:
         raise ColourCaptureError(f"capture has no ambient frame for {camera}: colour needs it (measure again with this version)")
-    images = {r.light: demosaiced(capture.image(r.file), info) for r in capture.select(camera=camera, kind="colour")}
-    return images, demosaiced(capture.image(ambient[0].file), info)
+    exposures = sorted(ambients)
+    by_light: dict[str, dict[float, FrameRecord]] = {}
+    for record in capture.select(camera=camera, kind="colour"):
+        by_light.setdefault(str(record.light), {})[record.exposure_ms] = record
+    for light, records in by_light.items():
+        if sorted(records) != exposures:
+            raise ColourCaptureError(f"{camera} under {light} has colour exposures {sorted(records)} ms but ambient frames at "
+                                     f"{exposures} ms; the capture is incomplete (measure again)")
+    dark = tuple(demosaiced(capture.image(ambients[e].file), info, chroma_window_px) for e in exposures)
+    return {light: ExposureStack(tuple(demosaiced(capture.image(records[e].file), info, chroma_window_px) for e in exposures),
+                                 dark, tuple(exposures)) for light, records in by_light.items()}
 
 
-CameraImages = tuple[dict[str, ColourImage], ColourImage]
-"""One camera's colour images by light, and its ambient frame."""
-
-
-def capture_colour_images(capture: RawCapture) -> list[CameraImages]:
+def capture_colour_images(capture: RawCapture, chroma_window_px: int = CHROMA_WINDOW_PX) -> list[CameraImages]:
     """:func:`colour_images` of every camera of ``capture``, in its camera order (demosaic
     once, use for locating a chart, fitting and colouring alike)."""
-    return [colour_images(capture, record["name"]) for record in capture.metadata["cameras"]]
-
-
-def _normals_or_towards_head(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """Normals (n, 3), with the direction to the head's origin where a normal is unknown
-    (at the edge of the measured area); the numpy form of what
-    :func:`scancolour.fast_colour.colour_points` does itself."""
-    missing = ~np.isfinite(normals).all(axis=1)
-    out = normals.astype(np.float64, copy=True)
-    out[missing] = -points[missing] / np.linalg.norm(points[missing], axis=1, keepdims=True)
-    return out
+    return [colour_images(capture, record["name"], chroma_window_px) for record in capture.metadata["cameras"]]
 
 
 def _camera_rows(scan: Scan, camera: int) -> tuple[np.ndarray, slice | None]:
@@ -63,13 +63,12 @@ def _colour_rows(name: str, camera_images: CameraImages, scan: Scan, rows: np.nd
                  calibration: ColourCalibration, head: HeadCalibration, lights: dict[str, LightGeometry],
                  settings: ColourSettings, keep_signals: bool, out: PointColour | None = None) -> PointColour:
     """Colour of the ``rows`` of ``scan`` (all measured by camera ``camera``, called ``name``),
-    written into ``out`` where given."""
+    written into ``out`` where given; ``camera_images``: its lights' exposure stacks."""
     pairs = [p for p in calibration.pairs if p.camera == name]
-    images, ambient = camera_images
-    missing = [p.light for p in pairs if p.light not in images]
+    missing = [p.light for p in pairs if p.light not in camera_images]
     if missing:
         raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
-    return colour_points(scan.points[rows], scan.normals[rows], scan.pixel[rows], [images[p.light] for p in pairs], ambient,
+    return colour_points(scan.points[rows], scan.normals[rows], scan.pixel[rows], [camera_images[p.light] for p in pairs], None,
                          [lights[p.light] for p in pairs], head.T_head_cams[camera][:3, 3], [p.chart_irradiance for p in pairs],
                          [p.model for p in pairs], illuminant_xy=pairs[0].model.illuminant_xy, settings=settings,
                          keep_signals=keep_signals, out=out)

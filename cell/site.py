@@ -93,7 +93,7 @@ class HeadSettings:
     phase_steps: int = 6
     period_px: int = 16
     complementary: bool = True
-    colour_exposure_ms: float = 150.0
+    colour_exposures_ms: tuple[float, ...] = (150.0, 600.0)
 
 
 @dataclass(frozen=True)
@@ -192,6 +192,15 @@ def _parse_spot(fields: Fields, wall: Wall) -> PlatformSpot:
     return spot
 
 
+def _colour_exposures(fields: Fields, default: tuple[float, ...]) -> tuple[float, ...]:
+    if "colour_exposure_ms" in fields.table:
+        raise fields.error("colour_exposure_ms", "was replaced by colour_exposures_ms, a list shortest first, e.g. [150, 600]")
+    exposures = fields.numbers("colour_exposures_ms", default=list(default), low=0.01)
+    if not exposures or list(exposures) != sorted(set(exposures)) or max(exposures) > 10000.0:
+        raise fields.error("colour_exposures_ms", f"must be distinct exposures in ms, shortest first, each <= 10000; got {list(exposures)}")
+    return exposures
+
+
 def _parse_head(fields: Fields) -> HeadSettings:
     d = HeadSettings()
     settings = HeadSettings(
@@ -199,7 +208,7 @@ def _parse_head(fields: Fields) -> HeadSettings:
         phase_steps=fields.integer("phase_steps", d.phase_steps, low=3),
         period_px=fields.integer("period_px", d.period_px, low=2),
         complementary=bool(fields.get("complementary", d.complementary)),
-        colour_exposure_ms=fields.number("colour_exposure_ms", d.colour_exposure_ms, low=0.01, high=10000.0),
+        colour_exposures_ms=_colour_exposures(fields, d.colour_exposures_ms),
     )
     fields.reject_unknown()
     return settings

@@ -7,8 +7,8 @@ Layout (format ``scancell-raw-capture``, version 1; see README "Raw capture form
                                 every frame with its file and SHA-256, poses, timings
       cam0/fringe_e0_f00.png    16-bit PNG, raw Bayer values right-aligned (12-bit: 0..4095);
                                 8-bit images (from other systems) are read too
-      cam0/colour_ambient.png   every light off, at the colour exposure
-      cam0/colour_head-left.png ...
+      cam0/colour_e0_ambient.png   every light off, at colour exposure 0
+      cam0/colour_e0_head-left.png ...
       cam1/...
 
 A capture is written into ``CAPTURE_DIR.partial`` and renamed when complete, so a folder

@@ -25,20 +25,24 @@ CHROMA_WINDOW_PX = 5
 @dataclass(frozen=True)
 class ColourImage:
     """One light's image in one camera: ``rgb`` (h, w, 3) uint16 demosaiced raw (R, G, B,
-    dark offset included); ``saturated`` (h, w) bool; ``window_mean`` (h, w, 3) float32, the
-    mean of ``rgb`` over the chroma window around each pixel, or None (no pooling)."""
+    dark offset included); ``saturated`` (h, w) bool, where a raw value the pixel's colour
+    was interpolated from reached the sensor's maximum; ``window_mean`` (h, w, 3) uint16,
+    the mean of ``rgb`` over the chroma window around each pixel (rounded to a DN: 0.3 DN
+    RMS, well under the shot noise of a window's mean), or None (no pooling);
+    ``window_saturated`` (h, w) bool, where the window's mean touched a saturated raw value
+    (there the pixel's own chromaticity is used), None without pooling."""
 
     rgb: np.ndarray
     saturated: np.ndarray
     window_mean: np.ndarray | None = None
+    window_saturated: np.ndarray | None = None
 
 
 def demosaiced(raw: np.ndarray, info: SensorInfo, chroma_window_px: int = 1) -> ColourImage:
     """The raw Bayer frame ``raw`` (h, w) uint16 demosaiced to RGB, with its saturation.
 
     ``chroma_window_px`` (odd, >= 1): with more than 1, also the window mean that
-    :func:`rgb_at` takes the chromaticity from, and a pixel is saturated where any raw value
-    its window was made from reached the sensor's maximum.
+    :func:`rgb_at` takes the chromaticity from, and where that window touched saturation.
     """
     if info.bayer_pattern == "none":
         raise ValueError(f"camera {info.serial} reports no Bayer pattern: it has no colour to measure")
@@ -46,12 +50,13 @@ def demosaiced(raw: np.ndarray, info: SensorInfo, chroma_window_px: int = 1) -> 
         raise ValueError(f"chroma_window_px must be an odd number >= 1, got {chroma_window_px}")
     rgb = cv2.cvtColor(np.ascontiguousarray(raw, dtype=np.uint16), demosaic_rgb_code(info.bayer_pattern))
     full = (raw >= (1 << info.bit_depth) - 1).astype(np.uint8)
-    reach = 3 + chroma_window_px - 1  # demosaicing's 3 x 3, widened by the window
-    saturated = cv2.dilate(full, np.ones((reach, reach), np.uint8)).astype(bool)
+    saturated = cv2.dilate(full, np.ones((3, 3), np.uint8)).astype(bool)  # demosaicing's 3 x 3
     if chroma_window_px == 1:
         return ColourImage(rgb, saturated)
+    reach = 3 + chroma_window_px - 1  # widened by the window
     window = (chroma_window_px, chroma_window_px)
-    return ColourImage(rgb, saturated, cv2.boxFilter(rgb, cv2.CV_32F, window, borderType=cv2.BORDER_REFLECT))
+    return ColourImage(rgb, saturated, cv2.boxFilter(rgb, cv2.CV_16U, window, borderType=cv2.BORDER_REFLECT),
+                       cv2.dilate(full, np.ones((reach, reach), np.uint8)).astype(bool))
 
 
 def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +67,7 @@ def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tupl
     stays the pixel's own and red and blue follow the window's R/G and B/G of the light
     alone: lightness at the pixel, chromaticity pooled (a camera pixel's own R, G and B
     carry about 1 % shot noise each, about 2 units of a* and b*). NaN where the window's
-    green is not positive.
+    green is not positive; the pixel's own where either window touched saturation.
     """
     x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
     rgb = image.rgb[y, x].astype(np.float64) - ambient.rgb[y, x].astype(np.float64)
@@ -76,7 +81,13 @@ def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tupl
         scale = np.where(mean[:, 1] > 0, rgb[:, 1] / mean[:, 1], np.nan)
     pooled = mean * scale[:, None]
     pooled[:, 1] = rgb[:, 1]
+    own = _window_saturated(image, y, x) | _window_saturated(ambient, y, x)
+    pooled[own] = rgb[own]
     return pooled, saturated
+
+
+def _window_saturated(image: ColourImage, y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return np.zeros(len(y), bool) if image.window_saturated is None else image.window_saturated[y, x]
 
 
 @dataclass(frozen=True)

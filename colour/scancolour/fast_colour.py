@@ -92,18 +92,27 @@ def _light_tables(lights: Sequence[LightGeometry], chart_irradiance: Sequence[fl
                      dtype=np.float64))
 
 
-def _image_arrays(image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """(rgb (h, w, 3), saturated (h, w) bool, window mean (h, w, 3) float32 or None) of an
-    object with ``.rgb``, ``.saturated`` (and optionally ``.window_mean``) or of an (rgb,
-    saturated) pair; C-contiguous (a copy only where they were not)."""
+def _image_arrays(image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(rgb (h, w, 3), saturated (h, w) bool, window mean (h, w, 3) uint16 and window
+    saturated (h, w) bool, or None, None) of an object with ``.rgb``, ``.saturated`` (and
+    optionally ``.window_mean``, ``.window_saturated``) or of an (rgb, saturated) pair;
+    C-contiguous (a copy only where they were not)."""
     rgb, saturated = (image.rgb, image.saturated) if hasattr(image, "rgb") else image
     window = getattr(image, "window_mean", None)
+    touched = getattr(image, "window_saturated", None)
     rgb, saturated = np.ascontiguousarray(rgb), np.ascontiguousarray(saturated, dtype=bool)
     if rgb.ndim != 3 or rgb.shape[2] != 3 or saturated.shape != rgb.shape[:2]:
         raise ValueError(f"an image must be rgb (h, w, 3) with saturated (h, w); got {rgb.shape} and {saturated.shape}")
     if window is not None and np.shape(window) != rgb.shape:
         raise ValueError(f"an image's window mean must be (h, w, 3) like its rgb; got {np.shape(window)}")
-    return rgb, saturated, None if window is None else np.ascontiguousarray(window, dtype=np.float32)
+    if window is not None and np.asarray(window).dtype != np.uint16:
+        raise ValueError(f"an image's window mean must be uint16 (as headdriver's demosaiced makes it); got {np.asarray(window).dtype}")
+    if window is None:
+        return rgb, saturated, None, None
+    touched = np.zeros(saturated.shape, bool) if touched is None else np.ascontiguousarray(touched, dtype=bool)
+    if touched.shape != saturated.shape:
+        raise ValueError(f"an image's window_saturated must be (h, w) like its saturated; got {touched.shape}")
+    return rgb, saturated, np.ascontiguousarray(window), touched
 
 
 def _exposures(images: Sequence[Any], ambient: Any) -> tuple[list[list[tuple[Any, Any]]], tuple[float, ...]]:
@@ -133,11 +142,13 @@ def _image_tuples(images: Sequence[Any], ambient: Any) -> dict[str, Any]:
     if any((f[2] is not None) != pooled for f in every):
         raise ValueError("an image and its ambient frame must be demosaiced with the same chroma_window_px")
     common = np.result_type(*(f[0].dtype for f in every))
-    dummy = np.zeros((1, 1, 3), np.float32)  # unread where not pooled; the same types either way (one compilation)
+    dummy, no = np.zeros((1, 1, 3), np.uint16), np.zeros((1, 1), bool)  # unread where not pooled; the same types either way
     return {"images": tuple(f[0].astype(common, copy=False) for f, _ in frames), "saturation": tuple(f[1] for f, _ in frames),
             "windows": tuple(f[2] if pooled else dummy for f, _ in frames),
+            "window_saturation": tuple(f[3] if pooled else no for f, _ in frames),
             "ambients": tuple(d[0].astype(common, copy=False) for _, d in frames), "ambient_saturation": tuple(d[1] for _, d in frames),
             "ambient_windows": tuple(d[2] if pooled else dummy for _, d in frames),
+            "ambient_window_saturation": tuple(d[3] if pooled else no for _, d in frames),
             "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64), "pooled": int(pooled)}
 
 

@@ -185,7 +185,8 @@ def _light_at_points(geometry, m, position, axis, exponent, reference, irradianc
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _light_alone(image_rgb, image_window, ambient_rgb, ambient_window, pooled, y, x):  # pragma: no cover - compiled
     """headdriver.colour_images.rgb_at at one pixel: the image minus the ambient frame, with
-    red and blue from the window means' ratios to green where pooled."""
+    red and blue from the window means' ratios to green where pooled (true where pooling
+    is on and neither window touched saturation)."""
     r = np.float64(image_rgb[y, x, 0]) - np.float64(ambient_rgb[y, x, 0])
     g = np.float64(image_rgb[y, x, 1]) - np.float64(ambient_rgb[y, x, 1])
     b = np.float64(image_rgb[y, x, 2]) - np.float64(ambient_rgb[y, x, 2])
@@ -199,7 +200,8 @@ def _light_alone(image_rgb, image_window, ambient_rgb, ambient_window, pooled, y
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_images(j, m, where, images, saturation, windows, ambients, ambient_saturation, ambient_windows, exposure_scale,
+def _light_images(j, m, where, images, saturation, windows, window_saturation, ambients, ambient_saturation, ambient_windows,
+                  ambient_window_saturation, exposure_scale,
                   pooled, chart, settings, irradiance, cosine2, exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
     """For light j at the block's points: lit (B,) (unsaturated at some exposure, lit well
     enough, signal in every channel), outside (B,) (lit, outside the specular cone), rgb
@@ -210,12 +212,13 @@ def _light_images(j, m, where, images, saturation, windows, ambients, ambient_sa
     for e in range(exposures - 1, -1, -1):  # the longest exposure first
         f = j * exposures + e
         image, saturated, dark, dark_saturated = images[f], saturation[f], ambients[f], ambient_saturation[f]
-        window, dark_window = windows[f], ambient_windows[f]
+        window, dark_window, touched, dark_touched = windows[f], ambient_windows[f], window_saturation[f], ambient_window_saturation[f]
         for i in range(m):
             x, y = where[0, i], where[1, i]
             if exposure[i] < 0 and not (saturated[y, x] or dark_saturated[y, x]):
                 exposure[i] = e
-                rgb[0, i], rgb[1, i], rgb[2, i] = _light_alone(image, window, dark, dark_window, pooled, y, x)
+                use_window = pooled and not (touched[y, x] or dark_touched[y, x])
+                rgb[0, i], rgb[1, i], rgb[2, i] = _light_alone(image, window, dark, dark_window, use_window, y, x)
     near = 0
     for i in range(m):
         light, scale = irradiance[i], exposure_scale[max(exposure[i], 0)]
@@ -310,14 +313,16 @@ def _combine(lab, usable, m, ab_mean, count, ends, total, values, out):  # pragm
 
 
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True, error_model="numpy")
-def colour_points_kernel(points, normals, pixels, images, saturation, windows, ambients, ambient_saturation, ambient_windows,
+def colour_points_kernel(points, normals, pixels, images, saturation, windows, window_saturation, ambients, ambient_saturation,
+                         ambient_windows, ambient_window_saturation,
                          exposure_scale, pooled, camera_centre, light_position, light_axis, light_scalars, settings, exponents,
                          models, matrices, model_whites, white, out_xyz, out_lab, out_images, keep_signals, out_signal):  # pragma: no cover
     """Per-point colour of n points of one camera under k lights (scancolour.fast_colour.colour_points).
 
     points, normals: (n, 3) head frame mm (a NaN normal: towards the head origin); pixels (n, 2)
     (x, y). Images of light j at exposure e at j * E + e of the k * E-tuples images (h, w, 3),
-    saturation (h, w) and windows (h, w, 3) float32 (read only if pooled); the same
+    saturation (h, w), windows (h, w, 3) uint16 and window_saturation (h, w) (read only if
+    pooled); the same
     for their ambient frames; exposure_scale (E,) the first exposure over each; pooled 0 or
     1. camera_centre (3,); lights: positions and axes (k, 3), (emission exponent, reference
     mm, chart irradiance) (k, 3); settings: (min ratio, squared cos and deg of the specular
@@ -342,7 +347,8 @@ def colour_points_kernel(points, normals, pixels, images, saturation, windows, a
             for j in range(k):
                 _light_at_points(geometry, m, light_position[j], light_axis[j], light_scalars[j, 0], light_scalars[j, 1],
                                  irradiance[j], cosine2[j], compact[0, 0])
-                _light_images(j, m, where, images, saturation, windows, ambients, ambient_saturation, ambient_windows, exposure_scale,
+                _light_images(j, m, where, images, saturation, windows, window_saturation, ambients, ambient_saturation, ambient_windows,
+                              ambient_window_saturation, exposure_scale,
                               pooled, light_scalars[j, 2], settings, irradiance[j], cosine2[j], exposure, lit[j], usable[j], rgb[j],
                               keep_signals, signal[j])
             _keep_farthest(lit, usable, cosine2, m, int(settings[3]), counts)

@@ -23,7 +23,9 @@ def test_capture_writes_a_complete_raw_capture(tmp_path: Path) -> None:
     capture = read_capture(out)
     meta = capture.metadata
     assert len(sequence_from_list(meta["sequence"])) == 16 and meta["exposures_ms"] == [50.0, 200.0, 500.0]
-    assert len(capture.select(kind="fringe")) == 2 * 16 * 3 and len(capture.select(kind="colour")) == 2 * 6
+    assert len(capture.select(kind="fringe")) == 2 * 16 * 3 and len(capture.select(kind="colour")) == 2 * 6 * 2
+    assert meta["colour_exposures_ms"] == [150.0, 600.0]
+    assert sorted({r.exposure_ms for r in capture.select(kind="ambient", camera="cam1")}) == [150.0, 600.0]
     image = capture.image(capture.select(camera="cam0", kind="colour")[0].file)
     assert image.shape == (270, 338) and image.dtype == np.uint16 and image.max() <= 4095
     pose = meta["pose"]
@@ -46,7 +48,7 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     capture = report["stages"]["capture"]
-    assert capture["check"]["checksums_verified"] and capture["check"]["frames"] == 110
+    assert capture["check"]["checksums_verified"] and capture["check"]["frames"] == 2 * (16 * 3 + 7 * 2)  # fringes; ambient + 6 lights at 2 exposures
     camera = capture["check"]["cameras"]["cam0"]
     assert camera["usable_fraction_any_exposure"] >= camera["usable_fraction_best_single"] > 0.2
     errors = capture["virtual_cell_pose_errors"]

@@ -50,6 +50,8 @@ def _demo_with(old: str, new: str) -> str:
         ("seed = 7", "seed = 7\ncolour = \"red\"", "walls[0].sections[0].colour", "unknown field"),
         ("distance_mm = 1050", "distance_mm = 1050\n[[walls.sections.platform_positions]]\nname = \"P1\"\nalong_mm = 100\ndistance_mm = 1000",
          "walls[0].sections[0].platform_positions", "repeated: P1"),
+        ("colour_exposures_ms = [150, 600]", "colour_exposure_ms = 150", "head.colour_exposure_ms", "replaced by colour_exposures_ms"),
+        ("colour_exposures_ms = [150, 600]", "colour_exposures_ms = [600, 150]", "head.colour_exposures_ms", "shortest first"),
     ],
 )
 def test_bad_field_is_named(tmp_path: Path, old: str, new: str, field: str, words: str) -> None:

@@ -66,8 +66,10 @@ def _image(values: np.ndarray, rng: np.random.Generator, saturated: float, pixel
 
 
 def _pooled(image: ColourImage) -> ColourImage:
-    """The image with its 5 x 5 window mean, as demosaiced(..., chroma_window_px=5) keeps it."""
-    return ColourImage(image.rgb, image.saturated, cv2.boxFilter(image.rgb, cv2.CV_32F, (5, 5), borderType=cv2.BORDER_REFLECT))
+    """The image with its 5 x 5 window mean and where that window touched a saturated pixel,
+    as demosaiced(..., chroma_window_px=5) keeps them."""
+    touched = cv2.dilate(image.saturated.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    return ColourImage(image.rgb, image.saturated, cv2.boxFilter(image.rgb, cv2.CV_16U, (5, 5), borderType=cv2.BORDER_REFLECT), touched)
 
 
 def _stacks(images: list[ColourImage], ambient: ColourImage, seed: int, pooled: bool) -> list[ExposureStack]:

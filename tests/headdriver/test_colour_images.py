@@ -59,8 +59,15 @@ def test_pooled_chroma_keeps_green_and_cuts_the_noise_of_the_channel_ratios() ->
 def test_pooled_chroma_marks_the_window_around_a_saturated_pixel() -> None:
     raw = _mosaic((900.0, 600.0, 300.0))
     raw[24, 32] = 4095
-    saturated = demosaiced(raw, INFO, 5).saturated
-    assert saturated[21:28, 29:36].all() and saturated.sum() == 49  # 3 x 3 demosaicing widened by the 5 x 5 window
+    image = demosaiced(raw, INFO, 5)
+    assert image.saturated[23:26, 31:34].all() and image.saturated.sum() == 9  # demosaicing's 3 x 3
+    assert image.window_saturated[21:28, 29:36].all() and image.window_saturated.sum() == 49  # widened by the 5 x 5 window
+    dark = demosaiced(_mosaic((0.0, 0.0, 0.0)), INFO, 5)
+    pixels = np.array([[30, 24], [36, 24]])  # in the window around the saturated pixel, and just outside it
+    pooled, saturated = rgb_at(image, dark, pixels)
+    own, _ = rgb_at(demosaiced(raw, INFO), demosaiced(_mosaic((0.0, 0.0, 0.0)), INFO), pixels)
+    np.testing.assert_array_equal(pooled[0], own[0])  # touched: the pixel's own chromaticity
+    assert not saturated.any()
     with pytest.raises(ValueError, match="odd"):
         demosaiced(raw, INFO, 4)
     with pytest.raises(ValueError, match="same chroma_window_px"):
