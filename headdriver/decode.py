@@ -50,6 +50,11 @@ class DecodeSettings:
     the probing form from 0.028 mm (stereo points) to 0.059 mm with no limit and to 0.052 mm
     at 0.03 mm; at 0.02 mm it is 0.046 mm, and the demo section keeps 99.0 % of the points
     it keeps at 0.03 mm.
+    ``normal_baseline_mm``: a point's normal is taken across about this much of the surface
+    (grid neighbours up to 8 pixels either side). From direct neighbours at full
+    resolution (0.18 mm apart) the point noise tilts normals by about 7 degrees, more than
+    lacquer's 5-degree highlight lobe that the colour's specular cone is computed from; at
+    0.8 mm it is about 1.5 degrees, while relief of a millimetre and more keeps its shape.
     """
 
     min_modulation_to_noise: float = 5.0
@@ -60,6 +65,7 @@ class DecodeSettings:
     stereo_max_shift_mm: float = 1.0
     max_sigma_mm: float = 0.05
     max_sigma_projector_mm: float = 0.02
+    normal_baseline_mm: float = 0.8
 
     def __post_init__(self) -> None:
         if self.triangulation not in ("stereo", "projector"):
@@ -201,15 +207,17 @@ def with_stereo(maps: list[CameraMaps], calibration: HeadCalibration, max_shift_
     return out
 
 
-def scan_from_maps(maps: list[CameraMaps], calibration: HeadCalibration, metadata: dict) -> Scan:
-    """The valid pixels of every camera as one point list, with grid normals."""
+def scan_from_maps(maps: list[CameraMaps], calibration: HeadCalibration, metadata: dict,
+                   normal_baseline_mm: float = DecodeSettings.normal_baseline_mm) -> Scan:
+    """The valid pixels of every camera as one point list, with grid normals over about
+    ``normal_baseline_mm`` (see :class:`DecodeSettings`)."""
     n = int(sum(np.count_nonzero(m.valid) for m in maps))
     points, normals = np.empty((n, 3), np.float32), np.empty((n, 3), np.float32)
     modulation, sigma = np.empty(n, np.float32), np.empty(n, np.float32)
     camera, pixel = np.empty(n, np.uint8), np.empty((n, 2), np.uint16)
     row = 0
     for index, m in enumerate(maps):
-        compact_pixels(m.valid, m.points, calibration.T_head_cams[index][:3, 3].astype(np.float32), m.modulation,
+        compact_pixels(m.valid, m.points, calibration.T_head_cams[index][:3, 3].astype(np.float32), normal_baseline_mm, m.modulation,
                        m.sigma_mm.astype(np.float32, copy=False), index, first_rows(m.valid, row),
                        points, normals, modulation, sigma, camera, pixel)
         row += int(np.count_nonzero(m.valid))
@@ -233,4 +241,4 @@ def decode_capture(capture: RawCapture, calibration: HeadCalibration, settings: 
         m.valid &= m.sigma_mm <= _sigma_limit(m, settings)
     metadata = {"capture_id": capture.metadata.get("id"), "calibration_id": calibration.id,
                 "triangulation": settings.triangulation}
-    return scan_from_maps(maps, calibration, metadata), maps
+    return scan_from_maps(maps, calibration, metadata, settings.normal_baseline_mm), maps

@@ -7,15 +7,35 @@ import numba
 import numpy as np
 
 
+MAX_NORMAL_STEP_PX = 8
+"""The widest grid stencil a normal is taken over (pixels either side)."""
+
+
 @numba.njit(cache=True, inline="always")
-def _grid_normal(points, y, x, camera_centre):  # pragma: no cover - compiled
-    """Unit normal at pixel (y, x) from its four grid neighbours, facing ``camera_centre``;
-    NaN at the border or where a neighbour is missing."""
+def _normal_step(points, y, x, baseline_mm):  # pragma: no cover - compiled
+    """Pixels either side that span about ``baseline_mm`` at (y, x), from the local point
+    spacing along the row (1 where it is unknown)."""
     h, w, _ = points.shape
-    if y == 0 or x == 0 or y == h - 1 or x == w - 1:
+    if x == 0 or x == w - 1:
+        return 1
+    dx = points[y, x + 1, 0] - points[y, x - 1, 0]
+    dy = points[y, x + 1, 1] - points[y, x - 1, 1]
+    dz = points[y, x + 1, 2] - points[y, x - 1, 2]
+    spacing = 0.5 * np.sqrt(dx * dx + dy * dy + dz * dz)
+    if not np.isfinite(spacing) or spacing <= 0.0:
+        return 1
+    return max(1, min(MAX_NORMAL_STEP_PX, int(round(0.5 * baseline_mm / spacing))))
+
+
+@numba.njit(cache=True, inline="always")
+def _stencil_normal(points, y, x, s, camera_centre):  # pragma: no cover - compiled
+    """Unit normal at pixel (y, x) from its grid neighbours s pixels away, facing
+    ``camera_centre``; NaN where one is missing or off the grid."""
+    h, w, _ = points.shape
+    if y < s or x < s or y + s > h - 1 or x + s > w - 1:
         return np.nan, np.nan, np.nan
-    ax, ay, az = points[y, x + 1, 0] - points[y, x - 1, 0], points[y, x + 1, 1] - points[y, x - 1, 1], points[y, x + 1, 2] - points[y, x - 1, 2]
-    bx, by, bz = points[y + 1, x, 0] - points[y - 1, x, 0], points[y + 1, x, 1] - points[y - 1, x, 1], points[y + 1, x, 2] - points[y - 1, x, 2]
+    ax, ay, az = points[y, x + s, 0] - points[y, x - s, 0], points[y, x + s, 1] - points[y, x - s, 1], points[y, x + s, 2] - points[y, x - s, 2]
+    bx, by, bz = points[y + s, x, 0] - points[y - s, x, 0], points[y + s, x, 1] - points[y - s, x, 1], points[y + s, x, 2] - points[y - s, x, 2]
     nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
     length = np.sqrt(nx * nx + ny * ny + nz * nz)
     if not np.isfinite(length) or length == 0.0:
@@ -25,12 +45,25 @@ def _grid_normal(points, y, x, camera_centre):  # pragma: no cover - compiled
     return nx * scale, ny * scale, nz * scale
 
 
+@numba.njit(cache=True, inline="always")
+def _grid_normal(points, y, x, camera_centre, baseline_mm):  # pragma: no cover - compiled
+    """Unit normal at pixel (y, x) over about ``baseline_mm`` of the surface (the widest
+    stencil up to that whose four neighbours exist), facing ``camera_centre``; NaN where even
+    the direct neighbours are missing."""
+    for s in range(_normal_step(points, y, x, baseline_mm), 0, -1):
+        nx, ny, nz = _stencil_normal(points, y, x, s, camera_centre)
+        if np.isfinite(nx):
+            return nx, ny, nz
+    return np.nan, np.nan, np.nan
+
+
 @numba.njit(parallel=True, cache=True)
-def compact_pixels(valid, points, camera_centre, modulation, sigma, camera_index, first_rows, out_points, out_normals,
-                   out_modulation, out_sigma, out_camera, out_pixel):  # pragma: no cover - compiled
+def compact_pixels(valid, points, camera_centre, normal_baseline_mm, modulation, sigma, camera_index, first_rows, out_points,
+                   out_normals, out_modulation, out_sigma, out_camera, out_pixel):  # pragma: no cover - compiled
     """Copy the valid pixels of one camera into the point lists: image row y starts at list
-    row ``first_rows[y]``. ``points`` (h, w, 3) head frame; normals from the grid (facing
-    ``camera_centre`` (3,)); ``valid``, ``modulation``, ``sigma`` (h, w)."""
+    row ``first_rows[y]``. ``points`` (h, w, 3) head frame (NaN where not measured); normals
+    from the grid over about ``normal_baseline_mm`` (facing ``camera_centre`` (3,));
+    ``valid``, ``modulation``, ``sigma`` (h, w)."""
     h, w = valid.shape
     for y in numba.prange(h):
         row = first_rows[y]
@@ -38,7 +71,7 @@ def compact_pixels(valid, points, camera_centre, modulation, sigma, camera_index
             if valid[y, x]:
                 for k in range(3):
                     out_points[row, k] = points[y, x, k]
-                out_normals[row, 0], out_normals[row, 1], out_normals[row, 2] = _grid_normal(points, y, x, camera_centre)
+                out_normals[row, 0], out_normals[row, 1], out_normals[row, 2] = _grid_normal(points, y, x, camera_centre, normal_baseline_mm)
                 out_modulation[row] = modulation[y, x]
                 out_sigma[row] = sigma[y, x]
                 out_camera[row] = camera_index
