@@ -1,7 +1,7 @@
 """Benchmark: decode and colour one full-resolution measurement, compiled vs plain numpy.
 
 A virtual capture (2 x 3376 x 2704, three exposures, the 16-frame sequence, the ambient
-frame and six lights' colour images) is rendered and written once to a temporary folder,
+frames and six lights' colour images at each colour exposure) is rendered and written once to a temporary folder,
 and a colour calibration is made on a quarter-scale virtual cell. A fresh process then
 loads the capture's images into memory (not timed) and decodes them: HDR, phase filter and
 triangulation of both cameras, first with the compiled decoder (after one warm-up on a

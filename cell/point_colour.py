@@ -4,6 +4,9 @@ by the compiled :func:`scancolour.fast_colour.colour_points`)."""
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from headdriver.capture_io import FrameRecord, RawCapture
@@ -27,7 +30,8 @@ CameraImages = dict[str, ExposureStack]
 
 def colour_images(capture: RawCapture, camera: str, chroma_window_px: int = CHROMA_WINDOW_PX) -> CameraImages:
     """Each light's exposure stack of ``camera`` (its images at every colour exposure, each
-    with the ambient frame of that exposure, demosaiced with ``chroma_window_px``)."""
+    with the ambient frame of that exposure, demosaiced with ``chroma_window_px``; in
+    threads, as OpenCV releases the interpreter)."""
     info = _camera_info(capture, camera)
     ambients = {r.exposure_ms: r for r in capture.select(camera=camera, kind="ambient")}
     if not ambients:
@@ -40,9 +44,12 @@ def colour_images(capture: RawCapture, camera: str, chroma_window_px: int = CHRO
         if sorted(records) != exposures:
             raise ColourCaptureError(f"{camera} under {light} has colour exposures {sorted(records)} ms but ambient frames at "
                                      f"{exposures} ms; the capture is incomplete (measure again)")
-    dark = tuple(demosaiced(capture.image(ambients[e].file), info, chroma_window_px) for e in exposures)
-    return {light: ExposureStack(tuple(demosaiced(capture.image(records[e].file), info, chroma_window_px) for e in exposures),
-                                 dark, tuple(exposures)) for light, records in by_light.items()}
+    files = [ambients[e].file for e in exposures] + [records[e].file for records in by_light.values() for e in exposures]
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        images = dict(zip(files, pool.map(lambda file: demosaiced(capture.image(file), info, chroma_window_px), files)))
+    dark = tuple(images[ambients[e].file] for e in exposures)
+    return {light: ExposureStack(tuple(images[records[e].file] for e in exposures), dark, tuple(exposures))
+            for light, records in by_light.items()}
 
 
 def capture_colour_images(capture: RawCapture, chroma_window_px: int = CHROMA_WINDOW_PX) -> list[CameraImages]:
