@@ -137,9 +137,23 @@ def summary_lines(report: dict) -> list[str]:
     lines.append(f"colour       held-out CIE 2017 samples {colour['heldout_mean_de2000']:.2f} mean / "
                  f"{colour['heldout_max_de2000']:.2f} max dE2000 (camera floor {colour['floor_mean_de2000']:.2f}); "
                  f"highlights {colour['specular_mean_de2000']:.2f}; overlap consistency {colour['consistency_median_de2000']:.2f}")
+    lines.append(f"             by finish (highlights / consistency): {_finish_figures(colour)}"
+                 + (f"; at scale {report['scale']:g}, where the chroma window mixes edges" if report.get("scale", 1.0) < 1.0 else ""))
     errors = capture["virtual_cell_pose_errors"]
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
                  f"hand-eye not yet calibrated {errors['hand_eye_nominal_error_mm']:.1f} mm)")
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
     return lines
+
+
+def _finish_figures(colour: dict) -> str:
+    """Each finish's highlight and consistency figures from the colour check, e.g.
+    "lacquer 1.38 / 0.59, matte - / 0.42" (- where a finish has no highlight figure)."""
+    names = [key[len("consistency_"):-len("_median_de2000")] for key in colour
+             if key.startswith("consistency_") and key.endswith("_median_de2000") and key != "consistency_median_de2000"]
+
+    def specular(name: str) -> str:
+        value = colour.get(f"specular_{name}_mean_de2000")
+        return "-" if value is None or value != value else f"{value:.2f}"
+    return ", ".join(f"{name} {specular(name)} / {colour[f'consistency_{name}_median_de2000']:.2f}" for name in names)

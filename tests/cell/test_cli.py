@@ -62,6 +62,7 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     assert len(report["stages"]["calibrate_colour"]["pairs"]) == 12
     assert report["stages"]["colour_check"]["heldout_mean_de2000"] < 2.0
     assert "report.json" in result.stdout and "held-out CIE 2017" in result.stdout
+    assert "gilt" in result.stdout.split("by finish")[1]  # gilt is reported apart, never hidden in an average
 
 
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
