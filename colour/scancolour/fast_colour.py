@@ -115,18 +115,30 @@ def _image_arrays(image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None
     return rgb, saturated, np.ascontiguousarray(window), touched
 
 
+SHARED_EXPOSURES = 2
+"""Inputs with one exposure are given to the kernel as this many identical ones (the kernel
+then takes the same image: the result is unchanged). Every capture of the default two
+colour exposures, old single-exposure captures and single images then share one compiled
+kernel: a compilation takes about 70 s, per tuple length."""
+
+
 def _exposures(images: Sequence[Any], ambient: Any) -> tuple[list[list[tuple[Any, Any]]], tuple[float, ...]]:
-    """Per light its (image, ambient frame) by exposure, and the exposures (ms; (1.0,) for
+    """Per light its (image, ambient frame) by exposure, and the exposures (ms; 1.0 for
     single images): from exposure stacks (objects with ``.images``, ``.ambients`` and
-    ``.exposures_ms``, e.g. headdriver's ExposureStack; ambient None) or single images."""
+    ``.exposures_ms``, e.g. headdriver's ExposureStack; ambient None) or single images. One
+    exposure comes back SHARED_EXPOSURES times."""
     if all(hasattr(image, "exposures_ms") for image in images):
         exposures = tuple(float(e) for e in images[0].exposures_ms)
         if any(tuple(float(e) for e in image.exposures_ms) != exposures for image in images):
             raise ValueError("every light's exposure stack must have the same exposures")
-        return [list(zip(image.images, image.ambients)) for image in images], exposures
-    if ambient is None or any(hasattr(image, "exposures_ms") for image in images):
+        per_light = [list(zip(image.images, image.ambients)) for image in images]
+    elif ambient is None or any(hasattr(image, "exposures_ms") for image in images):
         raise ValueError("give single images with their ambient frame, or exposure stacks for every light")
-    return [[(image, ambient)] for image in images], (1.0,)
+    else:
+        per_light, exposures = [[(image, ambient)] for image in images], (1.0,)
+    if len(exposures) == 1:
+        return [frames * SHARED_EXPOSURES for frames in per_light], exposures * SHARED_EXPOSURES
+    return per_light, exposures
 
 
 def _image_tuples(images: Sequence[Any], ambient: Any) -> dict[str, Any]:
