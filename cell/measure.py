@@ -33,7 +33,7 @@ class MeasurementSettings:
     ``colour_exposures_ms``: every light's image (and the ambient frame) is taken at each of
     these, shortest first; the shortest is the colour reference, at which white stays below
     saturation, the longer ones give dark surfaces the photons their a* and b* need
-    (docs/decisions/0009). Each point takes, per light, the longest exposure that did not
+    (docs/decisions/0010). Each point takes, per light, the longest exposure that did not
     saturate there."""
 
     exposures_ms: tuple[float, ...] = (50.0, 200.0, 500.0)

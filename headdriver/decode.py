@@ -52,9 +52,10 @@ class DecodeSettings:
     it keeps at 0.03 mm.
     ``normal_baseline_mm``: a point's normal is taken across about this much of the surface
     (grid neighbours up to 8 pixels either side). From direct neighbours at full
-    resolution (0.18 mm apart) the point noise tilts normals by about 7 degrees, more than
-    lacquer's 5-degree highlight lobe that the colour's specular cone is computed from; at
-    0.8 mm it is about 1.5 degrees, while relief of a millimetre and more keeps its shape.
+    resolution (0.18 mm apart) the point noise tilts normals by about 8 degrees (median),
+    more than lacquer's 5-degree highlight lobe that the colour's specular cone is computed
+    from; across 0.72 mm (4 pixels) it is about 2 degrees, while relief of a millimetre and
+    more keeps its shape (docs/decisions/0011).
     """
 
     min_modulation_to_noise: float = 5.0
