@@ -8,8 +8,9 @@ triangulation of both cameras, first with the compiled decoder (after one warm-u
 small capture, as in a running cell): by default (stereo triangulation, ``decode_s``) and
 camera-projector only (``decode_projector_s``), then with the numpy reference of the
 camera-projector steps (``speedup`` compares those two). Then it colours the decoded scan
-as the cell does (:func:`cell.point_colour.scan_colour`, demosaicing included:
-``colour_s``; ``colour_images_s`` is the demosaicing alone) and times the numpy reference
+as the cell does (:func:`cell.point_colour.scan_colour`, making the colour frames included:
+``colour_s``; ``colour_images_s`` is making them alone: each light less the ambient frame,
+and the chroma windows, docs/decisions/0012) and times the numpy reference
 of per-point colour on a subsample (``colour_numpy_s_per_mpoint``, seconds per million
 points; ``colour_agrees_with_numpy``: the subsample's colour is the same). Prints one JSON
 line: ``{"decode_s", "decode_projector_s", "reference_s", "speedup", "colour_s",

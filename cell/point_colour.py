@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from headdriver.capture_io import FrameRecord, RawCapture
-from headdriver.colour_images import CHROMA_WINDOW_PX, ExposureStack, demosaiced
+from headdriver.colour_images import CHROMA_WINDOW_CELLS, ExposureStack, exposure_stack
 from headdriver.decode import _camera_info
 from headdriver.scan import Scan
 from scancolour.calibration_file import ColourCalibration
@@ -28,10 +28,10 @@ CameraImages = dict[str, ExposureStack]
 """One camera's colour images: each light's exposure stack (sharing the ambient frames)."""
 
 
-def colour_images(capture: RawCapture, camera: str, chroma_window_px: int = CHROMA_WINDOW_PX) -> CameraImages:
-    """Each light's exposure stack of ``camera`` (its images at every colour exposure, each
-    with the ambient frame of that exposure, demosaiced with ``chroma_window_px``; in
-    threads, as OpenCV releases the interpreter)."""
+def colour_images(capture: RawCapture, camera: str, chroma_window_cells: int = CHROMA_WINDOW_CELLS) -> CameraImages:
+    """Each light's exposure stack of ``camera``: its raw frames at every colour exposure, each
+    less the ambient frame of that exposure, with chroma over ``chroma_window_cells`` (the
+    frames are read in threads; PNG decoding releases the interpreter)."""
     info = _camera_info(capture, camera)
     ambients = {r.exposure_ms: r for r in capture.select(camera=camera, kind="ambient")}
     if not ambients:
@@ -46,16 +46,16 @@ def colour_images(capture: RawCapture, camera: str, chroma_window_px: int = CHRO
                                      f"{exposures} ms; the capture is incomplete (measure again)")
     files = [ambients[e].file for e in exposures] + [records[e].file for records in by_light.values() for e in exposures]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        images = dict(zip(files, pool.map(lambda file: demosaiced(capture.image(file), info, chroma_window_px), files)))
-    dark = tuple(images[ambients[e].file] for e in exposures)
-    return {light: ExposureStack(tuple(images[records[e].file] for e in exposures), dark, tuple(exposures))
+        raw = dict(zip(files, pool.map(capture.image, files)))
+    dark = [raw[ambients[e].file] for e in exposures]
+    return {light: exposure_stack([raw[records[e].file] for e in exposures], dark, info, exposures, chroma_window_cells)
             for light, records in by_light.items()}
 
 
-def capture_colour_images(capture: RawCapture, chroma_window_px: int = CHROMA_WINDOW_PX) -> list[CameraImages]:
-    """:func:`colour_images` of every camera of ``capture``, in its camera order (demosaic
-    once, use for locating a chart, fitting and colouring alike)."""
-    return [colour_images(capture, record["name"], chroma_window_px) for record in capture.metadata["cameras"]]
+def capture_colour_images(capture: RawCapture, chroma_window_cells: int = CHROMA_WINDOW_CELLS) -> list[CameraImages]:
+    """:func:`colour_images` of every camera of ``capture``, in its camera order (made once,
+    used for locating a chart, fitting and colouring alike)."""
+    return [colour_images(capture, record["name"], chroma_window_cells) for record in capture.metadata["cameras"]]
 
 
 def _camera_rows(scan: Scan, camera: int) -> tuple[np.ndarray, slice | None]:
@@ -75,7 +75,7 @@ def _colour_rows(name: str, camera_images: CameraImages, scan: Scan, rows: np.nd
     missing = [p.light for p in pairs if p.light not in camera_images]
     if missing:
         raise ColourCaptureError(f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights")
-    return colour_points(scan.points[rows], scan.normals[rows], scan.pixel[rows], [camera_images[p.light] for p in pairs], None,
+    return colour_points(scan.points[rows], scan.normals[rows], scan.pixel[rows], [camera_images[p.light] for p in pairs],
                          [lights[p.light] for p in pairs], head.T_head_cams[camera][:3, 3], [p.chart_irradiance for p in pairs],
                          [p.model for p in pairs], illuminant_xy=pairs[0].model.illuminant_xy, settings=settings,
                          keep_signals=keep_signals, out=out)

@@ -1,4 +1,5 @@
-"""Bayer mosaics: which OpenCV conversion code demosaics which sensor layout.
+"""Bayer mosaics: which colour each pixel sees, and which OpenCV conversion code demosaics
+which sensor layout.
 
 OpenCV names its Bayer codes after the second row's second and third pixels, not after the
 2x2 cell at pixel (0, 0): a sensor whose cell at (0, 0) is "RGGB" (what capture.json's
@@ -25,13 +26,6 @@ _TO_RGB = {
 }
 
 
-def demosaic_rgb_code(bayer_pattern: str) -> int:
-    """The cv2.cvtColor code that turns a ``bayer_pattern`` mosaic into RGB (R first: no
-    channel-reversing copy of a full image afterwards)."""
-    demosaic_code(bayer_pattern)  # the same check and message
-    return _TO_RGB[bayer_pattern.upper()]
-
-
 def demosaic_code(bayer_pattern: str) -> int:
     """The cv2.cvtColor code that turns a ``bayer_pattern`` mosaic into BGR."""
     try:
@@ -40,7 +34,15 @@ def demosaic_code(bayer_pattern: str) -> int:
         raise ValueError(f"unknown Bayer pattern {bayer_pattern!r}; expected one of {', '.join(_TO_BGR)}") from None
 
 
+def cell_channels(bayer_pattern: str) -> np.ndarray:
+    """(2, 2) int64 colour (0 red, 1 green, 2 blue) at each parity of (y, x)."""
+    if bayer_pattern.lower() == "none":
+        raise ValueError("the camera reports no Bayer pattern: it has no colour to measure")
+    demosaic_code(bayer_pattern)  # the same check and message
+    return np.array(["RGB".index(c) for c in bayer_pattern.upper()], dtype=np.int64).reshape(2, 2)
+
+
 def channel_of_pixels(bayer_pattern: str, shape: tuple[int, int]) -> np.ndarray:
     """(h, w) uint8 colour of every pixel: 0 red, 1 green, 2 blue."""
-    cell = np.array(["RGB".index(c) for c in bayer_pattern.upper()], dtype=np.uint8).reshape(2, 2)
+    cell = cell_channels(bayer_pattern).astype(np.uint8)
     return np.tile(cell, (-(-shape[0] // 2), -(-shape[1] // 2)))[: shape[0], : shape[1]]

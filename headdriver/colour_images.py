@@ -1,108 +1,71 @@
-"""Colour images as camera RGB: demosaiced, dark offset and the room's ambient light removed.
+"""Colour frames as camera RGB of one light alone: the raw Bayer frame less the ambient frame,
+interpolated at a pixel, with chromaticity pooled over Bayer cells (docs/decisions/0012).
 
-A colour image is one raw Bayer frame under one light; the capture's ``ambient`` frame, at
+A colour frame is one raw Bayer frame under one light; the capture's ``ambient`` frame, at
 the same exposure with every light off, holds the dark offset plus what the room's own light
-adds. Bilinear demosaicing is linear, so demosaicing both and subtracting gives the light's
-own contribution in DN per channel. A pixel is saturated when any raw value its demosaiced
-colour was interpolated from (its 3 x 3 neighbourhood) reached the sensor's maximum.
+adds, so their difference is the light's own contribution in DN. It is kept raw (one value
+a pixel). At a pixel, green (lightness) is bilinear demosaicing of that difference: the
+pixel's own value or the mean of its four (green) or two or four (red, blue) neighbours of
+the channel. A pixel is saturated when a raw value of its 3 x 3 neighbourhood (what
+bilinear demosaicing reads) reached the sensor's maximum in the image or the ambient frame.
+Red and blue follow the R/G and B/G of the mean over a window of Bayer cells around the
+pixel's cell (``chroma_window_cells`` = 3: 6 x 6 pixels, 9 red, 18 green, 9 blue values).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
-from headdriver.bayer import demosaic_rgb_code
+from headdriver import bayer
+from headdriver.colour_kernels import light_alone_cells, window_means
 from headdriver.interfaces import SensorInfo
 
-
-CHROMA_WINDOW_PX = 5
-"""Default side of the window a point's chromaticity is pooled over (docs/decisions/0009)."""
-
-
-@dataclass(frozen=True)
-class ColourImage:
-    """One light's image in one camera: ``rgb`` (h, w, 3) uint16 demosaiced raw (R, G, B,
-    dark offset included); ``saturated`` (h, w) bool, where a raw value the pixel's colour
-    was interpolated from reached the sensor's maximum; ``window_mean`` (h, w, 3) uint16,
-    the mean of ``rgb`` over the chroma window around each pixel (rounded to a DN: 0.3 DN
-    RMS, well under the shot noise of a window's mean), or None (no pooling);
-    ``window_saturated`` (h, w) bool, where the window's mean touched a saturated raw value
-    (there the pixel's own chromaticity is used), None without pooling."""
-
-    rgb: np.ndarray
-    saturated: np.ndarray
-    window_mean: np.ndarray | None = None
-    window_saturated: np.ndarray | None = None
+CHROMA_WINDOW_CELLS = 3
+"""Default side, in 2 x 2 Bayer cells, of the window a point's chromaticity is pooled over."""
 
 
-def demosaiced(raw: np.ndarray, info: SensorInfo, chroma_window_px: int = 1) -> ColourImage:
-    """The raw Bayer frame ``raw`` (h, w) uint16 demosaiced to RGB, with its saturation.
-
-    ``chroma_window_px`` (odd, >= 1): with more than 1, also the window mean that
-    :func:`rgb_at` takes the chromaticity from, and where that window touched saturation.
-    """
-    if info.bayer_pattern == "none":
-        raise ValueError(f"camera {info.serial} reports no Bayer pattern: it has no colour to measure")
-    if chroma_window_px < 1 or chroma_window_px % 2 == 0:
-        raise ValueError(f"chroma_window_px must be an odd number >= 1, got {chroma_window_px}")
-    rgb = cv2.cvtColor(np.ascontiguousarray(raw, dtype=np.uint16), demosaic_rgb_code(info.bayer_pattern))
-    full = (raw >= (1 << info.bit_depth) - 1).astype(np.uint8)
-    saturated = cv2.dilate(full, np.ones((3, 3), np.uint8)).astype(bool)  # demosaicing's 3 x 3
-    if chroma_window_px == 1:
-        return ColourImage(rgb, saturated)
-    reach = 3 + chroma_window_px - 1  # widened by the window
-    window = (chroma_window_px, chroma_window_px)
-    return ColourImage(rgb, saturated, cv2.boxFilter(rgb, cv2.CV_16U, window, borderType=cv2.BORDER_REFLECT),
-                       cv2.dilate(full, np.ones((reach, reach), np.uint8)).astype(bool))
-
-
-def rgb_at(image: ColourImage, ambient: ColourImage, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Camera RGB (n, 3) float64 in DN of the light alone (its image minus the ambient
-    frame) at ``pixels`` (n, 2) integer (x, y), and (n,) bool where the pixel saturated.
-
-    With window means (both images demosaiced with the same ``chroma_window_px``), green
-    stays the pixel's own and red and blue follow the window's R/G and B/G of the light
-    alone: lightness at the pixel, chromaticity pooled (a camera pixel's own R, G and B
-    carry about 1 % shot noise each, about 2 units of a* and b*). NaN where the window's
-    green is not positive; the pixel's own where either window touched saturation.
-    """
-    x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
-    rgb = image.rgb[y, x].astype(np.float64) - ambient.rgb[y, x].astype(np.float64)
-    saturated = image.saturated[y, x] | ambient.saturated[y, x]
-    if image.window_mean is None and ambient.window_mean is None:
-        return rgb, saturated
-    if image.window_mean is None or ambient.window_mean is None or image.window_mean.shape != ambient.window_mean.shape:
-        raise ValueError("an image and its ambient frame must be demosaiced with the same chroma_window_px")
-    mean = image.window_mean[y, x].astype(np.float64) - ambient.window_mean[y, x].astype(np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.where(mean[:, 1] > 0, rgb[:, 1] / mean[:, 1], np.nan)
-    pooled = mean * scale[:, None]
-    pooled[:, 1] = rgb[:, 1]
-    own = _window_saturated(image, y, x) | _window_saturated(ambient, y, x)
-    pooled[own] = rgb[own]
-    return pooled, saturated
-
-
-def _window_saturated(image: ColourImage, y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    return np.zeros(len(y), bool) if image.window_saturated is None else image.window_saturated[y, x]
+def saturated_dn(dtype: np.dtype) -> int:
+    """The value a light-alone raw frame of ``dtype`` holds where the pixel saturated."""
+    return int(np.iinfo(dtype).min)
 
 
 @dataclass(frozen=True)
 class ExposureStack:
-    """One light's images in one camera at several exposures, each with the ambient frame
-    of its exposure: ``images`` and ``ambients`` (e,) :class:`ColourImage`, ``exposures_ms``
-    (e,) shortest first. Values are given in DN at the shortest (the reference) exposure."""
+    """One light in one camera at e exposures, each less the ambient frame of its exposure.
 
-    images: tuple[ColourImage, ...]
-    ambients: tuple[ColourImage, ...]
+    ``raw`` (e, h, w) int16 (int32 past 15 bits): DN of the light alone, ``saturated_dn``
+    where the image or its ambient frame reached the sensor's maximum; ``chroma`` (e,
+    ceil(h / 2), ceil(w / 2), 3) float32: mean R, G, B of the light alone over the window
+    of Bayer cells around each cell, NaN where the window held a saturated value, or None
+    (chromaticity at the pixel); ``exposures_ms`` (e,) shortest first (the reference: values
+    are given in its DN); ``bayer_pattern`` of the sensor, e.g. "RGGB".
+    """
+
+    raw: np.ndarray
+    chroma: np.ndarray | None
     exposures_ms: tuple[float, ...]
+    bayer_pattern: str
+    cell_channels: np.ndarray = field(init=False, repr=False, compare=False)
+    """(2, 2) the colour (0 R, 1 G, 2 B) at each parity of (y, x), from ``bayer_pattern``."""
+
+    @property
+    def saturated_dn(self) -> int:
+        """What ``raw`` holds where a pixel saturated (the minimum of its type)."""
+        return saturated_dn(self.raw.dtype)
 
     def __post_init__(self) -> None:
-        if not len(self.images) == len(self.ambients) == len(self.exposures_ms) > 0:
-            raise ValueError("an exposure stack needs one image and one ambient frame per exposure")
+        object.__setattr__(self, "cell_channels", bayer.cell_channels(self.bayer_pattern))
+        if self.raw.ndim != 3 or self.raw.dtype not in (np.int16, np.int32) or len(self.raw) != len(self.exposures_ms) or len(self.raw) == 0:
+            raise ValueError(f"an exposure stack needs raw (e, h, w) int16 or int32, one per exposure; got {self.raw.shape} "
+                             f"{self.raw.dtype} for exposures {self.exposures_ms}")
+        if min(self.raw.shape[1:]) < 2:
+            raise ValueError(f"colour frames must be at least 2 x 2 pixels; got {self.raw.shape[2]} x {self.raw.shape[1]}")
+        cells = (len(self.raw), -(-self.raw.shape[1] // 2), -(-self.raw.shape[2] // 2), 3)
+        if self.chroma is not None and (self.chroma.shape != cells or self.chroma.dtype != np.float32):
+            raise ValueError(f"an exposure stack's chroma must be {cells} float32; got {self.chroma.shape} {self.chroma.dtype}")
         if list(self.exposures_ms) != sorted(set(self.exposures_ms)):
             raise ValueError(f"exposures must be distinct and shortest first, got {self.exposures_ms}")
 
@@ -112,9 +75,93 @@ class ExposureStack:
         each pixel (see :func:`rgb_at`); and (n,) bool where every exposure saturated."""
         rgb = np.zeros((len(pixels), 3))
         left = np.ones(len(pixels), dtype=bool)
-        for image, ambient, exposure in reversed(list(zip(self.images, self.ambients, self.exposures_ms))):
-            values, saturated = rgb_at(image, ambient, pixels)
+        for e in range(len(self.exposures_ms) - 1, -1, -1):
+            values, saturated = rgb_at(self.raw[e], None if self.chroma is None else self.chroma[e], self.bayer_pattern, pixels)
             take = left & ~saturated
-            rgb[take] = values[take] * (self.exposures_ms[0] / exposure)
+            rgb[take] = values[take] * (self.exposures_ms[0] / self.exposures_ms[e])
             left &= saturated
         return rgb, left
+
+
+def exposure_stack(images: Sequence[np.ndarray], ambients: Sequence[np.ndarray], info: SensorInfo, exposures_ms: Sequence[float],
+                   chroma_window_cells: int = CHROMA_WINDOW_CELLS) -> ExposureStack:
+    """One light's :class:`ExposureStack` from its raw frames ``images`` (e, each (h, w)
+    uint16) and the ambient frames ``ambients`` of the same ``exposures_ms``; the sensor's
+    ``info`` gives its Bayer pattern and bit depth. ``chroma_window_cells``: odd side of the
+    chroma window in Bayer cells, 0 for none. Inputs are not modified."""
+    if not len(images) == len(ambients) == len(exposures_ms) > 0:
+        raise ValueError("an exposure stack needs one image and one ambient frame per exposure")
+    if chroma_window_cells < 0 or (chroma_window_cells and chroma_window_cells % 2 == 0):
+        raise ValueError(f"chroma_window_cells must be 0 (no pooling) or odd, got {chroma_window_cells}")
+    channels = bayer.cell_channels(info.bayer_pattern)
+    h, w = np.shape(images[0])
+    raw = np.empty((len(images), h, w), np.int16 if info.bit_depth <= 15 else np.int32)
+    chroma = np.empty((len(images), -(-h // 2), -(-w // 2), 3), np.float32)
+    cells = np.empty(chroma.shape[1:], np.float32)
+    for e, (image, ambient) in enumerate(zip(images, ambients)):
+        if np.shape(image) != (h, w) or np.shape(ambient) != (h, w):
+            raise ValueError(f"every colour and ambient frame must be {w} x {h} pixels")
+        _light_alone(image, ambient, info.bit_depth, channels, raw[e], chroma[e], chroma_window_cells, cells)
+    return ExposureStack(raw, chroma if chroma_window_cells else None, tuple(float(e) for e in exposures_ms), info.bayer_pattern)
+
+
+def _light_alone(image: np.ndarray, ambient: np.ndarray, bit_depth: int, channels: np.ndarray, raw: np.ndarray,
+                 chroma: np.ndarray, window_cells: int, cells: np.ndarray) -> None:
+    """raw (h, w) and chroma (h2, w2, 3) of one exposure, written in place; cells (h2, w2, 3)
+    float32 scratch."""
+    saturated = np.empty(chroma.shape[:2], np.uint8)
+    red_at, blue_at = (int(np.flatnonzero(channels.ravel() == c)[0]) for c in (0, 2))
+    light_alone_cells(np.ascontiguousarray(image, np.uint16), np.ascontiguousarray(ambient, np.uint16), (1 << bit_depth) - 1,
+                      saturated_dn(raw.dtype), red_at, blue_at, raw, cells, saturated)
+    if window_cells:
+        window_means(cells, saturated, window_cells, chroma)
+
+
+def pixel_rgb(raw: np.ndarray, bayer_pattern: str, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bilinear demosaicing of a light-alone ``raw`` (h, w) at ``pixels`` (n, 2) integer (x,
+    y): RGB (n, 3) float64 and (n,) bool where a value of the 3 x 3 neighbourhood saturated
+    (edges mirrored without repeating the edge pixel)."""
+    x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
+    steps = np.array([-1, 0, 1])
+    rows, columns = _reflect(y[:, None] + steps, raw.shape[0]), _reflect(x[:, None] + steps, raw.shape[1])
+    v = raw[rows[:, :, None], columns[:, None, :]]  # (n, 3, 3)
+    saturated = (v == saturated_dn(raw.dtype)).any(axis=(1, 2))
+    v = v.astype(np.float64)
+    orthogonal = (v[:, 0, 1] + v[:, 2, 1] + v[:, 1, 0] + v[:, 1, 2]) / 4.0
+    diagonal = (v[:, 0, 0] + v[:, 0, 2] + v[:, 2, 0] + v[:, 2, 2]) / 4.0
+    across, along = (v[:, 1, 0] + v[:, 1, 2]) / 2.0, (v[:, 0, 1] + v[:, 2, 1]) / 2.0
+    channels = bayer.cell_channels(bayer_pattern)
+    own, beside, above = channels[y & 1, x & 1], channels[y & 1, 1 - (x & 1)], channels[1 - (y & 1), x & 1]
+    rgb = np.empty((len(x), 3))
+    index = np.arange(len(x))
+    green = own == 1
+    rgb[index, own] = v[:, 1, 1]
+    rgb[index[green], beside[green]], rgb[index[green], above[green]] = across[green], along[green]
+    rgb[~green, 1] = orthogonal[~green]
+    rgb[index[~green], 2 - own[~green]] = diagonal[~green]  # red's opposite is blue
+    return rgb, saturated
+
+
+def _reflect(index: np.ndarray, size: int) -> np.ndarray:
+    return np.where(index < 0, -index, np.where(index >= size, 2 * (size - 1) - index, index))
+
+
+def rgb_at(raw: np.ndarray, chroma: np.ndarray | None, bayer_pattern: str, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Camera RGB (n, 3) float64 in DN of the light alone at ``pixels`` (n, 2) integer (x, y)
+    of one exposure (``raw`` (h, w), ``chroma`` (h2, w2, 3) or None, as in an
+    :class:`ExposureStack`), and (n,) bool where the pixel saturated.
+
+    Green is the pixel's own; with ``chroma`` red and blue follow the window's R/G and B/G:
+    lightness at the pixel, chromaticity pooled (a camera pixel's own R, G and B carry about
+    1 % shot noise each, about 2 units of a* and b*). NaN red and blue where the window's
+    green is not positive; the pixel's own where the window held a saturated value.
+    """
+    rgb, saturated = pixel_rgb(raw, bayer_pattern, pixels)
+    if chroma is None:
+        return rgb, saturated
+    mean = chroma[pixels[:, 1].astype(np.intp) >> 1, pixels[:, 0].astype(np.intp) >> 1].astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(mean[:, 1] > 0, rgb[:, 1] / mean[:, 1], np.nan)
+    pooled = np.isfinite(mean[:, 1])
+    rgb[pooled, 0], rgb[pooled, 2] = mean[pooled, 0] * scale[pooled], mean[pooled, 2] * scale[pooled]
+    return rgb, saturated

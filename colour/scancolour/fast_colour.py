@@ -92,76 +92,31 @@ def _light_tables(lights: Sequence[LightGeometry], chart_irradiance: Sequence[fl
                      dtype=np.float64))
 
 
-def _image_arrays(image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """(rgb (h, w, 3), saturated (h, w) bool, window mean (h, w, 3) uint16 and window
-    saturated (h, w) bool, or None, None) of an object with ``.rgb``, ``.saturated`` (and
-    optionally ``.window_mean``, ``.window_saturated``) or of an (rgb, saturated) pair;
-    C-contiguous (a copy only where they were not)."""
-    rgb, saturated = (image.rgb, image.saturated) if hasattr(image, "rgb") else image
-    window = getattr(image, "window_mean", None)
-    touched = getattr(image, "window_saturated", None)
-    rgb, saturated = np.ascontiguousarray(rgb), np.ascontiguousarray(saturated, dtype=bool)
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or saturated.shape != rgb.shape[:2]:
-        raise ValueError(f"an image must be rgb (h, w, 3) with saturated (h, w); got {rgb.shape} and {saturated.shape}")
-    if window is not None and np.shape(window) != rgb.shape:
-        raise ValueError(f"an image's window mean must be (h, w, 3) like its rgb; got {np.shape(window)}")
-    if window is not None and np.asarray(window).dtype != np.uint16:
-        raise ValueError(f"an image's window mean must be uint16 (as headdriver's demosaiced makes it); got {np.asarray(window).dtype}")
-    if window is None:
-        return rgb, saturated, None, None
-    touched = np.zeros(saturated.shape, bool) if touched is None else np.ascontiguousarray(touched, dtype=bool)
-    if touched.shape != saturated.shape:
-        raise ValueError(f"an image's window_saturated must be (h, w) like its saturated; got {touched.shape}")
-    return rgb, saturated, np.ascontiguousarray(window), touched
-
-
-SHARED_EXPOSURES = 2
-"""Inputs with one exposure are given to the kernel as this many identical ones (the kernel
-then takes the same image: the result is unchanged). Every capture of the default two
-colour exposures, old single-exposure captures and single images then share one compiled
-kernel: a compilation takes about 70 s, per tuple length."""
-
-
-def _exposures(images: Sequence[Any], ambient: Any) -> tuple[list[list[tuple[Any, Any]]], tuple[float, ...]]:
-    """Per light its (image, ambient frame) by exposure, and the exposures (ms; 1.0 for
-    single images): from exposure stacks (objects with ``.images``, ``.ambients`` and
-    ``.exposures_ms``, e.g. headdriver's ExposureStack; ambient None) or single images. One
-    exposure comes back SHARED_EXPOSURES times."""
-    if all(hasattr(image, "exposures_ms") for image in images):
-        exposures = tuple(float(e) for e in images[0].exposures_ms)
-        if any(tuple(float(e) for e in image.exposures_ms) != exposures for image in images):
-            raise ValueError("every light's exposure stack must have the same exposures")
-        per_light = [list(zip(image.images, image.ambients)) for image in images]
-    elif ambient is None or any(hasattr(image, "exposures_ms") for image in images):
-        raise ValueError("give single images with their ambient frame, or exposure stacks for every light")
-    else:
-        per_light, exposures = [[(image, ambient)] for image in images], (1.0,)
-    if len(exposures) == 1:
-        return [frames * SHARED_EXPOSURES for frames in per_light], exposures * SHARED_EXPOSURES
-    return per_light, exposures
-
-
-def _image_tuples(images: Sequence[Any], ambient: Any) -> dict[str, Any]:
-    """The kernel's image arguments: tuples of arrays (nothing stacked), light j at exposure
-    e at j * E + e, each with its ambient frame and window means (dummies where not pooled);
-    the scale of each exposure to the first."""
-    per_light, exposures = _exposures(images, ambient)
-    frames = [(_image_arrays(image), _image_arrays(dark)) for light in per_light for image, dark in light]
-    every = [f for pair in frames for f in pair]
-    if len({f[0].shape for f in every}) != 1:
-        raise ValueError(f"every image and ambient frame must have the same shape; got {sorted({f[0].shape for f in every})}")
-    pooled = every[0][2] is not None
-    if any((f[2] is not None) != pooled for f in every):
-        raise ValueError("an image and its ambient frame must be demosaiced with the same chroma_window_px")
-    common = np.result_type(*(f[0].dtype for f in every))
-    dummy, no = np.zeros((1, 1, 3), np.uint16), np.zeros((1, 1), bool)  # unread where not pooled; the same types either way
-    return {"images": tuple(f[0].astype(common, copy=False) for f, _ in frames), "saturation": tuple(f[1] for f, _ in frames),
-            "windows": tuple(f[2] if pooled else dummy for f, _ in frames),
-            "window_saturation": tuple(f[3] if pooled else no for f, _ in frames),
-            "ambients": tuple(d[0].astype(common, copy=False) for _, d in frames), "ambient_saturation": tuple(d[1] for _, d in frames),
-            "ambient_windows": tuple(d[2] if pooled else dummy for _, d in frames),
-            "ambient_window_saturation": tuple(d[3] if pooled else no for _, d in frames),
-            "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64), "pooled": int(pooled)}
+def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
+    """The kernel's image arguments from k exposure stacks (objects with ``.raw`` (E, h, w)
+    int16 or int32, ``.chroma`` (E, ceil(h / 2), ceil(w / 2), 3) float32 or None,
+    ``.exposures_ms`` (E,), ``.cell_channels`` (2, 2) (the colour at each parity of (y, x))
+    and ``.saturated_dn``, e.g. headdriver's ExposureStack): tuples
+    of arrays (nothing copied), the scale of each exposure to the first."""
+    exposures = tuple(float(e) for e in images[0].exposures_ms)
+    if any(tuple(float(e) for e in image.exposures_ms) != exposures for image in images):
+        raise ValueError("every light's exposure stack must have the same exposures")
+    raws = tuple(np.ascontiguousarray(image.raw) for image in images)
+    if raws[0].ndim != 3 or raws[0].dtype not in (np.int16, np.int32) or any(r.shape != raws[0].shape or r.dtype != raws[0].dtype for r in raws):
+        raise ValueError(f"every light's raw frames must be (E, h, w) int16 or int32 of one shape; got {sorted({(r.shape, str(r.dtype)) for r in raws})}")
+    if any(not np.array_equal(image.cell_channels, images[0].cell_channels) or image.saturated_dn != images[0].saturated_dn
+           for image in images):
+        raise ValueError("every light's frames must come from one camera (one Bayer pattern and raw type)")
+    pooled = images[0].chroma is not None
+    cells = (*raws[0].shape[:1], -(-raws[0].shape[1] // 2), -(-raws[0].shape[2] // 2), 3)
+    if any((image.chroma is not None) != pooled for image in images):
+        raise ValueError("every light's frames must be made with the same chroma window")
+    chromas = tuple(np.ascontiguousarray(image.chroma) if pooled else np.zeros((1, 1, 1, 3), np.float32) for image in images)
+    if pooled and any(c.shape != cells or c.dtype != np.float32 for c in chromas):
+        raise ValueError(f"every light's chroma must be {cells} float32")
+    return {"raws": raws, "chromas": chromas, "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64),
+            "pooled": int(pooled), "channels": np.ascontiguousarray(images[0].cell_channels, dtype=np.int64),
+            "saturated_dn": int(images[0].saturated_dn)}
 
 
 def _settings_table(settings: ColourSettings) -> np.ndarray:
@@ -174,12 +129,12 @@ def _settings_table(settings: ColourSettings) -> np.ndarray:
 
 
 def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    """(n, 2) integer (x, y) pixels, every one inside an image of ``shape`` (h, w, 3)."""
+    """(n, 2) integer (x, y) pixels, every one inside an image of ``shape`` (..., h, w)."""
     pixels = np.ascontiguousarray(pixels)
     if pixels.ndim != 2 or pixels.shape[1] != 2 or pixels.dtype.kind not in "iu":
         raise ValueError(f"pixels must be (n, 2) integer (x, y); got {pixels.shape} {pixels.dtype}")
-    if len(pixels) and (pixels.min(axis=0) < 0).any() | (pixels.max(axis=0) >= (shape[1], shape[0])).any():
-        raise ValueError(f"pixels must lie inside the {shape[1]} x {shape[0]} images")
+    if len(pixels) and (pixels.min(axis=0) < 0).any() | (pixels.max(axis=0) >= (shape[-1], shape[-2])).any():
+        raise ValueError(f"pixels must lie inside the {shape[-1]} x {shape[-2]} images")
     return pixels
 
 
@@ -192,7 +147,7 @@ def _check_out(out: PointColour, n: int, k: int, keep_signals: bool) -> None:
             raise ValueError(f"out arrays must be C-contiguous {', '.join(f'{s} {d.__name__}' for _, s, d in wanted)}")
 
 
-def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, images: Sequence[Any], ambient: Any,
+def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, images: Sequence[Any],
                   lights: Sequence[LightGeometry], camera_centre_mm: np.ndarray, chart_irradiance: Sequence[float],
                   models: Sequence[ColourModel], *, illuminant_xy: np.ndarray, settings: ColourSettings = ColourSettings(),
                   keep_signals: bool = False, out: PointColour | None = None) -> PointColour:
@@ -200,9 +155,9 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
 
     points: (n, 3) head frame mm; normals: (n, 3) unit (a row with a NaN: the direction from
     the point to the head origin); pixels: (n, 2) integer (x, y) in the camera's images;
-    images: k per-light images of that camera (objects with ``.rgb`` (h, w, 3) and
-    ``.saturated`` (h, w) bool, e.g. headdriver's ColourImage, or (rgb, saturated) pairs),
-    ambient: the camera's frame with every light off, the same; lights: k geometries, head
+    images: k per-light exposure stacks of that camera, each less the ambient frame (objects
+    with ``.raw``, ``.chroma``, ``.exposures_ms``, ``.cell_channels`` and ``.saturated_dn``, as headdriver's
+    ExposureStack, read as its ``rgb_at`` reads them); lights: k geometries, head
     frame; camera_centre_mm: (3,) head frame; chart_irradiance: (k,) each light's relative
     irradiance on the calibration chart; models: k, each light's model for this camera.
 
@@ -219,8 +174,8 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
     points, normals = np.ascontiguousarray(points, np.float32), np.ascontiguousarray(normals, np.float32)
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape or len(pixels) != len(points):
         raise ValueError(f"points and normals must be (n, 3) and pixels (n, 2); got {points.shape}, {normals.shape}, {np.shape(pixels)}")
-    arrays = _image_tuples(images, ambient)
-    pixels = _checked_pixels(pixels, arrays["images"][0].shape)
+    arrays = _image_tuples(images)
+    pixels = _checked_pixels(pixels, arrays["raws"][0].shape)
     n, k = len(points), len(images)
     if out is None:
         out = PointColour(np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.uint8), np.empty((n, k), np.float32) if keep_signals else None)

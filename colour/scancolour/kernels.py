@@ -183,42 +183,59 @@ def _light_at_points(geometry, m, position, axis, exponent, reference, irradianc
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_alone(image_rgb, image_window, ambient_rgb, ambient_window, pooled, y, x):  # pragma: no cover - compiled
-    """headdriver.colour_images.rgb_at at one pixel: the image minus the ambient frame, with
-    red and blue from the window means' ratios to green where pooled (true where pooling
-    is on and neither window touched saturation)."""
-    r = np.float64(image_rgb[y, x, 0]) - np.float64(ambient_rgb[y, x, 0])
-    g = np.float64(image_rgb[y, x, 1]) - np.float64(ambient_rgb[y, x, 1])
-    b = np.float64(image_rgb[y, x, 2]) - np.float64(ambient_rgb[y, x, 2])
-    if pooled:
-        mean_r = np.float64(image_window[y, x, 0]) - np.float64(ambient_window[y, x, 0])
-        mean_g = np.float64(image_window[y, x, 1]) - np.float64(ambient_window[y, x, 1])
-        mean_b = np.float64(image_window[y, x, 2]) - np.float64(ambient_window[y, x, 2])
-        scale = g / mean_g if mean_g > 0.0 else np.nan
-        r, b = mean_r * scale, mean_b * scale
-    return r, g, b
+def _mirrored(index, size):  # pragma: no cover - compiled
+    return -index if index < 0 else (2 * (size - 1) - index if index >= size else index)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_images(j, m, where, images, saturation, windows, window_saturation, ambients, ambient_saturation, ambient_windows,
-                  ambient_window_saturation, exposure_scale,
-                  pooled, chart, settings, irradiance, cosine2, exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
-    """For light j at the block's points: lit (B,) (unsaturated at some exposure, lit well
+def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - compiled
+    """headdriver.colour_images.pixel_rgb at one pixel of raw[e] (e, h, w): (r, g, b, whether
+    a value of the 3 x 3 neighbourhood saturated)."""
+    h, w = raw.shape[1], raw.shape[2]
+    up, down, left, right = y - 1, y + 1, x - 1, x + 1
+    if not (0 < y < h - 1 and 0 < x < w - 1):
+        up, down, left, right = _mirrored(up, h), _mirrored(down, h), _mirrored(left, w), _mirrored(right, w)
+    v00, v01, v02 = raw[e, up, left], raw[e, up, x], raw[e, up, right]
+    v10, v11, v12 = raw[e, y, left], raw[e, y, x], raw[e, y, right]
+    v20, v21, v22 = raw[e, down, left], raw[e, down, x], raw[e, down, right]
+    saturated = ((v00 == saturated_dn) | (v01 == saturated_dn) | (v02 == saturated_dn) | (v10 == saturated_dn) | (v11 == saturated_dn)
+                 | (v12 == saturated_dn) | (v20 == saturated_dn) | (v21 == saturated_dn) | (v22 == saturated_dn))
+    own, beside = channels[y & 1, x & 1], channels[y & 1, 1 - (x & 1)]
+    centre = np.float64(v11)
+    if own == 1:
+        across, along = (np.float64(v10) + np.float64(v12)) / 2.0, (np.float64(v01) + np.float64(v21)) / 2.0
+        return (across, centre, along, saturated) if beside == 0 else (along, centre, across, saturated)
+    orthogonal = (np.float64(v01) + np.float64(v21) + np.float64(v10) + np.float64(v12)) / 4.0
+    diagonal = (np.float64(v00) + np.float64(v02) + np.float64(v20) + np.float64(v22)) / 4.0
+    return (centre, orthogonal, diagonal, saturated) if own == 0 else (diagonal, orthogonal, centre, saturated)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, saturated_dn, chart, settings, irradiance, cosine2,
+                  exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
+    """For one light at the block's points: lit (B,) (unsaturated at some exposure, lit well
     enough, signal in every channel), outside (B,) (lit, outside the specular cone), rgb
     (3, B) corrected for the irradiance (headdriver ExposureStack.rgb_at: the longest exposure
-    unsaturated, in DN of the first) and, with keep_signals, signal (B,); exposure (B,) scratch."""
+    unsaturated, in DN of the first; red and blue from the window's chroma where pooled and
+    the window held no saturated value) and, with keep_signals, signal (B,); exposure (B,)
+    scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled)."""
     exposures, min_ratio, cos_cone2, cone_deg = exposure_scale.shape[0], settings[0], settings[1], settings[2]
     exposure[:m] = -1
     for e in range(exposures - 1, -1, -1):  # the longest exposure first
-        f = j * exposures + e
-        image, saturated, dark, dark_saturated = images[f], saturation[f], ambients[f], ambient_saturation[f]
-        window, dark_window, touched, dark_touched = windows[f], ambient_windows[f], window_saturation[f], ambient_window_saturation[f]
         for i in range(m):
+            if exposure[i] >= 0:
+                continue
             x, y = where[0, i], where[1, i]
-            if exposure[i] < 0 and not (saturated[y, x] or dark_saturated[y, x]):
-                exposure[i] = e
-                use_window = pooled and not (touched[y, x] or dark_touched[y, x])
-                rgb[0, i], rgb[1, i], rgb[2, i] = _light_alone(image, window, dark, dark_window, use_window, y, x)
+            r, g, b, saturated = _pixel_rgb(raw, e, y, x, channels, saturated_dn)
+            if saturated:
+                continue
+            exposure[i] = e
+            if pooled:
+                mean_r, mean_g, mean_b = np.float64(chroma[e, y >> 1, x >> 1, 0]), np.float64(chroma[e, y >> 1, x >> 1, 1]), np.float64(chroma[e, y >> 1, x >> 1, 2])
+                if np.isfinite(mean_g):
+                    scale = g / mean_g if mean_g > 0.0 else np.nan
+                    r, b = mean_r * scale, mean_b * scale
+            rgb[0, i], rgb[1, i], rgb[2, i] = r, g, b
     near = 0
     for i in range(m):
         light, scale = irradiance[i], exposure_scale[max(exposure[i], 0)]
@@ -313,22 +330,22 @@ def _combine(lab, usable, m, ab_mean, count, ends, total, values, out):  # pragm
 
 
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True, error_model="numpy")
-def colour_points_kernel(points, normals, pixels, images, saturation, windows, window_saturation, ambients, ambient_saturation,
-                         ambient_windows, ambient_window_saturation,
-                         exposure_scale, pooled, camera_centre, light_position, light_axis, light_scalars, settings, exponents,
-                         models, matrices, model_whites, white, out_xyz, out_lab, out_images, keep_signals, out_signal):  # pragma: no cover
+def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale, pooled, channels, saturated_dn, camera_centre,
+                         light_position, light_axis, light_scalars, settings, exponents, models, matrices, model_whites, white,
+                         out_xyz, out_lab, out_images, keep_signals, out_signal):  # pragma: no cover
     """Per-point colour of n points of one camera under k lights (scancolour.fast_colour.colour_points).
 
     points, normals: (n, 3) head frame mm (a NaN normal: towards the head origin); pixels (n, 2)
-    (x, y). Images of light j at exposure e at j * E + e of the k * E-tuples images (h, w, 3),
-    saturation (h, w), windows (h, w, 3) uint16 and window_saturation (h, w) (read only if
-    pooled); the same
-    for their ambient frames; exposure_scale (E,) the first exposure over each; pooled 0 or
-    1. camera_centre (3,); lights: positions and axes (k, 3), (emission exponent, reference
-    mm, chart irradiance) (k, 3); settings: (min ratio, squared cos and deg of the specular
-    cone, min images, 1 for the mean of a* b*); models: exponents (k, T, 3), ints (k, 6),
-    matrices (k, T, 3), own whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3) (NaN:
-    no usable image), out_images (n,) and, with keep_signals, out_signal (n, k).
+    (x, y). raws: k arrays (E, h, w) int, each light's raw frame less the ambient frame at E
+    exposures (saturated_dn where saturated); chromas: k arrays (E, ceil(h / 2), ceil(w / 2),
+    3) float32, the mean R, G, B of the window around each Bayer cell (NaN: the window held a
+    saturated value; read only if pooled); exposure_scale (E,) the first exposure over each;
+    pooled 0 or 1; channels (2, 2) the channel at each parity of (y, x). camera_centre (3,);
+    lights: positions and axes (k, 3), (emission exponent, reference mm, chart irradiance)
+    (k, 3); settings: (min ratio, squared cos and deg of the specular cone, min images, 1 for
+    the mean of a* b*); models: exponents (k, T, 3), ints (k, 6), matrices (k, T, 3), own
+    whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3) (NaN: no usable image),
+    out_images (n,) and, with keep_signals, out_signal (n, k).
     """
     n, k = points.shape[0], light_position.shape[0]
     blocks = (n + BLOCK - 1) // BLOCK
@@ -347,10 +364,8 @@ def colour_points_kernel(points, normals, pixels, images, saturation, windows, w
             for j in range(k):
                 _light_at_points(geometry, m, light_position[j], light_axis[j], light_scalars[j, 0], light_scalars[j, 1],
                                  irradiance[j], cosine2[j], compact[0, 0])
-                _light_images(j, m, where, images, saturation, windows, window_saturation, ambients, ambient_saturation, ambient_windows,
-                              ambient_window_saturation, exposure_scale,
-                              pooled, light_scalars[j, 2], settings, irradiance[j], cosine2[j], exposure, lit[j], usable[j], rgb[j],
-                              keep_signals, signal[j])
+                _light_images(m, where, raws[j], chromas[j], exposure_scale, pooled, channels, saturated_dn, light_scalars[j, 2],
+                              settings, irradiance[j], cosine2[j], exposure, lit[j], usable[j], rgb[j], keep_signals, signal[j])
             _keep_farthest(lit, usable, cosine2, m, int(settings[3]), counts)
             for j in range(k):  # each model only where its image is usable
                 count = 0

@@ -30,9 +30,9 @@ def test_each_light_is_a_stack_over_the_ambient_frame_of_each_exposure() -> None
     levels = {("ambient", 150.0): 70, ("ambient", 600.0): 90, ("left", 150.0): 1070, ("left", 600.0): 4095,
               ("right", 150.0): 270, ("right", 600.0): 890}
     stacks = colour_images(_capture({"ambient": (150.0, 600.0), "left": (150.0, 600.0), "right": (150.0, 600.0)}, levels),
-                           "cam0", chroma_window_px=3)
+                           "cam0", chroma_window_cells=1)
     assert sorted(stacks) == ["left", "right"] and stacks["left"].exposures_ms == (150.0, 600.0)
-    assert stacks["left"].ambients[1] is stacks["right"].ambients[1]  # one ambient frame per exposure, shared
+    np.testing.assert_array_equal(stacks["right"].raw[:, 0, 0], [200, 800])  # each exposure less its own ambient frame
     pixels = np.array([[8, 6]])
     left, left_saturated = stacks["left"].rgb_at(pixels)  # saturated at 600 ms: the 150 ms image
     right, right_saturated = stacks["right"].rgb_at(pixels)  # 600 ms, in DN at 150 ms

@@ -1,6 +1,6 @@
-"""The compiled per-point colour gives what the numpy reference gives (headdriver's rgb_at or
-ExposureStack.rgb_at, lighting, mirror angles and point_colour) on a seeded synthetic scene
-(saturated pixels, channels without signal, unknown normals, a light that barely reaches,
+"""The compiled per-point colour gives what the numpy reference gives (headdriver's
+ExposureStack.rgb_at, lighting, mirror angles and point_colour) on a seeded synthetic scene of
+raw Bayer frames (saturated pixels, channels without signal, unknown normals, a light that barely reaches,
 highlights), for models of every kind, with pooled chroma and with exposure stacks; and every
 form's exponent table reproduces its design matrix."""
 
@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-import cv2
 import numba
 import numpy as np
 import pytest
 
-from headdriver.colour_images import ColourImage, ExposureStack, rgb_at
+from headdriver.colour_images import ExposureStack, exposure_stack
+from headdriver.interfaces import SensorInfo
 from scancolour.fast_colour import colour_points, exponent_table, monomials
 from scancolour.kernels import FASTMATH, _cube_roots
 from scancolour.lighting import LightGeometry, mirror_angle_deg, relative_irradiance
@@ -24,7 +24,9 @@ from scancolour.per_point import ColourSettings, PointColour, point_colour
 D65_XY = np.array([0.31272, 0.32903])
 D50_XY = np.array([0.34567, 0.35850])
 M = np.array([[0.41, 0.36, 0.18], [0.21, 0.72, 0.07], [0.02, 0.12, 0.95]])  # camera RGB -> XYZ before a mild non-linearity
-WIDTH, HEIGHT, POINTS = 40, 30, 4000
+WIDTH, HEIGHT, POINTS = 40, 31, 4000  # an odd height: cells past the edge mirror it
+INFO = SensorInfo(WIDTH, HEIGHT, 12, "GRBG", 64.0, 3.69, "test", "s1", 3.7, 2.4)
+FULL_DN = 4095
 CAMERA_CENTRE = np.array([60.0, 0.0, 0.0])
 
 
@@ -43,46 +45,44 @@ LIGHTS = (  # four on the head around the cameras, two on a column; the last one
 )
 
 
-def _scene(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[ColourImage], ColourImage]:
+def _scene(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
     """Points on a wall ~500 mm in front of the head, normals near its normal (some unknown),
-    pixels, and six lights' images with an ambient frame (saturated and dark pixels)."""
+    pixels, and six lights' raw Bayer frames with an ambient frame (saturated and dark pixels)."""
     rng = np.random.default_rng(seed)
     points = np.column_stack([rng.uniform(-250, 250, POINTS), rng.uniform(-200, 200, POINTS), rng.uniform(480, 520, POINTS)])
     normals = np.array([0.0, 0.0, -1.0]) + rng.normal(0.0, 0.12, (POINTS, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     normals[rng.random(POINTS) < 0.05] = np.nan
     pixels = np.column_stack([rng.integers(0, WIDTH, POINTS), rng.integers(0, HEIGHT, POINTS)]).astype(np.uint16)
-    ambient = _image(rng.integers(50, 400, (HEIGHT, WIDTH, 3)), rng, 0.01, pixel_saturation=0.0)
-    images = [_image(ambient.rgb + rng.integers(-300, 30000, (HEIGHT, WIDTH, 3)), rng, 0.03) for _ in LIGHTS]  # some at or below the ambient
+    ambient = rng.integers(50, 400, (HEIGHT, WIDTH)).astype(np.uint16)
+    images = [_raw(ambient + rng.integers(-300, 3500, (HEIGHT, WIDTH)), rng, 0.004) for _ in LIGHTS]  # some at or below the ambient
     for image in images:  # a corner each light misses: no signal there, even in a window's mean
-        image.rgb[:6, :6] = np.clip(ambient.rgb[:6, :6].astype(int) - 100, 0, None)
+        image[:6, :6] = np.clip(ambient[:6, :6].astype(int) - 100, 0, None)
     return points.astype(np.float32), normals.astype(np.float32), pixels, images, ambient
 
 
-def _image(values: np.ndarray, rng: np.random.Generator, saturated: float, pixel_saturation: float = 0.02) -> ColourImage:
-    rgb = np.clip(values, 0, 65535).astype(np.uint16)
-    rgb[rng.random(rgb.shape[:2]) < pixel_saturation] = 65535
-    return ColourImage(rgb, (rgb == 65535).any(axis=2) | (rng.random(rgb.shape[:2]) < saturated))
+def _raw(values: np.ndarray, rng: np.random.Generator, saturated: float) -> np.ndarray:
+    """A 12-bit raw frame of ``values``, a fraction ``saturated`` of its pixels at full scale."""
+    raw = np.clip(values, 0, FULL_DN).astype(np.uint16)
+    raw[rng.random(raw.shape) < saturated] = FULL_DN
+    return raw
 
 
-def _pooled(image: ColourImage) -> ColourImage:
-    """The image with its 5 x 5 window mean and where that window touched a saturated pixel,
-    as demosaiced(..., chroma_window_px=5) keeps them."""
-    touched = cv2.dilate(image.saturated.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    return ColourImage(image.rgb, image.saturated, cv2.boxFilter(image.rgb, cv2.CV_16U, (5, 5), borderType=cv2.BORDER_REFLECT), touched)
+def _single(images: list[np.ndarray], ambient: np.ndarray, pooled: bool) -> list[ExposureStack]:
+    """Each light at one exposure over the ambient frame."""
+    return [exposure_stack([image], [ambient], INFO, [150.0], 3 if pooled else 0) for image in images]
 
 
-def _stacks(images: list[ColourImage], ambient: ColourImage, seed: int, pooled: bool) -> list[ExposureStack]:
+def _stacks(images: list[np.ndarray], ambient: np.ndarray, seed: int, pooled: bool) -> list[ExposureStack]:
     """Each light at 150 and 600 ms: the long exposure four times the light (saturating more
     often) over its own ambient frame."""
     rng = np.random.default_rng(seed)
-    long_ambient = _image(ambient.rgb * 4.0 + rng.integers(0, 40, ambient.rgb.shape), rng, 0.01, pixel_saturation=0.0)
-    prepare = _pooled if pooled else (lambda image: image)
+    long_ambient = _raw(ambient * 4.0 + rng.integers(0, 40, ambient.shape), rng, 0.0)
     stacks = []
     for image in images:
-        light = image.rgb.astype(np.float64) - ambient.rgb
-        long = _image(long_ambient.rgb + 4.0 * light + rng.normal(0.0, 30.0, light.shape), rng, 0.05)
-        stacks.append(ExposureStack((prepare(image), prepare(long)), (prepare(ambient), prepare(long_ambient)), (150.0, 600.0)))
+        light = image.astype(np.float64) - ambient
+        long = _raw(long_ambient + 4.0 * light + rng.normal(0.0, 30.0, light.shape), rng, 0.01)
+        stacks.append(exposure_stack([image, long], [ambient, long_ambient], INFO, [150.0, 600.0], 3 if pooled else 0))
     return stacks
 
 
@@ -117,7 +117,7 @@ def _chart_irradiance() -> np.ndarray:
 def _numpy_colour(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, measured: list[tuple[np.ndarray, np.ndarray]],
                   models: list[ColourModel], settings: ColourSettings) -> PointColour:
     """The reference: the inputs built as cell.point_colour did before the kernel; measured:
-    each light's (rgb (n, 3), saturated (n,)) from headdriver's rgb_at or ExposureStack.rgb_at."""
+    each light's (rgb (n, 3), saturated (n,)) from headdriver's ExposureStack.rgb_at."""
     points = points.astype(np.float64)
     normals = normals.astype(np.float64)
     missing = ~np.isfinite(normals).all(axis=1)
@@ -144,9 +144,9 @@ def _assert_same(got: PointColour, expected: PointColour) -> None:
                          ids=["median", "mean", "unlit-allowed"])
 def test_the_kernel_gives_what_the_numpy_reference_gives(model_set: str, settings: ColourSettings) -> None:
     points, normals, pixels, images, ambient = _scene(seed=7)
-    models = _models(model_set)
-    expected = _numpy_colour(points, normals, pixels, [rgb_at(image, ambient, pixels) for image in images], models, settings)
-    got = colour_points(points, normals, pixels, images, ambient, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
+    models, stacks = _models(model_set), _single(images, ambient, pooled=False)
+    expected = _numpy_colour(points, normals, pixels, [stack.rgb_at(pixels) for stack in stacks], models, settings)
+    got = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                         illuminant_xy=D65_XY, settings=settings, keep_signals=True)
     _assert_same(got, expected)
     counts = np.bincount(expected.images, minlength=7)
@@ -158,15 +158,11 @@ def test_the_kernel_gives_what_the_numpy_reference_gives(model_set: str, setting
 def test_pooled_chroma_and_exposure_stacks_are_read_as_headdriver_reads_them(stacked: bool, pooled: bool) -> None:
     points, normals, pixels, images, ambient = _scene(seed=11)
     models = _models("mixed")
-    if stacked:
-        images, ambient = _stacks(images, ambient, seed=12, pooled=pooled), None
-        measured = [stack.rgb_at(pixels) for stack in images]
-    else:
-        images, ambient = ([_pooled(image) for image in images], _pooled(ambient)) if pooled else (images, ambient)
-        measured = [rgb_at(image, ambient, pixels) for image in images]
+    stacks = _stacks(images, ambient, seed=12, pooled=pooled) if stacked else _single(images, ambient, pooled)
+    measured = [stack.rgb_at(pixels) for stack in stacks]
     with np.errstate(invalid="ignore"):
         expected = _numpy_colour(points, normals, pixels, measured, models, ColourSettings())
-    got = colour_points(points, normals, pixels, images, ambient, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
+    got = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                         illuminant_xy=D65_XY, keep_signals=True)
     _assert_same(got, expected)
     if pooled:
@@ -175,8 +171,8 @@ def test_pooled_chroma_and_exposure_stacks_are_read_as_headdriver_reads_them(sta
 
 def test_the_scene_meets_every_reason_to_leave_an_image_out() -> None:
     points, normals, pixels, images, ambient = _scene(seed=7)
-    reference = _numpy_colour(points, normals, pixels, [rgb_at(image, ambient, pixels) for image in images], _models("mixed"),
-                              ColourSettings())
+    reference = _numpy_colour(points, normals, pixels, [stack.rgb_at(pixels) for stack in _single(images, ambient, pooled=False)],
+                              _models("mixed"), ColourSettings())
     signal = reference.image_signal
     assert np.isinf(signal).mean() > 0.02 and np.isnan(signal).mean() > 0.05  # saturated; barely lit
     mirror = np.stack([mirror_angle_deg(points.astype(float), np.nan_to_num(normals.astype(float), nan=0.0), CAMERA_CENTRE, light)
@@ -186,11 +182,10 @@ def test_the_scene_meets_every_reason_to_leave_an_image_out() -> None:
 
 def test_without_signals_none_are_returned_and_colour_is_the_same() -> None:
     points, normals, pixels, images, ambient = _scene(seed=3)
-    models = _models("mixed")
-    with_signals = colour_points(points, normals, pixels, images, ambient, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
+    models, stacks = _models("mixed"), _single(images, ambient, pooled=True)
+    with_signals = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                                  illuminant_xy=D65_XY, keep_signals=True)
-    plain = colour_points(points, normals, pixels, [(im.rgb, im.saturated) for im in images], (ambient.rgb, ambient.saturated),
-                          LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models, illuminant_xy=D65_XY)
+    plain = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models, illuminant_xy=D65_XY)
     assert plain.image_signal is None
     np.testing.assert_array_equal(plain.lab, with_signals.lab)
     np.testing.assert_array_equal(plain.images, with_signals.images)
@@ -200,7 +195,7 @@ def test_pixels_outside_the_images_are_refused() -> None:
     points, normals, pixels, images, ambient = _scene(seed=3)
     pixels[0] = (WIDTH, 0)
     with pytest.raises(ValueError, match="inside"):
-        colour_points(points, normals, pixels, images, ambient, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), _models("mixed"),
+        colour_points(points, normals, pixels, _single(images, ambient, pooled=False), LIGHTS, CAMERA_CENTRE, _chart_irradiance(), _models("mixed"),
                       illuminant_xy=D65_XY)
 
 

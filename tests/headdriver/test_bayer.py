@@ -21,12 +21,3 @@ def test_a_red_scene_demosaics_to_red(pattern: str) -> None:
 def test_unknown_pattern_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown Bayer pattern"):
         demosaic_code("RGBW")
-
-
-def test_the_rgb_code_gives_the_bgr_code_reversed() -> None:
-    from headdriver.bayer import demosaic_rgb_code
-
-    mosaic = np.random.default_rng(3).integers(0, 4095, (24, 32), dtype=np.uint16)
-    for pattern in ("RGGB", "BGGR", "GRBG", "GBRG"):
-        rgb = cv2.cvtColor(mosaic, demosaic_rgb_code(pattern))
-        np.testing.assert_array_equal(rgb, cv2.cvtColor(mosaic, demosaic_code(pattern))[..., ::-1])
