@@ -96,9 +96,10 @@ def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration,
                 keep_signals: bool = False, images: list[CameraImages] | None = None) -> PointColour:
     """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``
     (and each image's corrected signal with ``keep_signals``, in the calibration's light order).
-    ``images``: the capture's :func:`capture_colour_images`, if already made. Each camera's
-    run of rows is coloured in place in the result (compiled, in parallel over the points)."""
-    images = capture_colour_images(capture) if images is None else images
+    ``images``: the capture's :func:`capture_colour_images`, if already made (else each
+    camera's are made just before its points are coloured and dropped after: half the
+    memory). Each camera's run of rows is coloured in place in the result (compiled, in
+    parallel over the points)."""
     cameras = [record["name"] for record in capture.metadata["cameras"]]
     lights_per_camera = max((sum(p.camera == name for p in calibration.pairs) for name in cameras), default=0)
     out = PointColour(np.empty((len(scan), 3)), np.empty((len(scan), 3)), np.zeros(len(scan), dtype=np.uint8),
@@ -106,15 +107,17 @@ def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration,
     coloured = np.zeros(len(scan), dtype=bool)
     for camera, name in enumerate(cameras):
         rows, run = _camera_rows(scan, camera)
+        camera_images = images[camera] if images is not None else (colour_images(capture, name) if len(rows) else {})
         if run is not None:
             view = PointColour(out.xyz[run], out.lab[run], out.images[run], None if out.image_signal is None else out.image_signal[run])
-            _colour_rows(name, images[camera], scan, run, camera, calibration, head, lights, settings, keep_signals, out=view)
+            _colour_rows(name, camera_images, scan, run, camera, calibration, head, lights, settings, keep_signals, out=view)
         elif len(rows):
-            colour = _colour_rows(name, images[camera], scan, rows, camera, calibration, head, lights, settings, keep_signals)
+            colour = _colour_rows(name, camera_images, scan, rows, camera, calibration, head, lights, settings, keep_signals)
             for field in ("xyz", "lab", "images", "image_signal"):
                 if getattr(out, field) is not None:
                     getattr(out, field)[rows] = getattr(colour, field)
         coloured[rows] = True
+        del camera_images
     if not coloured.all():  # rows of no camera of the capture
         out.xyz[~coloured], out.lab[~coloured] = np.nan, np.nan
         if out.image_signal is not None:

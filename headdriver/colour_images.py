@@ -41,13 +41,16 @@ class ExposureStack:
     ceil(h / 2), ceil(w / 2), 3) float32: mean R, G, B of the light alone over the window
     of Bayer cells around each cell, NaN where the window held a saturated value, or None
     (chromaticity at the pixel); ``exposures_ms`` (e,) shortest first (the reference: values
-    are given in its DN); ``bayer_pattern`` of the sensor, e.g. "RGGB".
+    are given in its DN); ``bayer_pattern`` of the sensor, e.g. "RGGB"; ``chroma_window_cells``
+    the window's side in cells (0 without chroma).
     """
 
     raw: np.ndarray
     chroma: np.ndarray | None
     exposures_ms: tuple[float, ...]
     bayer_pattern: str
+    chroma_window_cells: int = 0
+    """Odd side of the chroma window in Bayer cells; 0 without ``chroma``."""
     cell_channels: np.ndarray = field(init=False, repr=False, compare=False)
     """(2, 2) the colour (0 R, 1 G, 2 B) at each parity of (y, x), from ``bayer_pattern``."""
 
@@ -64,6 +67,8 @@ class ExposureStack:
         if min(self.raw.shape[1:]) < 2:
             raise ValueError(f"colour frames must be at least 2 x 2 pixels; got {self.raw.shape[2]} x {self.raw.shape[1]}")
         cells = (len(self.raw), -(-self.raw.shape[1] // 2), -(-self.raw.shape[2] // 2), 3)
+        if (self.chroma is None) != (self.chroma_window_cells == 0) or (self.chroma_window_cells and self.chroma_window_cells % 2 == 0):
+            raise ValueError(f"chroma_window_cells must be odd with chroma and 0 without; got {self.chroma_window_cells}")
         if self.chroma is not None and (self.chroma.shape != cells or self.chroma.dtype != np.float32):
             raise ValueError(f"an exposure stack's chroma must be {cells} float32; got {self.chroma.shape} {self.chroma.dtype}")
         if list(self.exposures_ms) != sorted(set(self.exposures_ms)):
@@ -102,7 +107,8 @@ def exposure_stack(images: Sequence[np.ndarray], ambients: Sequence[np.ndarray],
         if np.shape(image) != (h, w) or np.shape(ambient) != (h, w):
             raise ValueError(f"every colour and ambient frame must be {w} x {h} pixels")
         _light_alone(image, ambient, info.bit_depth, channels, raw[e], chroma[e], chroma_window_cells, cells)
-    return ExposureStack(raw, chroma if chroma_window_cells else None, tuple(float(e) for e in exposures_ms), info.bayer_pattern)
+    return ExposureStack(raw, chroma if chroma_window_cells else None, tuple(float(e) for e in exposures_ms), info.bayer_pattern,
+                         chroma_window_cells)
 
 
 def _light_alone(image: np.ndarray, ambient: np.ndarray, bit_depth: int, channels: np.ndarray, raw: np.ndarray,

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from scancolour.kernels import OUT_LAB, OUT_LAB_OTHER_WHITE, OUT_XYZ, colour_points_kernel
+from scancolour.kernels import OUT_LAB, OUT_LAB_OTHER_WHITE, OUT_XYZ, POOLED, POOLED_COVERING, POOLED_NONE, colour_points_kernel
 from scancolour.lighting import LightGeometry
 from scancolour.model_forms import ModelForm, expand
 from scancolour.models import ColourModel
@@ -95,8 +95,8 @@ def _light_tables(lights: Sequence[LightGeometry], chart_irradiance: Sequence[fl
 def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
     """The kernel's image arguments from k exposure stacks (objects with ``.raw`` (E, h, w)
     int16 or int32, ``.chroma`` (E, ceil(h / 2), ceil(w / 2), 3) float32 or None,
-    ``.exposures_ms`` (E,), ``.cell_channels`` (2, 2) (the colour at each parity of (y, x))
-    and ``.saturated_dn``, e.g. headdriver's ExposureStack): tuples
+    ``.exposures_ms`` (E,), ``.chroma_window_cells``, ``.cell_channels`` (2, 2) (the colour at
+    each parity of (y, x)) and ``.saturated_dn``, e.g. headdriver's ExposureStack): tuples
     of arrays (nothing copied), the scale of each exposure to the first."""
     exposures = tuple(float(e) for e in images[0].exposures_ms)
     if any(tuple(float(e) for e in image.exposures_ms) != exposures for image in images):
@@ -115,7 +115,8 @@ def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
     if pooled and any(c.shape != cells or c.dtype != np.float32 for c in chromas):
         raise ValueError(f"every light's chroma must be {cells} float32")
     return {"raws": raws, "chromas": chromas, "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64),
-            "pooled": int(pooled), "channels": np.ascontiguousarray(images[0].cell_channels, dtype=np.int64),
+            "pooled": POOLED_NONE if not pooled else (POOLED_COVERING if min(i.chroma_window_cells for i in images) >= 3 else POOLED),
+            "channels": np.ascontiguousarray(images[0].cell_channels, dtype=np.int64),
             "saturated_dn": int(images[0].saturated_dn)}
 
 

@@ -22,6 +22,9 @@ BLOCK = 256
 """Points a block's arrays hold."""
 BLOCKS_PER_TASK = 32
 """Blocks one parallel task colours in turn (it allocates its arrays once)."""
+POOLED_NONE, POOLED, POOLED_COVERING = 0, 1, 2
+"""Chromaticity at the pixel; from the window; from a window of at least 3 x 3 Bayer cells,
+which covers the pixel's 3 x 3 neighbourhood (a finite window mean: the pixel is unsaturated)."""
 OUT_XYZ, OUT_LAB, OUT_LAB_OTHER_WHITE = 0, 1, 2
 """What a model predicts: XYZ; CIELab of the target white; CIELab of its own white."""
 _RCBRT_MAGIC = np.uint64(0x553EF0FF)
@@ -211,6 +214,18 @@ def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
+    """Green of :func:`_pixel_rgb` (the same sum) at one pixel of raw[e] (e, h, w)."""
+    if channels[y & 1, x & 1] == 1:
+        return np.float64(raw[e, y, x])
+    h, w = raw.shape[1], raw.shape[2]
+    up, down, left, right = y - 1, y + 1, x - 1, x + 1
+    if not (0 < y < h - 1 and 0 < x < w - 1):
+        up, down, left, right = _mirrored(up, h), _mirrored(down, h), _mirrored(left, w), _mirrored(right, w)
+    return (np.float64(raw[e, up, x]) + np.float64(raw[e, down, x]) + np.float64(raw[e, y, left]) + np.float64(raw[e, y, right])) / 4.0
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, saturated_dn, chart, settings, irradiance, cosine2,
                   exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
     """For one light at the block's points: lit (B,) (unsaturated at some exposure, lit well
@@ -226,15 +241,19 @@ def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, satur
             if exposure[i] >= 0:
                 continue
             x, y = where[0, i], where[1, i]
-            r, g, b, saturated = _pixel_rgb(raw, e, y, x, channels, saturated_dn)
-            if saturated:
-                continue
-            exposure[i] = e
+            mean_r, mean_g, mean_b = np.nan, np.nan, np.nan
             if pooled:
                 mean_r, mean_g, mean_b = np.float64(chroma[e, y >> 1, x >> 1, 0]), np.float64(chroma[e, y >> 1, x >> 1, 1]), np.float64(chroma[e, y >> 1, x >> 1, 2])
-                if np.isfinite(mean_g):
-                    scale = g / mean_g if mean_g > 0.0 else np.nan
-                    r, b = mean_r * scale, mean_b * scale
+            if pooled == POOLED_COVERING and np.isfinite(mean_g):  # the window, and so the pixel's 3 x 3, held no saturated value
+                r, g, b = np.nan, _pixel_green(raw, e, y, x, channels), np.nan
+            else:
+                r, g, b, saturated = _pixel_rgb(raw, e, y, x, channels, saturated_dn)
+                if saturated:
+                    continue
+            exposure[i] = e
+            if np.isfinite(mean_g):
+                scale = g / mean_g if mean_g > 0.0 else np.nan
+                r, b = mean_r * scale, mean_b * scale
             rgb[0, i], rgb[1, i], rgb[2, i] = r, g, b
     near = 0
     for i in range(m):
@@ -340,7 +359,7 @@ def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale,
     exposures (saturated_dn where saturated); chromas: k arrays (E, ceil(h / 2), ceil(w / 2),
     3) float32, the mean R, G, B of the window around each Bayer cell (NaN: the window held a
     saturated value; read only if pooled); exposure_scale (E,) the first exposure over each;
-    pooled 0 or 1; channels (2, 2) the channel at each parity of (y, x). camera_centre (3,);
+    pooled POOLED_NONE, POOLED or POOLED_COVERING; channels (2, 2) the channel at each parity of (y, x). camera_centre (3,);
     lights: positions and axes (k, 3), (emission exponent, reference mm, chart irradiance)
     (k, 3); settings: (min ratio, squared cos and deg of the specular cone, min images, 1 for
     the mean of a* b*); models: exponents (k, T, 3), ints (k, 6), matrices (k, T, 3), own

@@ -68,12 +68,12 @@ def _raw(values: np.ndarray, rng: np.random.Generator, saturated: float) -> np.n
     return raw
 
 
-def _single(images: list[np.ndarray], ambient: np.ndarray, pooled: bool) -> list[ExposureStack]:
-    """Each light at one exposure over the ambient frame."""
-    return [exposure_stack([image], [ambient], INFO, [150.0], 3 if pooled else 0) for image in images]
+def _single(images: list[np.ndarray], ambient: np.ndarray, window: int) -> list[ExposureStack]:
+    """Each light at one exposure over the ambient frame, chroma over ``window`` cells (0: none)."""
+    return [exposure_stack([image], [ambient], INFO, [150.0], window) for image in images]
 
 
-def _stacks(images: list[np.ndarray], ambient: np.ndarray, seed: int, pooled: bool) -> list[ExposureStack]:
+def _stacks(images: list[np.ndarray], ambient: np.ndarray, seed: int, window: int) -> list[ExposureStack]:
     """Each light at 150 and 600 ms: the long exposure four times the light (saturating more
     often) over its own ambient frame."""
     rng = np.random.default_rng(seed)
@@ -82,7 +82,7 @@ def _stacks(images: list[np.ndarray], ambient: np.ndarray, seed: int, pooled: bo
     for image in images:
         light = image.astype(np.float64) - ambient
         long = _raw(long_ambient + 4.0 * light + rng.normal(0.0, 30.0, light.shape), rng, 0.01)
-        stacks.append(exposure_stack([image, long], [ambient, long_ambient], INFO, [150.0, 600.0], 3 if pooled else 0))
+        stacks.append(exposure_stack([image, long], [ambient, long_ambient], INFO, [150.0, 600.0], window))
     return stacks
 
 
@@ -144,7 +144,7 @@ def _assert_same(got: PointColour, expected: PointColour) -> None:
                          ids=["median", "mean", "unlit-allowed"])
 def test_the_kernel_gives_what_the_numpy_reference_gives(model_set: str, settings: ColourSettings) -> None:
     points, normals, pixels, images, ambient = _scene(seed=7)
-    models, stacks = _models(model_set), _single(images, ambient, pooled=False)
+    models, stacks = _models(model_set), _single(images, ambient, window=0)
     expected = _numpy_colour(points, normals, pixels, [stack.rgb_at(pixels) for stack in stacks], models, settings)
     got = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                         illuminant_xy=D65_XY, settings=settings, keep_signals=True)
@@ -154,24 +154,24 @@ def test_the_kernel_gives_what_the_numpy_reference_gives(model_set: str, setting
 
 
 @pytest.mark.parametrize("stacked", [False, True], ids=["single", "stacked"])
-@pytest.mark.parametrize("pooled", [False, True], ids=["pixel", "pooled"])
-def test_pooled_chroma_and_exposure_stacks_are_read_as_headdriver_reads_them(stacked: bool, pooled: bool) -> None:
+@pytest.mark.parametrize("window", [0, 1, 3], ids=["pixel", "one-cell", "pooled"])
+def test_pooled_chroma_and_exposure_stacks_are_read_as_headdriver_reads_them(stacked: bool, window: int) -> None:
     points, normals, pixels, images, ambient = _scene(seed=11)
     models = _models("mixed")
-    stacks = _stacks(images, ambient, seed=12, pooled=pooled) if stacked else _single(images, ambient, pooled)
+    stacks = _stacks(images, ambient, seed=12, window=window) if stacked else _single(images, ambient, window)
     measured = [stack.rgb_at(pixels) for stack in stacks]
     with np.errstate(invalid="ignore"):
         expected = _numpy_colour(points, normals, pixels, measured, models, ColourSettings())
     got = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                         illuminant_xy=D65_XY, keep_signals=True)
     _assert_same(got, expected)
-    if pooled:
+    if window:
         assert any(np.isnan(m[0][:, 0]).any() for m in measured)  # windows without green: not usable
 
 
 def test_the_scene_meets_every_reason_to_leave_an_image_out() -> None:
     points, normals, pixels, images, ambient = _scene(seed=7)
-    reference = _numpy_colour(points, normals, pixels, [stack.rgb_at(pixels) for stack in _single(images, ambient, pooled=False)],
+    reference = _numpy_colour(points, normals, pixels, [stack.rgb_at(pixels) for stack in _single(images, ambient, window=0)],
                               _models("mixed"), ColourSettings())
     signal = reference.image_signal
     assert np.isinf(signal).mean() > 0.02 and np.isnan(signal).mean() > 0.05  # saturated; barely lit
@@ -182,7 +182,7 @@ def test_the_scene_meets_every_reason_to_leave_an_image_out() -> None:
 
 def test_without_signals_none_are_returned_and_colour_is_the_same() -> None:
     points, normals, pixels, images, ambient = _scene(seed=3)
-    models, stacks = _models("mixed"), _single(images, ambient, pooled=True)
+    models, stacks = _models("mixed"), _single(images, ambient, window=3)
     with_signals = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models,
                                  illuminant_xy=D65_XY, keep_signals=True)
     plain = colour_points(points, normals, pixels, stacks, LIGHTS, CAMERA_CENTRE, _chart_irradiance(), models, illuminant_xy=D65_XY)
@@ -195,7 +195,7 @@ def test_pixels_outside_the_images_are_refused() -> None:
     points, normals, pixels, images, ambient = _scene(seed=3)
     pixels[0] = (WIDTH, 0)
     with pytest.raises(ValueError, match="inside"):
-        colour_points(points, normals, pixels, _single(images, ambient, pooled=False), LIGHTS, CAMERA_CENTRE, _chart_irradiance(), _models("mixed"),
+        colour_points(points, normals, pixels, _single(images, ambient, window=0), LIGHTS, CAMERA_CENTRE, _chart_irradiance(), _models("mixed"),
                       illuminant_xy=D65_XY)
 
 
