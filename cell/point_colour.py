@@ -94,7 +94,7 @@ def camera_colour(name: str, camera_images: CameraImages, scan: Scan, camera: in
 def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration, head: HeadCalibration,
                 lights: dict[str, LightGeometry], settings: ColourSettings = ColourSettings(),
                 keep_signals: bool = False, images: list[CameraImages] | None = None) -> PointColour:
-    """XYZ and CIELab (D65, 2 deg) of every point of ``scan``, decoded from ``capture``
+    """XYZ and CIELab (D65, 2 deg; float32) of every point of ``scan``, decoded from ``capture``
     (and each image's corrected signal with ``keep_signals``, in the calibration's light order).
     ``images``: the capture's :func:`capture_colour_images`, if already made (else each
     camera's are made just before its points are coloured and dropped after: half the
@@ -102,7 +102,7 @@ def scan_colour(capture: RawCapture, scan: Scan, calibration: ColourCalibration,
     parallel over the points)."""
     cameras = [record["name"] for record in capture.metadata["cameras"]]
     lights_per_camera = max((sum(p.camera == name for p in calibration.pairs) for name in cameras), default=0)
-    out = PointColour(np.empty((len(scan), 3)), np.empty((len(scan), 3)), np.zeros(len(scan), dtype=np.uint8),
+    out = PointColour(np.empty((len(scan), 3), np.float32), np.empty((len(scan), 3), np.float32), np.zeros(len(scan), dtype=np.uint8),
                       np.empty((len(scan), lights_per_camera), np.float32) if keep_signals else None)
     coloured = np.zeros(len(scan), dtype=bool)
     for camera, name in enumerate(cameras):

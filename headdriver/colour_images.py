@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from headdriver import bayer
-from headdriver.colour_kernels import light_alone_cells, window_means
+from headdriver.colour_kernels import light_alone
 from headdriver.interfaces import SensorInfo
 
 CHROMA_WINDOW_CELLS = 3
@@ -102,25 +102,20 @@ def exposure_stack(images: Sequence[np.ndarray], ambients: Sequence[np.ndarray],
     h, w = np.shape(images[0])
     raw = np.empty((len(images), h, w), np.int16 if info.bit_depth <= 15 else np.int32)
     chroma = np.empty((len(images), -(-h // 2), -(-w // 2), 3), np.float32)
-    cells = np.empty(chroma.shape[1:], np.float32)
     for e, (image, ambient) in enumerate(zip(images, ambients)):
         if np.shape(image) != (h, w) or np.shape(ambient) != (h, w):
             raise ValueError(f"every colour and ambient frame must be {w} x {h} pixels")
-        _light_alone(image, ambient, info.bit_depth, channels, raw[e], chroma[e], chroma_window_cells, cells)
+        _light_alone(image, ambient, info.bit_depth, channels, raw[e], chroma[e], chroma_window_cells)
     return ExposureStack(raw, chroma if chroma_window_cells else None, tuple(float(e) for e in exposures_ms), info.bayer_pattern,
                          chroma_window_cells)
 
 
 def _light_alone(image: np.ndarray, ambient: np.ndarray, bit_depth: int, channels: np.ndarray, raw: np.ndarray,
-                 chroma: np.ndarray, window_cells: int, cells: np.ndarray) -> None:
-    """raw (h, w) and chroma (h2, w2, 3) of one exposure, written in place; cells (h2, w2, 3)
-    float32 scratch."""
-    saturated = np.empty(chroma.shape[:2], np.uint8)
+                 chroma: np.ndarray, window_cells: int) -> None:
+    """raw (h, w) and chroma (h2, w2, 3) of one exposure, written in place."""
     red_at, blue_at = (int(np.flatnonzero(channels.ravel() == c)[0]) for c in (0, 2))
-    light_alone_cells(np.ascontiguousarray(image, np.uint16), np.ascontiguousarray(ambient, np.uint16), (1 << bit_depth) - 1,
-                      saturated_dn(raw.dtype), red_at, blue_at, raw, cells, saturated)
-    if window_cells:
-        window_means(cells, saturated, window_cells, chroma)
+    light_alone(np.ascontiguousarray(image, np.uint16), np.ascontiguousarray(ambient, np.uint16), (1 << bit_depth) - 1,
+                saturated_dn(raw.dtype), red_at, blue_at, window_cells, raw, chroma)
 
 
 def pixel_rgb(raw: np.ndarray, bayer_pattern: str, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

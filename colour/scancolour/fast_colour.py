@@ -141,7 +141,7 @@ def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 def _check_out(out: PointColour, n: int, k: int, keep_signals: bool) -> None:
     """ValueError unless ``out`` holds C-contiguous arrays of the result's shapes and types."""
-    wanted = [(out.xyz, (n, 3), np.float64), (out.lab, (n, 3), np.float64), (out.images, (n,), np.uint8)]
+    wanted = [(out.xyz, (n, 3), np.float32), (out.lab, (n, 3), np.float32), (out.images, (n,), np.uint8)]
     wanted += [(out.image_signal, (n, k), np.float32)] if keep_signals else []
     for array, shape, dtype in wanted:
         if not isinstance(array, np.ndarray) or array.shape != shape or array.dtype != dtype or not array.flags.c_contiguous:
@@ -162,8 +162,9 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
     frame; camera_centre_mm: (3,) head frame; chart_irradiance: (k,) each light's relative
     irradiance on the calibration chart; models: k, each light's model for this camera.
 
-    Returns :class:`~scancolour.per_point.PointColour` exactly as ``point_colour`` does:
-    ``xyz`` and ``lab`` (n, 3) float64 (NaN where no image was usable), ``images`` (n,)
+    Returns :class:`~scancolour.per_point.PointColour` as ``point_colour`` does:
+    ``xyz`` and ``lab`` (n, 3) float32, the precision a measurement stores (computed in
+    float64; NaN where no image was usable), ``images`` (n,)
     uint8 and, with ``keep_signals``, ``image_signal`` (n, k) float32. ``out``: arrays of
     those shapes and types to write into instead (e.g. rows of a larger result; returned).
     """
@@ -179,7 +180,7 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
     pixels = _checked_pixels(pixels, arrays["raws"][0].shape)
     n, k = len(points), len(images)
     if out is None:
-        out = PointColour(np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.uint8), np.empty((n, k), np.float32) if keep_signals else None)
+        out = PointColour(np.empty((n, 3), np.float32), np.empty((n, 3), np.float32), np.empty(n, np.uint8), np.empty((n, k), np.float32) if keep_signals else None)
     _check_out(out, n, k, keep_signals)
     signal = out.image_signal if keep_signals else np.empty((0, k), np.float32)
     colour_points_kernel(points, normals, pixels, *arrays.values(), np.asarray(camera_centre_mm, dtype=np.float64).reshape(3),

@@ -363,7 +363,7 @@ def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale,
     lights: positions and axes (k, 3), (emission exponent, reference mm, chart irradiance)
     (k, 3); settings: (min ratio, squared cos and deg of the specular cone, min images, 1 for
     the mean of a* b*); models: exponents (k, T, 3), ints (k, 6), matrices (k, T, 3), own
-    whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3) (NaN: no usable image),
+    whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3) float32 (NaN: no usable image),
     out_images (n,) and, with keep_signals, out_signal (n, k).
     """
     n, k = points.shape[0], light_position.shape[0]

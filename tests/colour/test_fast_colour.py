@@ -131,7 +131,7 @@ def _numpy_colour(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, m
 
 
 def _assert_same(got: PointColour, expected: PointColour) -> None:
-    assert got.lab.dtype == np.float64 and got.images.dtype == np.uint8 and got.image_signal.dtype == np.float32
+    assert got.lab.dtype == got.xyz.dtype == np.float32 and got.images.dtype == np.uint8 and got.image_signal.dtype == np.float32
     np.testing.assert_array_equal(got.images, expected.images)
     np.testing.assert_allclose(got.lab, expected.lab, rtol=0, atol=1e-4)
     np.testing.assert_allclose(got.xyz, expected.xyz, rtol=1e-7, atol=1e-9)
