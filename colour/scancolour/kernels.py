@@ -297,7 +297,15 @@ def _keep_farthest(lit, outside, cosine2, m, min_images, count):  # pragma: no c
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _median(values, count):  # pragma: no cover - compiled
-    """Median of values[:count] (sorted in place by insertion where more than two)."""
+    """Median of values[:count]: of three or four by minima and maxima (no branches), of
+    more by sorting them in place by insertion."""
+    if count == 3:
+        a, b = min(values[0], values[1]), max(values[0], values[1])
+        return max(a, min(b, values[2]))
+    if count == 4:
+        low = max(min(values[0], values[1]), min(values[2], values[3]))
+        high = min(max(values[0], values[1]), max(values[2], values[3]))
+        return (low + high) / 2.0
     if count <= 2:
         return values[0] if count == 1 else (values[0] + values[1]) / 2.0
     for i in range(1, count):
@@ -341,10 +349,9 @@ def _combine(lab, usable, m, ab_mean, count, ends, total, values, out):  # pragm
             continue
         for c in range(1 if ab_mean else 3):
             n = 0
-            for j in range(k):
-                if usable[j, i] and j != ends[0, i] and j != ends[1, i]:
-                    values[n] = lab[j, c, i]
-                    n += 1
+            for j in range(k):  # the kept images' values (written always, counted where kept: no branch)
+                values[n] = lab[j, c, i]
+                n += usable[j, i] & (j != ends[0, i]) & (j != ends[1, i])
             out[c, i] = _median(values, n)
 
 

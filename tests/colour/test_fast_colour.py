@@ -15,7 +15,7 @@ import pytest
 from headdriver.colour_images import ExposureStack, exposure_stack
 from headdriver.interfaces import SensorInfo
 from scancolour.fast_colour import colour_points, exponent_table, monomials
-from scancolour.kernels import FASTMATH, _cube_roots
+from scancolour.kernels import FASTMATH, _cube_roots, _median
 from scancolour.lighting import LightGeometry, mirror_angle_deg, relative_irradiance
 from scancolour.model_forms import _TERMS, ModelForm, expand
 from scancolour.models import ColourModel, fit_colour_model
@@ -228,3 +228,16 @@ def test_the_compiled_cube_root_is_within_an_ulp() -> None:
     assert max(_ulps_from_cube_root(y, v) for y, v in zip(roots, positive)) < 0.7  # glibc's np.cbrt: up to ~2.6
     special = np.array([0.0, -8.0, -3.3e-5, 1e301, np.inf, -np.inf, np.nan])
     np.testing.assert_array_equal(_cube_roots_as_in_the_kernel(special), np.cbrt(special))
+
+
+@numba.njit(fastmath=FASTMATH, error_model="numpy")
+def _median_as_in_the_kernel(values: np.ndarray, count: int) -> float:
+    return _median(values.copy(), count)
+
+
+def test_the_compiled_median_is_numpys_for_every_count() -> None:
+    rng = np.random.default_rng(4)
+    for count in range(1, 9):
+        for _ in range(50):
+            values = rng.normal(50.0, 20.0, 8).round(rng.integers(0, 3))  # ties too
+            assert _median_as_in_the_kernel(values, count) == np.median(values[:count])
