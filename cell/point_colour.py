@@ -25,7 +25,7 @@ class ColourCaptureError(ValueError):
 
 
 CameraImages = dict[str, ExposureStack]
-"""One camera's colour images: each light's exposure stack (sharing the ambient frames)."""
+"""One camera's colour frames: each light's exposure stack, each exposure less its ambient frame."""
 
 
 def colour_images(capture: RawCapture, camera: str, chroma_window_cells: int = CHROMA_WINDOW_CELLS) -> CameraImages:

@@ -101,7 +101,8 @@ def exposure_stack(images: Sequence[np.ndarray], ambients: Sequence[np.ndarray],
     channels = bayer.cell_channels(info.bayer_pattern)
     h, w = np.shape(images[0])
     raw = np.empty((len(images), h, w), np.int16 if info.bit_depth <= 15 else np.int32)
-    chroma = np.empty((len(images), -(-h // 2), -(-w // 2), 3), np.float32)
+    cells = (-(-h // 2), -(-w // 2)) if chroma_window_cells else (0, 0)  # nothing to write without a window
+    chroma = np.empty((len(images), *cells, 3), np.float32)
     for e, (image, ambient) in enumerate(zip(images, ambients)):
         if np.shape(image) != (h, w) or np.shape(ambient) != (h, w):
             raise ValueError(f"every colour and ambient frame must be {w} x {h} pixels")
