@@ -1,24 +1,28 @@
 """Benchmark: decode and colour one full-resolution measurement, compiled vs plain numpy.
 
 A virtual capture (2 x 3376 x 2704, three exposures, the 16-frame sequence, the ambient
-frames and six lights' colour images at each colour exposure) is rendered and written once to a temporary folder,
-and a colour calibration is made on a quarter-scale virtual cell. A fresh process then
-loads the capture's images into memory (not timed) and decodes them: HDR, phase filter and
-triangulation of both cameras, first with the compiled decoder (after one warm-up on a
-small capture, as in a running cell): by default (stereo triangulation, ``decode_s``) and
-camera-projector only (``decode_projector_s``), then with the numpy reference of the
-camera-projector steps (``speedup`` compares those two). Then it colours the decoded scan
-as the cell does (:func:`cell.point_colour.scan_colour`, making the colour frames included:
-``colour_s``; ``colour_images_s`` is making them alone: each light less the ambient frame,
-and the chroma windows, docs/decisions/0012) and times the numpy reference
-of per-point colour on a subsample (``colour_numpy_s_per_mpoint``, seconds per million
-points; ``colour_agrees_with_numpy``: the subsample's colour is the same). Prints one JSON
-line: ``{"decode_s", "decode_projector_s", "reference_s", "speedup", "colour_s",
-"colour_images_s", "colour_numpy_s_per_mpoint", "colour_agrees_with_numpy",
+frames and six lights' colour images at each colour exposure) is rendered and written once
+to a temporary folder, and a colour calibration is made on a quarter-scale virtual cell. A
+fresh process first decodes and colours a small capture (compiled code loaded, as in a
+running cell), then loads the whole capture's images into memory (not timed), as a cell
+holds a capture it has just taken. It decodes them (HDR, phase filter and triangulation of
+both cameras, stereo by default: ``decode_s``) and at once colours the decoded scan as the
+cell does (:func:`cell.point_colour.scan_colour`, making the colour frames included):
+``colour_first_s`` is that first full-size colour of the process, which pays for touching
+its memory for the first time (on this virtual machine about 0.6 s per GB); ``colour_s``
+decodes and colours once more and times the colour, as every later measurement of a
+running cell pays it. Then it decodes camera-projector only (``decode_projector_s``) and with the
+numpy reference of the camera-projector steps (``speedup`` compares those two), times
+making the colour frames alone (``colour_images_s``: each light less the ambient frame, and
+the chroma windows, docs/decisions/0012) and the numpy reference of per-point colour on a
+subsample (``colour_numpy_s_per_mpoint``, seconds per million points;
+``colour_agrees_with_numpy``: the subsample's colour is the same). Prints one JSON line:
+``{"decode_s", "decode_projector_s", "reference_s", "speedup", "colour_s",
+"colour_first_s", "colour_images_s", "colour_numpy_s_per_mpoint", "colour_agrees_with_numpy",
 "coloured_fraction", "peak_rss_gb", "colour_peak_rss_gb", "points"}``. Targets (2 cores):
-decode_s <= 5 (the default decode, stereo included); colour_s <= 2; peak_rss_gb < 8 (the
-decoding process: fringe images in memory plus decoding; ``colour_peak_rss_gb`` includes
-colouring, with the colour images also in memory).
+decode_s <= 5 (the default decode, stereo included); colour_s <= 2; peak_rss_gb < 8 (after
+decoding: the capture's images in memory plus decoding; ``colour_peak_rss_gb`` after
+colouring).
 
     .venv/bin/python bench/decode.py [--scale 1.0]
 """
@@ -44,16 +48,36 @@ from headdriver.decode_reference import decode_hdr_reference, discontinuity_filt
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
 folder, calibration_file, warmup, colour_file = sys.argv[1:5]
+from cell.colour_lights import lights_in_head
+from cell.point_colour import capture_colour_images, scan_colour
+from headdriver.head_design import NOMINAL_HEAD
+from scancolour.calibration_file import ColourCalibration
+from scancolour.lighting import mirror_angle_deg, relative_irradiance
+from scancolour.per_point import point_colour
 calibration = HeadCalibration.load(calibration_file)
-decode_capture(read_capture(warmup), calibration)
+colour_calibration = ColourCalibration.load(colour_file)
+warm = read_capture(warmup)
+warm_scan, _ = decode_capture(warm, calibration)
+scan_colour(warm, warm_scan, colour_calibration, calibration, lights_in_head(np.asarray(warm.metadata["pose"]["T_base_flange_reported"]),
+            NOMINAL_HEAD.T_flange_head()))  # compiled code loaded, as in a running cell
 capture = read_capture(folder)
-capture._images = {r.file: capture.image(r.file) for r in capture.frames if r.kind == "fringe"}
+capture._images = {r.file: capture.image(r.file) for r in capture.frames}  # the whole capture in memory, as just taken
+lights = lights_in_head(np.asarray(capture.metadata["pose"]["T_base_flange_reported"]), NOMINAL_HEAD.T_flange_head())
 for i in range(2):
     calibration.for_sensor(i, capture.metadata["cameras"][i]["width"], capture.metadata["cameras"][i]["height"]).pixel_grid_rays()
 started = time.perf_counter()
 scan, _ = decode_capture(capture, calibration)
 decode_s = time.perf_counter() - started
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+started = time.perf_counter()  # colour right after decoding, as the cell measures: the process's first full-size colour
+colour = scan_colour(capture, scan, colour_calibration, calibration, lights)
+colour_first_s = time.perf_counter() - started
+del colour
+scan, _ = decode_capture(capture, calibration)  # the next measurement of a running cell
+started = time.perf_counter()
+colour = scan_colour(capture, scan, colour_calibration, calibration, lights)
+colour_s = time.perf_counter() - started
+colour_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
 started = time.perf_counter()
 decode_capture(capture, calibration, DecodeSettings(triangulation="projector"))
 projector_s = time.perf_counter() - started
@@ -71,25 +95,9 @@ for i, name in enumerate(c["name"] for c in capture.metadata["cameras"]):
     points = triangulate_reference(position, valid, calibration.for_sensor(i, info.width, info.height), calibration.T_head_cams[i], calibration.projector)
     points = points[np.isfinite(points[..., 2])]
 reference_s = time.perf_counter() - started
-from cell.colour_lights import lights_in_head
-from cell.point_colour import capture_colour_images, scan_colour
-from headdriver.head_design import NOMINAL_HEAD
-from scancolour.calibration_file import ColourCalibration
-from scancolour.lighting import mirror_angle_deg, relative_irradiance
-from scancolour.per_point import point_colour
-colour_calibration = ColourCalibration.load(colour_file)
-lights = lights_in_head(np.asarray(capture.metadata["pose"]["T_base_flange_reported"]), NOMINAL_HEAD.T_flange_head())
-warm = read_capture(warmup)
-warm_scan, _ = decode_capture(warm, calibration)
-scan_colour(warm, warm_scan, colour_calibration, calibration, lights)  # compiled code loaded, as in a running cell
-capture._images.update({r.file: capture.image(r.file) for r in capture.frames if r.kind in ("colour", "ambient")})
-started = time.perf_counter()
-colour = scan_colour(capture, scan, colour_calibration, calibration, lights)
-colour_s = time.perf_counter() - started
 started = time.perf_counter()
 images = capture_colour_images(capture)
 colour_images_s = time.perf_counter() - started
-colour_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
 rows = np.flatnonzero(scan.camera == 0)[::max(1, len(scan) // 200_000)]
 name = capture.metadata["cameras"][0]["name"]
 pairs = [p for p in colour_calibration.pairs if p.camera == name]
@@ -109,7 +117,7 @@ colour_numpy_s_per_mpoint = (time.perf_counter() - started) / len(rows) * 1e6
 fast = colour.lab[rows]
 agree = bool(np.array_equal(reference.images, colour.images[rows]) and np.allclose(reference.lab, fast, atol=1e-4, rtol=0, equal_nan=True))
 print(json.dumps({"decode_s": decode_s, "decode_projector_s": projector_s, "reference_s": reference_s, "peak_rss_gb": peak,
-                  "points": len(scan), "colour_s": colour_s, "colour_images_s": colour_images_s,
+                  "points": len(scan), "colour_s": colour_s, "colour_first_s": colour_first_s, "colour_images_s": colour_images_s,
                   "colour_numpy_s_per_mpoint": colour_numpy_s_per_mpoint, "colour_agrees_with_numpy": agree,
                   "coloured_fraction": float(np.isfinite(colour.lab).all(axis=1).mean()), "colour_peak_rss_gb": colour_peak}))
 """
@@ -163,6 +171,7 @@ def main() -> None:
     print(json.dumps({"decode_s": round(result["decode_s"], 2), "decode_projector_s": round(result["decode_projector_s"], 2),
                       "reference_s": round(result["reference_s"], 2),
                       "speedup": round(result["speedup"], 1), "colour_s": round(result["colour_s"], 2),
+                      "colour_first_s": round(result["colour_first_s"], 2),
                       "colour_images_s": round(result["colour_images_s"], 2),
                       "colour_numpy_s_per_mpoint": round(result["colour_numpy_s_per_mpoint"], 2),
                       "colour_agrees_with_numpy": result["colour_agrees_with_numpy"],
