@@ -191,13 +191,19 @@ def _mirrored(index, size):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _neighbours(y, x, h, w):  # pragma: no cover - compiled
+    """The rows above and below and the columns left and right of (y, x) in an h x w frame,
+    mirrored at its edges without repeating the edge pixel."""
+    if 0 < y < h - 1 and 0 < x < w - 1:
+        return y - 1, y + 1, x - 1, x + 1
+    return _mirrored(y - 1, h), _mirrored(y + 1, h), _mirrored(x - 1, w), _mirrored(x + 1, w)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - compiled
     """headdriver.colour_images.pixel_rgb at one pixel of raw[e] (e, h, w): (r, g, b, whether
     a value of the 3 x 3 neighbourhood saturated)."""
-    h, w = raw.shape[1], raw.shape[2]
-    up, down, left, right = y - 1, y + 1, x - 1, x + 1
-    if not (0 < y < h - 1 and 0 < x < w - 1):
-        up, down, left, right = _mirrored(up, h), _mirrored(down, h), _mirrored(left, w), _mirrored(right, w)
+    up, down, left, right = _neighbours(y, x, raw.shape[1], raw.shape[2])
     v00, v01, v02 = raw[e, up, left], raw[e, up, x], raw[e, up, right]
     v10, v11, v12 = raw[e, y, left], raw[e, y, x], raw[e, y, right]
     v20, v21, v22 = raw[e, down, left], raw[e, down, x], raw[e, down, right]
@@ -218,10 +224,7 @@ def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
     """Green of :func:`_pixel_rgb` (the same sum) at one pixel of raw[e] (e, h, w)."""
     if channels[y & 1, x & 1] == 1:
         return np.float64(raw[e, y, x])
-    h, w = raw.shape[1], raw.shape[2]
-    up, down, left, right = y - 1, y + 1, x - 1, x + 1
-    if not (0 < y < h - 1 and 0 < x < w - 1):
-        up, down, left, right = _mirrored(up, h), _mirrored(down, h), _mirrored(left, w), _mirrored(right, w)
+    up, down, left, right = _neighbours(y, x, raw.shape[1], raw.shape[2])
     return (np.float64(raw[e, up, x]) + np.float64(raw[e, down, x]) + np.float64(raw[e, y, left]) + np.float64(raw[e, y, right])) / 4.0
 
 
