@@ -38,7 +38,8 @@ DENSE_SAMPLES = 200
 """Decoded board pixels per camera and view for the dense refinement."""
 
 
-def _white_image(capture: RawCapture, camera: str) -> np.ndarray:
+def white_image(capture: RawCapture, camera: str) -> np.ndarray:
+    """``camera``'s frame with the projector white at the first exposure of ``capture``."""
     frames = sequence_from_list(capture.metadata["sequence"])
     white = next(i for i, f in enumerate(frames) if f.kind == "white")
     exposure = capture.metadata["exposures_ms"][WHITE_EXPOSURE_INDEX]
@@ -55,7 +56,7 @@ def board_view(capture: RawCapture, board, projector_size: tuple[int, int], *, s
     cameras, projected, dense = [], [], []
     for record in capture.metadata["cameras"]:
         info = _camera_info(capture, record["name"])
-        corners = detect_corners(grey_image(_white_image(capture, record["name"]), bayer_pattern=info.bayer_pattern,
+        corners = detect_corners(grey_image(white_image(capture, record["name"]), bayer_pattern=info.bayer_pattern,
                                             black_level=info.black_level_dn), board)
         images = frame_images(capture, record["name"], len(frames))
         maps = [decode_pixels(images, layout_of(frames, axis), info, settings, length).position

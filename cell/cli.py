@@ -10,6 +10,7 @@ from pathlib import Path
 
 from cell.backends import HardwareUnavailableError
 from cell.colour_chart import ColourChartError
+from cell.hand_eye_motion import HandEyeError
 from cell.point_colour import ColourCaptureError
 from cell.site_schema import SiteFileError
 from headdriver.calibration import CalibrationFileError
@@ -24,7 +25,7 @@ REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
                 HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError,
-                ColourCaptureError)
+                ColourCaptureError, HandEyeError)
 
 
 def default_site() -> Path:
@@ -52,17 +53,20 @@ def build_parser() -> argparse.ArgumentParser:
     capture.add_argument("--out", type=Path, required=True, help="new folder for the capture (must not exist)")
     capture.add_argument("--section", default="north-panel-A", help="section of the site to face")
     capture.add_argument("--at", type=float, nargs=2, metavar=("U_MM", "V_MM"), help="spot in section coordinates (default: centre)")
-    calibrate = commands.add_parser("calibrate", help="calibrate the head (ChArUco board) or colour (ColorChecker)")
-    calibrate.add_argument("what", choices=["head", "colour"], help="what to calibrate")
+    calibrate = commands.add_parser("calibrate", help="calibrate the head (ChArUco board), the head on the arm (hand-eye, "
+                                                      "the same board) or colour (ColorChecker)")
+    calibrate.add_argument("what", choices=["head", "hand-eye", "colour"], help="what to calibrate")
     _add_cell_options(calibrate)
     calibrate.add_argument("--sim", action="store_true", help="use the virtual cell (it puts the board or chart up itself)")
     calibrate.add_argument("--section", default="north-panel-A", help="section in front of which the board stands")
     calibrate.add_argument("--views", type=int, default=16, help="board views to take (default 16; at least 6 usable)")
+    calibrate.add_argument("--poses", type=int, default=20, help="hand-eye: arm poses to take (default 20)")
+    calibrate.add_argument("--json", action="store_true", help="hand-eye: print one JSON object on one line")
     calibrate.add_argument("--calibration", type=Path, default=Path("head-calibration.json"),
-                           help="colour: the head calibration to measure the chart with (default head-calibration.json)")
+                           help="hand-eye and colour: the head calibration to measure through (default head-calibration.json)")
     calibrate.add_argument("--out", type=Path, default=None,
-                           help="calibration file to write (default head-calibration.json, or colour-calibration.json "
-                                "beside the head calibration)")
+                           help="calibration file to write (default head-calibration.json, or hand-eye-calibration.json or "
+                                "colour-calibration.json beside the head calibration)")
     verify = commands.add_parser("verify", help="acceptance test after VDI/VDE 2634-2 on the virtual cell")
     _add_cell_options(verify)
     verify.add_argument("--sim", action="store_true", help="use the virtual cell (it places the artefacts itself)")
@@ -120,6 +124,10 @@ def _calibrate(args: argparse.Namespace) -> int:
         from cell.cli_colour import calibrate_colour
 
         return calibrate_colour(args)
+    if args.what == "hand-eye":
+        from cell.cli_hand_eye import calibrate_hand_eye
+
+        return calibrate_hand_eye(args)
     from cell.backends import open_cell
     from cell.calibrate_job import calibrate_head_job
     from cell.site import load_site

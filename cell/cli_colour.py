@@ -12,9 +12,10 @@ from cell.site import load_site
 from headdriver.calibration import CalibrationFileError, HeadCalibration
 
 
-def _head_calibration(path: Path) -> HeadCalibration:
+def head_calibration(path: Path, why: str = "colour is measured through it") -> HeadCalibration:
+    """The head calibration at ``path``; CalibrationFileError saying how to make one if there is none."""
     if not path.is_file():
-        raise CalibrationFileError(f"{path}: no head calibration there; colour is measured through it. "
+        raise CalibrationFileError(f"{path}: no head calibration there; {why}. "
                                    "Run `cell calibrate head` first (with --sim on the virtual cell), or pass --calibration FILE")
     return HeadCalibration.load(path)
 
@@ -36,7 +37,7 @@ def calibrate_colour(args: argparse.Namespace) -> int:
 
     from cell.cli import default_site
 
-    head = _head_calibration(args.calibration)
+    head = head_calibration(args.calibration)
     site = load_site(args.site or default_site())
     devices, truth = open_cell(site, sim=args.sim, scale=args.scale or 1.0, seed=args.seed)
     devices.connect()
@@ -62,7 +63,7 @@ def colour_check(args: argparse.Namespace) -> int:
 
     if not args.sim:
         raise HardwareUnavailableError("the colour check puts virtual charts up; run it with --sim")
-    head = _head_calibration(args.calibration)
+    head = head_calibration(args.calibration)
     site = load_site(args.site or default_site())
     devices, truth = open_cell(site, sim=True, scale=args.scale or 1.0, seed=args.seed)
     colour_file = args.colour_calibration or args.calibration.with_name("colour-calibration.json")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
@@ -24,12 +22,8 @@ SCALE = 0.2
 
 
 @pytest.fixture(scope="module")
-def calibrated(tmp_path_factory) -> tuple[Path, dict]:
-    out = tmp_path_factory.mktemp("calibration") / "head.json"
-    printed = io.StringIO()
-    with contextlib.redirect_stdout(printed):
-        assert main(["calibrate", "head", "--sim", "--scale", str(SCALE), "--views", "12", "--seed", "9", "--out", str(out)]) == 0
-    return out, json.loads(printed.getvalue().strip().splitlines()[-1])
+def calibrated(calibrated_head) -> tuple[Path, dict]:
+    return calibrated_head
 
 
 def test_calibrated_head_is_close_to_the_head_as_built(calibrated) -> None:
