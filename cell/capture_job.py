@@ -7,16 +7,15 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 from cell.devices.bundle import CellDevices
 from cell.devices.ur_pose import ur_pose_from_T
 from cell.measure import MeasurementSettings, acquire
-from cell.positioning import Station, T_room_base_now, face_spot, set_up
+from cell.hand_eye_file import HandEyeCalibration
+from cell.pose_chain import T_flange_head_of, chain_record
+from cell.positioning import Station, face_spot, set_up
 from cell.progress import ProgressLine
 from cell.site import Site
 from headdriver.capture_io import RawCapture, write_capture
-from headdriver.head_design import NOMINAL_HEAD
 from headdriver.patterns import SequenceSpec
 
 logger = logging.getLogger("scancell.cell")
@@ -41,32 +40,33 @@ def settings_for(site: Site) -> MeasurementSettings:
     )
 
 
-def _pose_record(devices: CellDevices, station: Station, T_flange_head: np.ndarray) -> dict:
+def pose_record(devices: CellDevices, station: Station, hand_eye: HandEyeCalibration | None) -> dict:
+    """Where the measurement was taken, as the cell knows it: the pose chain's links as read
+    now (platform position, lift height, reported arm pose), ``T_room_head`` and the
+    calibration ids (:func:`cell.pose_chain.chain_record`)."""
     T_base_flange = devices.arm.reported_pose()
     position = devices.platform.position()
-    T_room_base = T_room_base_now(devices)
+    if position is None:
+        raise RuntimeError("no platform position confirmed: confirm where the platform stands before measuring")
+    chain = chain_record(position.T_room_platform, devices.lift.height_mm(), T_base_flange, hand_eye)
     return {
-        "T_base_flange_reported": T_base_flange.tolist(),
-        "ur_pose_reported": ur_pose_from_T(T_base_flange),
-        "joints_rad": devices.arm.joint_positions().tolist(),
-        "lift_height_mm": devices.lift.height_mm(),
-        "platform": {"name": position.name, "T_room_platform": position.T_room_platform.tolist()},
-        "T_flange_head": T_flange_head.tolist(),
-        "T_flange_head_source": "nominal head design (no hand-eye calibration yet)",
-        "T_room_head": (T_room_base @ T_base_flange @ T_flange_head).tolist(),
+        **chain, "ur_pose_reported": ur_pose_from_T(T_base_flange), "joints_rad": devices.arm.joint_positions().tolist(),
+        "platform": {"name": position.name, "T_room_platform": chain.pop("T_room_platform")},
         "site": station.site.path, "wall": station.wall.name, "section": station.section.name,
     }
 
 
-def take_capture(devices: CellDevices, site: Site, request: CaptureRequest, *, source: str) -> tuple[RawCapture, Path]:
-    """Set up, move, measure and write; the devices are left connected and safe."""
+def take_capture(devices: CellDevices, site: Site, request: CaptureRequest, *, source: str,
+                 hand_eye: HandEyeCalibration | None = None) -> tuple[RawCapture, Path]:
+    """Set up, move, measure and write; the devices are left connected and safe. ``hand_eye``:
+    the head's calibrated pose on the flange, for aiming and the pose record (None: the
+    nominal design, and the record says so)."""
     station = Station.first_of(site, request.section)
     width, height = station.section.size_mm
     u = width / 2 if request.u_mm is None else request.u_mm
     v = height / 2 if request.v_mm is None else request.v_mm
     set_up(devices, station)
-    T_flange_head = NOMINAL_HEAD.T_flange_head()
-    face_spot(devices, station, u, v, T_flange_head=T_flange_head)
+    face_spot(devices, station, u, v, T_flange_head=T_flange_head_of(hand_eye))
     created = datetime.now(timezone.utc)
     capture = acquire(devices, settings_for(site), progress=ProgressLine("measure"))
     capture.metadata.update({
@@ -74,7 +74,7 @@ def take_capture(devices: CellDevices, site: Site, request: CaptureRequest, *, s
         "created": created.isoformat(timespec="seconds"),
         "source": source,
         "spot_section_mm": [u, v],
-        "pose": _pose_record(devices, station, T_flange_head),
+        "pose": pose_record(devices, station, hand_eye),
     })
     folder = write_capture(capture, request.out, progress=ProgressLine("write"))
     logger.info("wrote %s (%d frames)", folder, len(capture.frames))

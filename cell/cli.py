@@ -53,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
     capture.add_argument("--out", type=Path, required=True, help="new folder for the capture (must not exist)")
     capture.add_argument("--section", default="north-panel-A", help="section of the site to face")
     capture.add_argument("--at", type=float, nargs=2, metavar=("U_MM", "V_MM"), help="spot in section coordinates (default: centre)")
+    capture.add_argument("--hand-eye", type=Path, default=None,
+                         help="hand-eye calibration for aiming and the pose record (default hand-eye-calibration.json if "
+                              "it exists, else the nominal head design, said in the record)")
     calibrate = commands.add_parser("calibrate", help="calibrate the head (ChArUco board), the head on the arm (hand-eye, "
                                                       "the same board) or colour (ColorChecker)")
     calibrate.add_argument("what", choices=["head", "hand-eye", "colour"], help="what to calibrate")
@@ -108,15 +111,28 @@ def _capture(args: argparse.Namespace) -> int:
     from cell.site import load_site
 
     site = load_site(args.site or default_site())
+    hand_eye = hand_eye_calibration(args.hand_eye)
     devices, _ = open_cell(site, sim=args.sim, scale=args.scale or 1.0, seed=args.seed)
     u, v = args.at if args.at else (None, None)
     devices.connect()
     try:
-        _, folder = take_capture(devices, site, CaptureRequest(args.section, u, v, args.out), source="virtual" if args.sim else "hardware")
+        _, folder = take_capture(devices, site, CaptureRequest(args.section, u, v, args.out), source="virtual" if args.sim else "hardware",
+                                 hand_eye=hand_eye)
     finally:
         devices.close()
     print(folder)
     return 0
+
+
+def hand_eye_calibration(path: Path | None):  # type: ignore[no-untyped-def]
+    """The hand-eye calibration at ``path``; where None, hand-eye-calibration.json if it
+    exists here, else None (the nominal design; said on stderr)."""
+    from cell.hand_eye_file import DEFAULT_NAME, HandEyeCalibration
+
+    if path is None and not Path(DEFAULT_NAME).is_file():
+        print(f"no {DEFAULT_NAME} here: the pose record uses the nominal head design (run `cell calibrate hand-eye`)", file=sys.stderr)
+        return None
+    return HandEyeCalibration.load(path or Path(DEFAULT_NAME))
 
 
 def _calibrate(args: argparse.Namespace) -> int:

@@ -24,14 +24,24 @@ def calibrate_hand_eye(args: argparse.Namespace) -> int:
     try:
         place = truth.place_charuco if truth is not None else None
         calibration = calibrate_hand_eye_job(devices, site, head, section=args.section, poses=args.poses, place_board=place)
+        out = calibration.save(args.out or args.calibration.with_name(DEFAULT_NAME))
+        figures = {"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id}
+        if truth is not None:
+            figures |= _against_truth(devices, truth, site, args.section, calibration)
     finally:
         devices.close()
-    out = calibration.save(args.out or args.calibration.with_name(DEFAULT_NAME))
-    figures = {"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id}
-    if truth is not None:
-        from cell.sim.scoring import transform_error
-
-        translation_mm, rotation_deg = transform_error(calibration.T_flange_head, truth.head.T_flange_head)
-        figures |= {"translation_error_mm": round(translation_mm, 4), "rotation_error_deg": round(rotation_deg, 5)}
     print(json.dumps({**figures, **calibration.report}, indent=None if args.json else 1))
     return 0
+
+
+def _against_truth(devices, truth, site, section: str, calibration) -> dict:  # type: ignore[no-untyped-def]
+    """The virtual cell's figures: the error against the head as mounted, and how far
+    neighbouring measurements would be apart before ICP (cell.pose_chain_check)."""
+    from cell.pose_chain_check import run_pose_chain_check
+    from cell.positioning import Station
+
+    truth.remove_artefact("charuco")
+    translation_mm, rotation_deg = truth.hand_eye_error(calibration.T_flange_head)
+    neighbours = run_pose_chain_check(devices, truth, Station.first_of(site, section), calibration)
+    return {"translation_error_mm": round(translation_mm, 4), "rotation_error_deg": round(rotation_deg, 5),
+            **{k: v for k, v in neighbours.items() if k.startswith("pre_icp")}}

@@ -1,8 +1,11 @@
 """`cell demo`: the main job on the virtual cell, stage by stage, ending in report.json.
 
-Stages so far: calibrate the head from board views; calibrate colour from the ColorChecker;
-capture one measurement of the demo section and check it from its images; decode it with
-that calibration and colour every point; the colour check's figures. Planning and alignment
+Stages so far: calibrate the head from board views; calibrate the head's pose on the flange
+(hand-eye) from 20 arm poses round the same board, and measure how far neighbouring
+measurements are apart before ICP; calibrate colour from the ColorChecker; capture one
+measurement of the demo section (its pose record built with the hand-eye calibration) and
+check it from its images; decode it with that calibration and colour every point; the colour
+check's figures. Planning and alignment
 add their stages as they arrive. Figures against the virtual truth are marked
 ``virtual_cell_*``.
 """
@@ -25,12 +28,16 @@ from cell.cli_colour import pair_summary
 from cell.colour_calibration import calibrate_colour_job
 from cell.colour_check import run_colour_check
 from cell.colour_lights import lights_in_head
+from cell.hand_eye_file import DEFAULT_NAME as DEFAULT_HAND_EYE_NAME
+from cell.hand_eye_file import HandEyeCalibration
+from cell.hand_eye_job import calibrate_hand_eye_job
+from cell.pose_chain_check import run_pose_chain_check
+from cell.positioning import Station
 from cell.point_colour import scan_colour
 from cell.site import load_site
 from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import read_capture
 from headdriver.decode import decode_capture
-from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration
 
 logger = logging.getLogger("scancell.cell")
@@ -49,11 +56,14 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
     devices.connect()
     try:
         calibration = _calibrate(devices, site, truth, out, report)
+        hand_eye = _calibrate_hand_eye(devices, site, truth, calibration, out, report)
         colour_calibration = _calibrate_colour(devices, site, truth, calibration, out, report)
-        capture, folder = take_capture(devices, site, CaptureRequest(DEMO_SECTION, None, None, out / "captures" / run_id), source="virtual")
+        capture, folder = take_capture(devices, site, CaptureRequest(DEMO_SECTION, None, None, out / "captures" / run_id), source="virtual",
+                                       hand_eye=hand_eye)
         report["stages"]["capture"] = {
             "capture": str(folder), "acquisition_s": capture.metadata["timings"]["acquisition_s"],
             "check": check_capture(folder),
+            "hand_eye_calibration_id": capture.metadata["pose"]["hand_eye_calibration_id"],
             "virtual_cell_pose_errors": truth.pose_chain_report(capture.metadata["pose"]),
         }
         _decode(folder, calibration, colour_calibration, truth, out / "scans" / f"{run_id}.ply", report)
@@ -74,6 +84,20 @@ def _calibrate(devices, site, truth, out: Path, report: dict) -> HeadCalibration
     report["stages"]["calibrate_head"] = {"calibration": str(path), "id": calibration.id, **calibration.report,
                                           "duration_s": round(time.monotonic() - started, 1)}
     return calibration
+
+
+def _calibrate_hand_eye(devices, site, truth, head: HeadCalibration, out: Path, report: dict) -> HandEyeCalibration:  # type: ignore[no-untyped-def]
+    started = time.monotonic()
+    hand_eye = calibrate_hand_eye_job(devices, site, head, section=DEMO_SECTION, place_board=truth.place_charuco)
+    truth.remove_artefact("charuco")
+    path = hand_eye.save(out / DEFAULT_HAND_EYE_NAME)
+    translation_mm, rotation_deg = truth.hand_eye_error(hand_eye.T_flange_head)
+    chain = run_pose_chain_check(devices, truth, Station.first_of(site, DEMO_SECTION), hand_eye)
+    report["stages"]["calibrate_hand_eye"] = {
+        "calibration": str(path), "id": hand_eye.id, **hand_eye.report, "virtual_cell_translation_error_mm": round(translation_mm, 4),
+        "virtual_cell_rotation_error_deg": round(rotation_deg, 5), "virtual_cell_neighbours": chain,
+        "duration_s": round(time.monotonic() - started, 1)}
+    return hand_eye
 
 
 def _calibrate_colour(devices, site, truth, head: HeadCalibration, out: Path, report: dict) -> ColourCalibration:  # type: ignore[no-untyped-def]
@@ -98,7 +122,8 @@ def _decode(folder: Path, calibration: HeadCalibration, colour_calibration: Colo
     started = time.monotonic()
     capture = read_capture(folder)
     scan, maps = decode_capture(capture, calibration)
-    lights = lights_in_head(np.asarray(capture.metadata["pose"]["T_base_flange_reported"]), NOMINAL_HEAD.T_flange_head())
+    pose = capture.metadata["pose"]
+    lights = lights_in_head(np.asarray(pose["T_base_flange_reported"]), np.asarray(pose["T_flange_head"]))
     scan = scan.with_colour(scan_colour(capture, scan, colour_calibration, calibration, lights).lab)
     scan_path.parent.mkdir(parents=True, exist_ok=True)
     scan.save_ply(scan_path)
@@ -139,10 +164,18 @@ def summary_lines(report: dict) -> list[str]:
                  f"highlights {colour['specular_mean_de2000']:.2f}; overlap consistency {colour['consistency_median_de2000']:.2f}")
     lines.append(f"             by finish (highlights / consistency): {_finish_figures(colour)}"
                  + (f"; at scale {report['scale']:g}, where the chroma window mixes edges" if report.get("scale", 1.0) < 1.0 else ""))
+    hand_eye = report["stages"]["calibrate_hand_eye"]
+    neighbours = hand_eye["virtual_cell_neighbours"]
+    lines.append(f"hand-eye     {hand_eye['calibration']}  ({hand_eye['poses']} poses, board spread {hand_eye['board_spread_mm']:.2f} mm, "
+                 f"reprojection RMS {hand_eye['reprojection_rms_px']:.3f} px; against the truth "
+                 f"{hand_eye['virtual_cell_translation_error_mm']:.2f} mm / {hand_eye['virtual_cell_rotation_error_deg']:.3f} deg)")
+    lines.append(f"             neighbouring measurements before ICP: {neighbours['pre_icp_misalignment_rms_mm']:.2f} mm RMS "
+                 f"(nominal hand-eye {neighbours['pre_icp_misalignment_nominal_hand_eye_rms_mm']:.2f} mm; the arm alone, with the "
+                 f"true hand-eye, {neighbours['pre_icp_misalignment_true_hand_eye_rms_mm']:.2f} mm)")
     errors = capture["virtual_cell_pose_errors"]
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
-                 f"hand-eye not yet calibrated {errors['hand_eye_nominal_error_mm']:.1f} mm)")
+                 f"hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a platform position)")
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
     return lines
 

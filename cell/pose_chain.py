@@ -2,17 +2,56 @@
 
 ``T_room_head = T_room_platform @ T_platform_base(lift) @ T_base_flange @ T_flange_head``
 (DESIGN.md). Everything here uses what the cell knows: the entered platform position, the
-reported lift height and arm pose, and a hand-eye estimate (the nominal design until one is
-calibrated). Millimetres.
+reported lift height and arm pose, and the hand-eye calibration (the nominal design where
+none is given, and the record says so). Millimetres.
+
+A measurement's pose record (:func:`pose_record`) keeps every link and the ids of the
+calibrations used, so :func:`T_room_head_of` can rebuild ``T_room_head`` with a calibration
+redone later.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from cell.cell_design import CellDesign
+from cell.cell_design import NOMINAL_CELL, CellDesign
+from cell.hand_eye_file import HandEyeCalibration
 from cell.site import Site
+from headdriver.head_design import NOMINAL_HEAD
 from planning.safety import WallPlane
+
+NOMINAL_SOURCE = "nominal head design (no hand-eye calibration given)"
+"""``T_flange_head_source`` of a record made without a hand-eye calibration."""
+
+
+def T_flange_head_of(hand_eye: HandEyeCalibration | None) -> np.ndarray:
+    """(4, 4) the calibrated head pose on the flange, or the design's where none is given."""
+    return NOMINAL_HEAD.T_flange_head() if hand_eye is None else np.array(hand_eye.T_flange_head)
+
+
+def chain_record(T_room_platform: np.ndarray, lift_height_mm: float, T_base_flange: np.ndarray,
+                 hand_eye: HandEyeCalibration | None, design: CellDesign = NOMINAL_CELL) -> dict:
+    """The links of the chain and ``T_room_head`` (JSON-ready), with the hand-eye calibration's
+    id and the head calibration whose frame it is (None: the nominal design)."""
+    T_platform_base = design.T_platform_base(lift_height_mm)
+    T_flange_head = T_flange_head_of(hand_eye)
+    return {
+        "T_room_platform": np.asarray(T_room_platform).tolist(), "lift_height_mm": float(lift_height_mm),
+        "T_platform_base": T_platform_base.tolist(), "T_base_flange_reported": np.asarray(T_base_flange).tolist(),
+        "T_flange_head": T_flange_head.tolist(),
+        "hand_eye_calibration_id": None if hand_eye is None else hand_eye.id,
+        "hand_eye_head_calibration_id": None if hand_eye is None else hand_eye.head_calibration_id,
+        "T_flange_head_source": NOMINAL_SOURCE if hand_eye is None else f"hand-eye calibration {hand_eye.id}",
+        "T_room_head": (np.asarray(T_room_platform) @ T_platform_base @ np.asarray(T_base_flange) @ T_flange_head).tolist(),
+    }
+
+
+def T_room_head_of(record: dict, hand_eye: HandEyeCalibration | None = None, design: CellDesign = NOMINAL_CELL) -> np.ndarray:
+    """(4, 4) ``T_room_head`` rebuilt from a measurement's pose record: with ``hand_eye`` (a
+    calibration redone since) or, if None, the record's own ``T_flange_head``."""
+    T_flange_head = np.asarray(record["T_flange_head"]) if hand_eye is None else hand_eye.T_flange_head
+    T_room_platform = np.asarray(record["platform"]["T_room_platform"] if "platform" in record else record["T_room_platform"])
+    return T_room_platform @ design.T_platform_base(record["lift_height_mm"]) @ np.asarray(record["T_base_flange_reported"]) @ T_flange_head
 
 
 def T_room_base(T_room_platform: np.ndarray, lift_height_mm: float, design: CellDesign) -> np.ndarray:

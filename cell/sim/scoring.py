@@ -25,7 +25,8 @@ def pose_chain_report(truth: SimTruth, pose_record: dict) -> dict[str, float]:
         "arm_flange_error_mm": round(arm_mm, 4), "arm_flange_error_deg": round(arm_deg, 5),
         "platform_error_mm": round(platform_mm, 2), "platform_error_deg": round(platform_deg, 3),
         "lift_height_error_mm": round(abs(lift_true - pose_record["lift_height_mm"]), 3),
-        "hand_eye_nominal_error_mm": round(transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[0], 3),
+        "hand_eye_error_mm": round(transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[0], 3),
+        "hand_eye_error_deg": round(transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[1], 4),
         "head_in_room_error_mm": round(head_mm, 2), "head_in_room_error_deg": round(head_deg, 3),
     }
 

@@ -57,6 +57,12 @@ class SimTruth:
 
         return pose_chain_report(self, pose_record)
 
+    def hand_eye_error(self, T_flange_head: np.ndarray) -> tuple[float, float]:
+        """(translation mm, rotation deg) of an estimated ``T_flange_head`` from the head as mounted."""
+        from cell.sim.scoring import transform_error
+
+        return transform_error(T_flange_head, self.head.T_flange_head)
+
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection

@@ -8,8 +8,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from cell.cli import main
+from cell.pose_chain import T_room_head_of
 from headdriver.capture_io import read_capture
 from headdriver.patterns import sequence_from_list
 from headdriver.scan import Scan
@@ -31,6 +33,8 @@ def test_capture_writes_a_complete_raw_capture(tmp_path: Path) -> None:
     pose = meta["pose"]
     assert np.asarray(pose["T_base_flange_reported"]).shape == (4, 4) and len(pose["ur_pose_reported"]) == 6
     assert pose["lift_height_mm"] == 700.0 and meta["spot_section_mm"] == [300.0, 600.0]
+    assert pose["hand_eye_calibration_id"] is None and pose["T_flange_head_source"].startswith("nominal")  # none here
+    assert np.allclose(T_room_head_of(pose), pose["T_room_head"], atol=1e-9)
     assert meta["cameras"][0]["bayer_pattern"] == "RGGB" and meta["cameras"][0]["bit_depth"] == 12
 
 
@@ -54,6 +58,11 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     errors = capture["virtual_cell_pose_errors"]
     assert 0.05 < errors["arm_flange_error_mm"] < 2.0 and errors["platform_error_mm"] > 1.0
     assert report["stages"]["calibrate_head"]["views"] >= 10
+    hand_eye = report["stages"]["calibrate_hand_eye"]
+    assert hand_eye["poses"] == 20 and capture["hand_eye_calibration_id"] == hand_eye["id"]
+    assert hand_eye["virtual_cell_translation_error_mm"] <= 0.5 and hand_eye["virtual_cell_rotation_error_deg"] <= 0.05
+    assert errors["hand_eye_error_mm"] == pytest.approx(hand_eye["virtual_cell_translation_error_mm"], abs=1e-3)
+    assert hand_eye["virtual_cell_neighbours"]["pre_icp_misalignment_rms_mm"] <= 1.5
     decoded = report["stages"]["decode"]
     assert decoded["points"] > 100_000 and Path(decoded["scan"]).is_file()
     assert decoded["virtual_cell_relief"]["relief_rms_mm"] < 0.1

@@ -41,6 +41,17 @@ def test_hand_eye_meets_its_targets_with_20_poses(hand_eye) -> None:
     assert len(figures["methods_agreeing"]) >= 3
 
 
+def test_neighbours_before_icp_are_within_the_arms_error(hand_eye) -> None:
+    """Neighbouring measurements at one platform position and lift height: at most 1.5 mm
+    apart before ICP with the calibration, about the arm's own error (the true hand-eye), and
+    better than with the nominal head design."""
+    figures, _ = hand_eye
+    misalignment = figures["pre_icp_misalignment_rms_mm"]
+    assert misalignment <= 1.5
+    assert misalignment < figures["pre_icp_misalignment_nominal_hand_eye_rms_mm"]
+    assert misalignment < 3 * figures["pre_icp_misalignment_true_hand_eye_rms_mm"]
+
+
 def test_saved_calibration_names_its_head_calibration(hand_eye, calibrated_head) -> None:
     figures, calibration = hand_eye
     head = HeadCalibration.load(calibrated_head[0])
