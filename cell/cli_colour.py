@@ -20,6 +20,18 @@ def head_calibration(path: Path, why: str = "colour is measured through it") -> 
     return HeadCalibration.load(path)
 
 
+def hand_eye_beside(head_path: Path):  # type: ignore[no-untyped-def]
+    """hand-eye-calibration.json beside the head calibration, if it is there (else None: the
+    nominal design, said on stderr)."""
+    from cell.hand_eye_file import DEFAULT_NAME, HandEyeCalibration
+
+    path = head_path.with_name(DEFAULT_NAME)
+    if not path.is_file():
+        print(f"no {path}: the lights are placed by the nominal head design (run `cell calibrate hand-eye`)", file=sys.stderr)
+        return None
+    return HandEyeCalibration.load(path)
+
+
 def pair_summary(calibration) -> list[dict]:  # type: ignore[no-untyped-def]
     """Per camera-light pair: the selected form, training and leave-one-out dE2000."""
     out = []
@@ -43,7 +55,8 @@ def calibrate_colour(args: argparse.Namespace) -> int:
     devices.connect()
     try:
         place = truth.place_colour_chart if truth is not None else None
-        calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=place)
+        calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=place,
+                                           hand_eye=hand_eye_beside(args.calibration))
     finally:
         devices.close()
     out = args.out or args.calibration.with_name("colour-calibration.json")
@@ -67,16 +80,18 @@ def colour_check(args: argparse.Namespace) -> int:
     site = load_site(args.site or default_site())
     devices, truth = open_cell(site, sim=True, scale=args.scale or 1.0, seed=args.seed)
     colour_file = args.colour_calibration or args.calibration.with_name("colour-calibration.json")
+    hand_eye = hand_eye_beside(args.calibration)
     devices.connect()
     try:
         if colour_file.is_file():
             calibration = ColourCalibration.load(colour_file)
         else:
             print(f"{colour_file} does not exist: calibrating colour first", file=sys.stderr)
-            calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=truth.place_colour_chart)
+            calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=truth.place_colour_chart,
+                                               hand_eye=hand_eye)
             truth.remove_artefact(calibration.chart)
             calibration.save(colour_file)
-        result = run_colour_check(devices, truth, site, head, calibration, section=args.section)
+        result = run_colour_check(devices, truth, site, head, calibration, section=args.section, hand_eye=hand_eye)
     finally:
         devices.close()
     print(json.dumps({"scale": args.scale or 1.0, **result}, indent=None if args.json else 1))

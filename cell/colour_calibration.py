@@ -21,6 +21,8 @@ from cell.artefacts import PatchChartSpec, colorchecker_spec
 from cell.calibration_views import head_looking_at, target_frame
 from cell.colour_chart import MIN_CORE_PIXELS, ColourChartError, LocatedChart, locate_chart
 from cell.colour_lights import REFERENCE_DISTANCE_MM, lights_in_head
+from cell.hand_eye_file import HandEyeCalibration
+from cell.pose_chain import T_flange_head_of
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
 from cell.point_colour import CameraImages, capture_colour_images
@@ -30,7 +32,6 @@ from headdriver.calibration import HeadCalibration
 from headdriver.capture_io import RawCapture
 from headdriver.colour_images import ExposureStack
 from headdriver.decode import decode_capture
-from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration, PairCalibration
 from scancolour.lighting import LightGeometry, relative_irradiance
 from scancolour.models import select_colour_model
@@ -101,19 +102,21 @@ def locate(camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarr
 
 def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: HeadCalibration, *, section: str,
                          place_chart: Callable[[np.ndarray], None] | None = None,
-                         spec: PatchChartSpec | None = None) -> ColourCalibration:
+                         spec: PatchChartSpec | None = None, hand_eye: HandEyeCalibration | None = None) -> ColourCalibration:
     """Measure the chart in front of ``section`` and fit the 12 models.
 
     The head first moves to face the spot in front of the section; then ``place_chart``
     (T_head_chart) has the chart put up centred in front of it at the working distance
     (the virtual cell places it; on hardware the operator mounts it by the laser pointers).
+    ``hand_eye``: the head's pose on the flange, which places the column lights in the head
+    frame (None: the nominal design).
     """
     spec = spec or colorchecker_spec()
     station = Station.first_of(site, section)
     set_up(devices, station)
     T_room_chart = target_frame(station, spec.size_mm, standoff_mm=CHART_STANDOFF_MM)
     T_room_head = head_looking_at(T_room_chart, np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0]), (0.0, 0.0, 0.0, 1.0))
-    move_head(devices, station, T_room_head, label="colour chart")
+    move_head(devices, station, T_room_head, label="colour chart", T_flange_head=T_flange_head_of(hand_eye))
     T_head_chart = np.linalg.inv(T_room_head) @ T_room_chart
     if place_chart is not None:
         place_chart(T_head_chart)
@@ -121,7 +124,7 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     _, maps = decode_capture(capture, head_calibration)
     images = capture_colour_images(capture)
     located = locate(images, maps, T_head_chart, spec)
-    lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
+    lights = lights_in_head(devices.arm.reported_pose(), T_flange_head_of(hand_eye))
     pairs = fit_pairs(capture, images, located, lights, spec, CHART_SHAPE)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     return ColourCalibration(f"colour-{stamp}", head_calibration.id, spec.name, ILLUMINANT, OBSERVER,

@@ -23,6 +23,8 @@ from cell.colour_calibration import CHART_SHAPE, CHART_STANDOFF_MM, locate, patc
 from cell.colour_chart import LocatedChart
 from cell.colour_check_section import OVERLAP_SPOTS_MM, consistency_de2000, finish_figures, measure_section_colour, specular_de2000
 from cell.colour_lights import lights_in_head
+from cell.hand_eye_file import HandEyeCalibration
+from cell.pose_chain import T_flange_head_of
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
 from cell.point_colour import CameraImages, capture_colour_images, scan_colour
@@ -100,11 +102,13 @@ def floor_labs(camera_images: list[CameraImages], located: LocatedChart, lights:
 
 
 def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCalibration,  # type: ignore[no-untyped-def]
-                     calibration: ColourCalibration, spec: PatchChartSpec, tilt_deg: tuple[float, float]) -> ChartResult:
+                     calibration: ColourCalibration, spec: PatchChartSpec, tilt_deg: tuple[float, float],
+                     hand_eye: HandEyeCalibration | None = None) -> ChartResult:
     """Put one held-out chart up in front of the head, measure it and score its patches."""
     T_room_target = target_frame(station, spec.size_mm, standoff_mm=CHART_STANDOFF_MM)
     centre = np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0])
-    move_head(devices, station, head_looking_at(T_room_target, centre, (0.0, 0.0, 0.0, 1.0)), label=spec.name)
+    move_head(devices, station, head_looking_at(T_room_target, centre, (0.0, 0.0, 0.0, 1.0)), label=spec.name,
+              T_flange_head=T_flange_head_of(hand_eye))
     T_head_chart = _tilted_chart(spec, tilt_deg)
     truth.place_colour_chart(T_head_chart, spec)
     try:
@@ -114,7 +118,7 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     scan, maps = decode_capture(capture, head)
     images = capture_colour_images(capture)
     located = locate(images, maps, T_head_chart, spec)
-    lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
+    lights = lights_in_head(devices.arm.reported_pose(), T_flange_head_of(hand_eye))
     lab = scan_colour(capture, scan, calibration, head, lights, images=images).lab
     xyz, xy = reference_xyz(spec.spectra, CHART_SHAPE), white_xy(CHART_SHAPE)
     reference = colour.XYZ_to_Lab(xyz, xy)
@@ -124,20 +128,21 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
 
 
 def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibration,  # type: ignore[no-untyped-def]
-                     calibration: ColourCalibration, *, section: str) -> dict:
-    """The figures of `cell colour-check` (one JSON object)."""
+                     calibration: ColourCalibration, *, section: str, hand_eye: HandEyeCalibration | None = None) -> dict:
+    """The figures of `cell colour-check` (one JSON object); ``hand_eye`` aims the head and
+    places the lights (None: the nominal design)."""
     station = Station.first_of(site, section)
     set_up(devices, station)
     progress, total = ProgressLine("colour check"), len(HELD_OUT_TILTS_DEG) + len(OVERLAP_SPOTS_MM)
     charts = []
     for spec, tilt in zip(cie2017_sample_specs(), HELD_OUT_TILTS_DEG):
-        charts.append(measure_held_out(devices, truth, station, head, calibration, spec, tilt))
+        charts.append(measure_held_out(devices, truth, station, head, calibration, spec, tilt, hand_eye))
         progress(len(charts), total, spec.name)
     de = np.concatenate([c.de2000 for c in charts])
     floor = np.concatenate([c.floor_de2000 for c in charts])
     sections = []
     for spot in OVERLAP_SPOTS_MM:
-        sections.append(measure_section_colour(devices, truth, station, head, calibration, spot))
+        sections.append(measure_section_colour(devices, truth, station, head, calibration, spot, hand_eye))
         progress(len(charts) + len(sections), total, f"{station.section.name} at {spot}")
     specular, highlighted_points = specular_de2000(sections[0])
     consistency, same_points = consistency_de2000(*sections)

@@ -13,6 +13,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from cell.colour_lights import lights_in_head
+from cell.hand_eye_file import HandEyeCalibration
+from cell.pose_chain import T_flange_head_of
 from cell.devices.bundle import CellDevices
 from cell.measure import MeasurementSettings, acquire
 from cell.point_colour import scan_colour
@@ -20,7 +22,6 @@ from cell.positioning import Station, face_spot
 from cell.verify import point_spacing_mm
 from headdriver.calibration import HeadCalibration
 from headdriver.decode import decode_capture
-from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration
 
 HIGHLIGHT_RATIO = 1.5
@@ -87,12 +88,14 @@ def _true_lab(truth, room_points: np.ndarray) -> np.ndarray:  # type: ignore[no-
 
 
 def measure_section_colour(devices: CellDevices, truth, station: Station, head: HeadCalibration,  # type: ignore[no-untyped-def]
-                           calibration: ColourCalibration, spot_mm: tuple[float, float]) -> SectionColour:
-    """Measure the section at ``spot_mm`` and colour every point."""
-    face_spot(devices, station, *spot_mm)
+                           calibration: ColourCalibration, spot_mm: tuple[float, float],
+                           hand_eye: HandEyeCalibration | None = None) -> SectionColour:
+    """Measure the section at ``spot_mm`` and colour every point (``hand_eye``: as in
+    :func:`cell.colour_check.run_colour_check`)."""
+    face_spot(devices, station, *spot_mm, T_flange_head=T_flange_head_of(hand_eye))
     capture = acquire(devices, MeasurementSettings())
     scan, maps = decode_capture(capture, head)
-    lights = lights_in_head(devices.arm.reported_pose(), NOMINAL_HEAD.T_flange_head())
+    lights = lights_in_head(devices.arm.reported_pose(), T_flange_head_of(hand_eye))
     point = scan_colour(capture, scan, calibration, head, lights, keep_signals=True)
     cameras = [c["name"] for c in capture.metadata["cameras"]]
     del capture

@@ -57,7 +57,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
     try:
         calibration = _calibrate(devices, site, truth, out, report)
         hand_eye = _calibrate_hand_eye(devices, site, truth, calibration, out, report)
-        colour_calibration = _calibrate_colour(devices, site, truth, calibration, out, report)
+        colour_calibration = _calibrate_colour(devices, site, truth, calibration, hand_eye, out, report)
         capture, folder = take_capture(devices, site, CaptureRequest(DEMO_SECTION, None, None, out / "captures" / run_id), source="virtual",
                                        hand_eye=hand_eye)
         report["stages"]["capture"] = {
@@ -67,7 +67,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
             "virtual_cell_pose_errors": truth.pose_chain_report(capture.metadata["pose"]),
         }
         _decode(folder, calibration, colour_calibration, truth, out / "scans" / f"{run_id}.ply", report)
-        _colour_check(devices, site, truth, calibration, colour_calibration, report)
+        _colour_check(devices, site, truth, calibration, colour_calibration, hand_eye, report)
     finally:
         devices.close()
     report["duration_s"] = round(time.monotonic() - started, 1)
@@ -100,9 +100,10 @@ def _calibrate_hand_eye(devices, site, truth, head: HeadCalibration, out: Path, 
     return hand_eye
 
 
-def _calibrate_colour(devices, site, truth, head: HeadCalibration, out: Path, report: dict) -> ColourCalibration:  # type: ignore[no-untyped-def]
+def _calibrate_colour(devices, site, truth, head: HeadCalibration, hand_eye: HandEyeCalibration, out: Path,  # type: ignore[no-untyped-def]
+                      report: dict) -> ColourCalibration:
     started = time.monotonic()
-    calibration = calibrate_colour_job(devices, site, head, section=DEMO_SECTION, place_chart=truth.place_colour_chart)
+    calibration = calibrate_colour_job(devices, site, head, section=DEMO_SECTION, place_chart=truth.place_colour_chart, hand_eye=hand_eye)
     truth.remove_artefact(calibration.chart)
     path = out / "colour-calibration.json"
     calibration.save(path)
@@ -111,9 +112,10 @@ def _calibrate_colour(devices, site, truth, head: HeadCalibration, out: Path, re
     return calibration
 
 
-def _colour_check(devices, site, truth, head: HeadCalibration, calibration: ColourCalibration, report: dict) -> None:  # type: ignore[no-untyped-def]
+def _colour_check(devices, site, truth, head: HeadCalibration, calibration: ColourCalibration,  # type: ignore[no-untyped-def]
+                  hand_eye: HandEyeCalibration, report: dict) -> None:
     started = time.monotonic()
-    figures = run_colour_check(devices, truth, site, head, calibration, section=DEMO_SECTION)
+    figures = run_colour_check(devices, truth, site, head, calibration, section=DEMO_SECTION, hand_eye=hand_eye)
     report["stages"]["colour_check"] = {**figures, "duration_s": round(time.monotonic() - started, 1)}
 
 
@@ -151,6 +153,7 @@ def summary_lines(report: dict) -> list[str]:
     calibration = report["stages"]["calibrate_head"]
     lines.insert(0, f"calibration  {calibration['calibration']}  ({calibration['views']} board views, "
                     f"reprojection RMS {calibration['bundle_rms_px']:.3f} px)")
+    lines[1:1] = _hand_eye_lines(report["stages"]["calibrate_hand_eye"])
     decoded = report["stages"]["decode"]
     relief = decoded["virtual_cell_relief"]
     lines.append(f"scan         {decoded['scan']}  ({decoded['points']} points in {decoded['duration_s']:.1f} s)")
@@ -164,20 +167,23 @@ def summary_lines(report: dict) -> list[str]:
                  f"highlights {colour['specular_mean_de2000']:.2f}; overlap consistency {colour['consistency_median_de2000']:.2f}")
     lines.append(f"             by finish (highlights / consistency): {_finish_figures(colour)}"
                  + (f"; at scale {report['scale']:g}, where the chroma window mixes edges" if report.get("scale", 1.0) < 1.0 else ""))
-    hand_eye = report["stages"]["calibrate_hand_eye"]
-    neighbours = hand_eye["virtual_cell_neighbours"]
-    lines.append(f"hand-eye     {hand_eye['calibration']}  ({hand_eye['poses']} poses, board spread {hand_eye['board_spread_mm']:.2f} mm, "
-                 f"reprojection RMS {hand_eye['reprojection_rms_px']:.3f} px; against the truth "
-                 f"{hand_eye['virtual_cell_translation_error_mm']:.2f} mm / {hand_eye['virtual_cell_rotation_error_deg']:.3f} deg)")
-    lines.append(f"             neighbouring measurements before ICP: {neighbours['pre_icp_misalignment_rms_mm']:.2f} mm RMS "
-                 f"(nominal hand-eye {neighbours['pre_icp_misalignment_nominal_hand_eye_rms_mm']:.2f} mm; the arm alone, with the "
-                 f"true hand-eye, {neighbours['pre_icp_misalignment_true_hand_eye_rms_mm']:.2f} mm)")
     errors = capture["virtual_cell_pose_errors"]
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
                  f"hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a platform position)")
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
     return lines
+
+
+def _hand_eye_lines(hand_eye: dict) -> list[str]:
+    """The hand-eye stage's lines of the summary."""
+    neighbours = hand_eye["virtual_cell_neighbours"]
+    return [f"hand-eye     {hand_eye['calibration']}  ({hand_eye['poses']} poses, board spread {hand_eye['board_spread_mm']:.2f} mm, "
+            f"reprojection RMS {hand_eye['reprojection_rms_px']:.3f} px; against the truth "
+            f"{hand_eye['virtual_cell_translation_error_mm']:.2f} mm / {hand_eye['virtual_cell_rotation_error_deg']:.3f} deg)",
+            f"             neighbouring measurements before ICP: {neighbours['pre_icp_misalignment_rms_mm']:.2f} mm RMS "
+            f"(nominal hand-eye {neighbours['pre_icp_misalignment_nominal_hand_eye_rms_mm']:.2f} mm; the arm alone, with the "
+            f"true hand-eye, {neighbours['pre_icp_misalignment_true_hand_eye_rms_mm']:.2f} mm)"]
 
 
 def _finish_figures(colour: dict) -> str:
