@@ -160,11 +160,14 @@ def preferred_solution(
         ref = np.asarray(reference_joints_rad, dtype=float).reshape(6)
         return solutions[np.argmin(np.sum((solutions - ref) ** 2, axis=1))]
 
-    def rank(q: np.ndarray) -> tuple[bool, bool, float]:
-        origins = kinematics.link_origins(q)
-        return (not _elbow_up(origins), not _wrist_away(origins), float(np.sum(q**2)))
-
-    return min(solutions, key=rank)
+    # elbow and wrist are the same for a solution and its 2 pi wraps: rank the (at most 8)
+    # distinct configurations once, then the wraps by their joint angles
+    principal = np.round(np.mod(solutions + np.pi, 2 * np.pi) - np.pi, 9)
+    configurations, which = np.unique(principal, axis=0, return_inverse=True)
+    classes = np.array([[not _elbow_up(origins), not _wrist_away(origins)]
+                        for origins in (kinematics.link_origins(q) for q in configurations)])[which.ravel()]
+    order = np.lexsort((np.sum(solutions**2, axis=1), classes[:, 1], classes[:, 0]))
+    return solutions[order[0]]
 
 
 def _clearances(points: np.ndarray, walls: Sequence[WallPlane]) -> list[tuple[float, str]]:

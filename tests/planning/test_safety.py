@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics, JointLimits
-from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, WallPlane, check_pose
+from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, WallPlane, _elbow_up, _wrist_away, check_pose, preferred_solution
 
 KIN = ArmKinematics(UR10E_DH, UR10E_LIMITS)
 ENVELOPE = HeadEnvelope.box(length_mm=260.0, width_mm=520.0, height_mm=200.0, behind_mm=150.0)
@@ -136,3 +136,20 @@ def test_box_envelope_has_eight_corners() -> None:
 def test_no_walls_is_an_error() -> None:
     with pytest.raises(ValueError, match="walls"):
         check(pose((600.0, 0.0, 400.0)), walls=[])
+
+
+def test_default_choice_ranks_every_wrapped_solution() -> None:
+    """The preferred solution equals ranking each of the (up to hundreds of) wrapped
+    solutions by elbow up, wrist away, then the smallest joint angles, on random poses."""
+    kinematics = ArmKinematics(UR10E_DH, UR10E_LIMITS)
+
+    def brute_force(solutions: np.ndarray) -> np.ndarray:
+        def rank(q: np.ndarray) -> tuple[bool, bool, float]:
+            origins = kinematics.link_origins(q)
+            return (not _elbow_up(origins), not _wrist_away(origins), float(np.sum(q**2)))
+        return min(solutions, key=rank)
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        solutions = kinematics.inverse(kinematics.forward(rng.uniform(-3.0, 3.0, 6)))
+        chosen = preferred_solution(solutions, kinematics=kinematics, reference_joints_rad=None)
+        assert np.array_equal(chosen, brute_force(solutions))
