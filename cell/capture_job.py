@@ -49,9 +49,10 @@ def pose_record(devices: CellDevices, station: Station, hand_eye: HandEyeCalibra
     if position is None:
         raise RuntimeError("no platform position confirmed: confirm where the platform stands before measuring")
     chain = chain_record(position.T_room_platform, devices.lift.height_mm(), T_base_flange, hand_eye)
+    platform = {"name": position.name, "T_room_platform": chain.pop("T_room_platform")}
     return {
         **chain, "ur_pose_reported": ur_pose_from_T(T_base_flange), "joints_rad": devices.arm.joint_positions().tolist(),
-        "platform": {"name": position.name, "T_room_platform": chain.pop("T_room_platform")},
+        "platform": platform,
         "site": station.site.path, "wall": station.wall.name, "section": station.section.name,
     }
 

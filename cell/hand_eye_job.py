@@ -2,7 +2,8 @@
 
 The board stands in front of the section (as for the head calibration); the arm takes the
 head through :func:`cell.hand_eye_plan.hand_eye_plan`, every pose checked for reach, joint
-limits and clearance (a refused pose is skipped and reported, never forced). At each, both
+limits and clearance (a refused pose is tried again less tilted, then skipped; either is
+reported, nothing is forced). At each, both
 cameras take one image with the projector white; the board's corners are found in them and
 paired with the arm's reported ``T_base_flange``. :func:`cell.hand_eye_solve.solve_hand_eye`
 does the rest. Only images and reported poses are used.

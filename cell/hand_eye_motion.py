@@ -40,6 +40,9 @@ class HandEyeLimits:
       arm's own absolute error (tenths of a millimetre) shows here too, and in the joint
       reprojection error (a few pixels at full resolution: 0.3 mm on the wall is 3 pixels),
       which is therefore reported, not limited.
+
+What the refinement assumes of the arm's and the detection's errors is
+:class:`cell.hand_eye_solve.ArmAccuracy`.
     """
 
     min_poses: int = 6

@@ -4,7 +4,8 @@ Eye-in-hand, board fixed: for every view i, ``T_base_board = T_base_flange_i @ T
 @ T_head_board_i``. The closed-form methods of OpenCV's ``calibrateHandEye`` (each named with
 ``method=``; ../shared/FACTS.md) are cross-checked against each other; then ``T_flange_head``
 and ``T_base_board`` are refined together by non-linear least squares over the reprojection
-error of every corner in both cameras, the head calibration held fixed. Millimetres.
+error of every corner in both cameras, the head calibration held fixed and each reported
+flange pose corrected within the arm's accuracy (docs/decisions/0013). Millimetres.
 """
 
 from __future__ import annotations
@@ -151,6 +152,17 @@ def refine(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.aruco.Ch
             fit.x[12:].reshape(-1, 6))
 
 
+def _rms(vectors: np.ndarray) -> float:
+    """RMS length of the rows of ``vectors`` (n, d)."""
+    return float(np.sqrt(np.mean(np.sum(vectors**2, axis=1))))
+
+
+def _method_differences(X: np.ndarray, methods: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
+    """Each closed-form method's distance (mm, deg) from the refined ``X``."""
+    return {name: dict(zip(("from_refined_mm", "from_refined_deg"), (round(v, 4) for v in difference(X, T))))
+            for name, T in methods.items()}
+
+
 def solve_hand_eye(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.aruco.CharucoBoard,
                    limits: HandEyeLimits = DEFAULT_LIMITS, arm: ArmAccuracy = ArmAccuracy()) -> HandEyeSolution:
     """``T_flange_head`` from ``views`` of a fixed ``board``; HandEyeError (naming the problem)
@@ -165,16 +177,14 @@ def solve_hand_eye(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.
     X, B, residuals, corrections = refine(kept, optics, board, X0, B0, limits.min_corners, arm)
     corners = np.asarray(board.getChessboardCorners(), dtype=np.float64)
     centres = board_centres(T_base_flanges, T_head_boards, X, (corners.min(axis=0) + corners.max(axis=0)) / 2)
-    spread = float(np.sqrt(np.mean(np.sum((centres - centres.mean(axis=0)) ** 2, axis=1))))
-    rms = float(np.sqrt(np.mean(np.sum(residuals.reshape(-1, 2) ** 2, axis=1))))
-    report = {"poses": len(kept), "poses_without_board": len(views) - len(kept), "reprojection_rms_px": round(rms, 4),
-              "board_spread_mm": round(spread, 4),
-              "arm_correction_rms_mm": round(float(np.sqrt(np.mean(np.sum(corrections[:, 3:] ** 2, axis=1)))), 4),
-              "arm_correction_rms_deg": round(float(np.degrees(np.sqrt(np.mean(np.sum(corrections[:, :3] ** 2, axis=1))))), 5), "rotation_spans_deg": [round(float(s), 1) for s in spans],
-              "methods": {n: dict(zip(("from_refined_mm", "from_refined_deg"), (round(v, 4) for v in difference(X, T))))
-                          for n, T in methods.items()},
+    spread = _rms(centres - centres.mean(axis=0))
+    report = {"poses": len(kept), "poses_without_board": len(views) - len(kept),
+              "reprojection_rms_px": round(_rms(residuals.reshape(-1, 2)), 4), "board_spread_mm": round(spread, 4),
+              "arm_correction_rms_mm": round(_rms(corrections[:, 3:]), 4),
+              "arm_correction_rms_deg": round(float(np.degrees(_rms(corrections[:, :3]))), 5),
+              "rotation_spans_deg": [round(float(s), 1) for s in spans], "methods": _method_differences(X, methods),
               "methods_agreeing": agreeing, "initial_method": centre}
-    logger.info("hand-eye: %d poses, reprojection RMS %.3f px, board spread %.3f mm", len(kept), rms, spread)
+    logger.info("hand-eye: %d poses, reprojection RMS %.3f px, board spread %.3f mm", len(kept), report["reprojection_rms_px"], spread)
     if spread > limits.max_board_spread_mm:
         raise HandEyeError(f"the views do not fit one rigid set-up: the board's centre in the base frame spreads {spread:.2f} mm "
                            f"(RMS over the views; limit {limits.max_board_spread_mm:g} mm). The board moved, the head is loose "

@@ -5,8 +5,8 @@
 reported lift height and arm pose, and the hand-eye calibration (the nominal design where
 none is given, and the record says so). Millimetres.
 
-A measurement's pose record (:func:`pose_record`) keeps every link and the ids of the
-calibrations used, so :func:`T_room_head_of` can rebuild ``T_room_head`` with a calibration
+A measurement's pose record (:func:`chain_record`, in its capture's metadata) keeps every
+link and the ids of the calibrations used, so :func:`T_room_head_of` can rebuild ``T_room_head`` with a calibration
 redone later.
 """
 

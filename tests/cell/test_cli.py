@@ -34,6 +34,7 @@ def test_capture_writes_a_complete_raw_capture(tmp_path: Path) -> None:
     assert np.asarray(pose["T_base_flange_reported"]).shape == (4, 4) and len(pose["ur_pose_reported"]) == 6
     assert pose["lift_height_mm"] == 700.0 and meta["spot_section_mm"] == [300.0, 600.0]
     assert pose["hand_eye_calibration_id"] is None and pose["T_flange_head_source"].startswith("nominal")  # none here
+    assert "T_room_platform" not in pose and np.asarray(pose["platform"]["T_room_platform"]).shape == (4, 4)
     assert np.allclose(T_room_head_of(pose), pose["T_room_head"], atol=1e-9)
     assert meta["cameras"][0]["bayer_pattern"] == "RGGB" and meta["cameras"][0]["bit_depth"] == 12
 
