@@ -19,6 +19,7 @@ from cell.hand_eye_file import HandEyeCalibration
 from cell.site import Site
 from headdriver.head_design import NOMINAL_HEAD
 from planning.safety import WallPlane
+from planning.view_plan import facing_pose
 
 NOMINAL_SOURCE = "nominal head design (no hand-eye calibration given)"
 """``T_flange_head_source`` of a record made without a hand-eye calibration."""
@@ -61,15 +62,8 @@ def T_room_base(T_room_platform: np.ndarray, lift_height_mm: float, design: Cell
 
 def head_facing(point_room: np.ndarray, normal_room: np.ndarray, along_room: np.ndarray, *, distance_mm: float) -> np.ndarray:
     """``T_room_head`` (4, 4) looking at ``point_room`` along ``-normal_room`` from
-    ``distance_mm``, head x along ``along_room`` (projected into the view plane)."""
-    z = -np.asarray(normal_room, dtype=float)
-    z /= np.linalg.norm(z)
-    x = np.asarray(along_room, dtype=float) - (np.asarray(along_room, dtype=float) @ z) * z
-    x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
-    T[:3, 3] = np.asarray(point_room, dtype=float) - distance_mm * z
-    return T
+    ``distance_mm``, head x along ``along_room`` (:func:`planning.view_plan.facing_pose`)."""
+    return facing_pose(point_room, normal_room, along_room, distance_mm=distance_mm)
 
 
 def flange_target(T_room_head: np.ndarray, T_room_base: np.ndarray, T_flange_head: np.ndarray) -> np.ndarray:

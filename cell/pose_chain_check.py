@@ -18,7 +18,8 @@ from cell.devices.bundle import CellDevices
 from cell.hand_eye_file import HandEyeCalibration
 from cell.pose_chain import T_flange_head_of, T_room_head_of, chain_record
 from cell.positioning import Station, face_spot, spot_on_section
-from headdriver.head_design import NOMINAL_HEAD
+from cell.station_planning import head_field
+from planning.footprint import footprint
 
 GRID = (3, 3)
 """Neighbouring spots across and up the section."""
@@ -28,16 +29,11 @@ SAMPLE_MM = 4.0
 """Spacing of the wall points the overlap is sampled at."""
 
 
-def field_mm(distance_mm: float = NOMINAL_HEAD.working_distance_mm) -> tuple[float, float]:
-    """Width and height (mm) of the projector's field at ``distance_mm`` (where points are measured)."""
-    projector = NOMINAL_HEAD.projector_model()
-    return projector.width * distance_mm / projector.fx, projector.height * distance_mm / projector.fy
-
-
 def neighbour_spots(station: Station) -> list[tuple[float, float]]:
     """Section (u, v) mm of the GRID spots round the section's centre, row by row."""
     width, height = station.section.size_mm
-    step = [(1.0 - OVERLAP) * f for f in field_mm()]
+    field = head_field()
+    step = [(1.0 - OVERLAP) * f for f in (field.width_mm, field.height_mm)]
     return [(width / 2 + (i - (GRID[0] - 1) / 2) * step[0], height / 2 + (j - (GRID[1] - 1) / 2) * step[1])
             for j in range(GRID[1]) for i in range(GRID[0])]
 
@@ -48,12 +44,7 @@ def _overlap_points(station: Station, T_a: np.ndarray, T_b: np.ndarray) -> np.nd
     u, v = np.meshgrid(np.arange(0.0, width, SAMPLE_MM), np.arange(0.0, height, SAMPLE_MM))
     wall = station.wall
     points = spot_on_section(station, 0.0, 0.0) + u.reshape(-1, 1) * wall.u_axis + v.reshape(-1, 1) * wall.v_axis
-    half = np.array(field_mm()) / 2
-    inside = np.ones(len(points), dtype=bool)
-    for T in (T_a, T_b):
-        local = (points - T[:3, 3]) @ T[:3, :3]
-        inside &= np.all(np.abs(local[:, :2]) <= half * local[:, 2:3] / NOMINAL_HEAD.working_distance_mm, axis=1)
-    return points[inside]
+    return points[footprint(points, T_a, head_field()) & footprint(points, T_b, head_field())]
 
 
 def misalignment_mm(station: Station, believed: list[np.ndarray], true: list[np.ndarray]) -> list[float]:

@@ -162,8 +162,11 @@ class ArmKinematics:
         Each closed-form solution is expanded by +-2 pi on every joint and only combinations
         inside the joint limits are kept; k = 0 (shape (0, 6)) when the pose is unreachable.
         """
-        expanded = [self._wraps(q) for q in self.principal_inverse(T_base_flange)]
-        rows = [row for group in expanded for row in group]
+        return self.wrapped(self.principal_inverse(T_base_flange))
+
+    def wrapped(self, principal: np.ndarray) -> np.ndarray:
+        """(k, 6) every 2 pi wrap inside the joint limits of the solutions ``principal`` (m, 6)."""
+        rows = [row for q in principal for row in self._wraps(q)]
         return np.array(rows, dtype=float).reshape(-1, 6)
 
     def nearest_inverse(

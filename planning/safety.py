@@ -195,10 +195,11 @@ def check_pose(
         raise ValueError("check_pose needs the walls around the arm (in the base frame)")
     T = _frozen_array(T_base_flange, (4, 4), "T_base_flange")
     name = describe_pose(T, label=label)
-    if len(kinematics.principal_inverse(T)) == 0:
+    principal = kinematics.principal_inverse(T)
+    if len(principal) == 0:
         raise PoseRejected("out_of_reach", f"{name} is out of the arm's reach; move it "
                            "closer to the arm, or move the lift or the platform")
-    solutions = kinematics.inverse(T)
+    solutions = kinematics.wrapped(principal)
     if len(solutions) == 0:
         raise PoseRejected("joint_limits", f"{name} needs joint angles outside the joint "
                            "limits; tilt or turn the head differently or move the platform")

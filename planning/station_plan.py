@@ -1,0 +1,80 @@
+"""Planning one station: its automatic poses checked and ordered, with what they will cover
+and how long they take (:mod:`planning.view_plan` says where they go)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planning.footprint import HeadField, SurfacePatch, footprints, overlap
+from planning.safety import CheckedPose, PoseRejected
+from planning.view_plan import PlanSettings, StationContext, assigned_window, check_spot, grid_spots, reach_grid
+
+
+@dataclass(frozen=True)
+class StationPlan:
+    """The poses to take, in order, with their aims ``spots_mm`` (k, 2) (u, v on the patch);
+    ``assigned_mm`` (u0, u1, v0, v1) the window this station covers; ``refused`` why each
+    planned pose that failed its check did; the expected ``coverage`` of the window, the least
+    ``neighbour_overlap`` of grid neighbours, and the estimated ``duration_s``."""
+
+    poses: tuple[CheckedPose, ...]
+    spots_mm: np.ndarray
+    assigned_mm: tuple[float, float, float, float]
+    refused: tuple[str, ...]
+    coverage: float
+    neighbour_overlap: float
+    duration_s: float
+    reach: np.ndarray = field(repr=False)
+    """(rows, columns) bool: the reach grid (spots every ``reach_step_mm``, edges included)."""
+
+
+def move_s(start_rad: np.ndarray, end_rad: np.ndarray, settings: PlanSettings) -> float:
+    """A joint move's time: the slowest joint at ``speed_fraction`` of its top speed, plus settling."""
+    travel = float(np.max(np.abs(np.asarray(end_rad) - np.asarray(start_rad)) / np.asarray(settings.joint_speed_rad_s)))
+    return travel / settings.speed_fraction + settings.settle_s if travel > 0 else 0.0
+
+
+def grid_neighbours(settings: PlanSettings) -> list[tuple[int, int]]:
+    """Index pairs of neighbouring poses in serpentine order (along a row, and between rows)."""
+    def index(i: int, j: int) -> int:
+        return j * settings.columns + (i if j % 2 == 0 else settings.columns - 1 - i)
+    pairs = [(index(i, j), index(i + 1, j)) for j in range(settings.rows) for i in range(settings.columns - 1)]
+    return pairs + [(index(i, j), index(i, j + 1)) for j in range(settings.rows - 1) for i in range(settings.columns)]
+
+
+def _checked(patch: SurfacePatch, spots: np.ndarray, context: StationContext, field_: HeadField,
+             start_joints_rad: np.ndarray | None) -> tuple[list[CheckedPose | None], list[str]]:
+    poses: list[CheckedPose | None] = []
+    refused: list[str] = []
+    reference = start_joints_rad
+    for k, (u, v) in enumerate(spots):
+        try:
+            pose = check_spot(patch, u, v, context, field_, reference_joints_rad=reference, label=f"pose {k + 1}")
+        except PoseRejected as refusal:
+            poses.append(None)
+            refused.append(str(refusal))
+            continue
+        poses.append(pose)
+        reference = pose.joints_rad
+    return poses, refused
+
+
+def plan_station(patch: SurfacePatch, field_: HeadField, context: StationContext, *, start_joints_rad: np.ndarray | None = None,
+                 settings: PlanSettings = PlanSettings()) -> StationPlan:
+    """The automatic poses of the station whose arm ``context`` describes, facing ``patch``."""
+    reach = reach_grid(patch, context, field_, settings.reach_step_mm)
+    window = assigned_window(patch, reach, field_, settings)
+    spots = grid_spots(window, field_, settings)
+    poses, refused = _checked(patch, spots, context, field_, start_joints_rad)
+    T_base_heads = [p.T_base_flange @ context.T_flange_head for p in poses if p is not None]
+    uv, prints = footprints(patch, T_base_heads, field_, step_mm=settings.raster_mm)
+    inside = (uv[:, 0] >= window[0]) & (uv[:, 0] <= window[1]) & (uv[:, 1] >= window[2]) & (uv[:, 1] <= window[3])
+    kept = np.cumsum([p is not None for p in poses]) - 1
+    pairs = [(kept[a], kept[b]) for a, b in grid_neighbours(settings) if poses[a] is not None and poses[b] is not None]
+    joints = [start_joints_rad] + [p.joints_rad for p in poses if p is not None]
+    duration = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:]) if a is not None) + settings.measurement_s * len(T_base_heads)
+    return StationPlan(tuple(p for p in poses if p is not None), spots[[p is not None for p in poses]], window, tuple(refused),
+                       float(prints[:, inside].any(axis=0).mean()) if len(prints) else 0.0,
+                       min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0), float(duration), reach)

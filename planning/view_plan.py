@@ -1,0 +1,116 @@
+"""Where the automatic poses of one station go (a platform position and a lift height).
+
+Everything in the robot base frame, mm. The section is a :class:`planning.footprint.SurfacePatch`.
+Its part in reach is found by checking a pose facing each spot of a coarse grid at the
+working distance (reach, joint limits and clearance, as before any move). The station is
+assigned the window a ``columns`` x ``rows`` grid of fields can cover with ``min_overlap``
+between neighbours, centred on what is in reach; the poses are spread evenly over it, in
+serpentine order (row by row, turning at the ends), each checked with the previous one's
+joints as reference so that the arm never swaps configuration between neighbours.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.footprint import HeadField, SurfacePatch
+from planning.kinematics import ArmKinematics
+from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, WallPlane, check_pose
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """How a station is planned. ``columns`` x ``rows`` automatic poses; ``min_overlap`` the
+    least shared fraction of neighbouring fields; ``reach_step_mm`` the grid the part in reach
+    is sampled on; ``raster_mm`` the raster coverage is measured on; the arm's top joint speeds
+    (UR10e), the fraction of them moves use, settling after a move and one measurement's time
+    for the duration."""
+
+    columns: int = 5
+    rows: int = 5
+    min_overlap: float = 0.25
+    overlap_margin: float = 0.03
+    """Planned above ``min_overlap`` by this, so that the overlap measured on the raster with
+    the poses as checked (and later as the arm reaches them) stays above it."""
+    reach_step_mm: float = 100.0
+    raster_mm: float = 2.0
+    joint_speed_rad_s: tuple[float, ...] = tuple(np.deg2rad((120.0, 120.0, 180.0, 180.0, 180.0, 180.0)))
+    speed_fraction: float = 0.25
+    settle_s: float = 0.3
+    measurement_s: float = 15.0
+
+
+@dataclass(frozen=True)
+class StationContext:
+    """What every pose of a station is checked against: the arm's kinematics, the walls and
+    the head's envelope in the base frame, the clearance, the head on the flange."""
+
+    kinematics: ArmKinematics
+    walls: Sequence[WallPlane]
+    envelope: HeadEnvelope
+    clearance_mm: float
+    T_flange_head: np.ndarray
+
+
+def facing_pose(point: np.ndarray, normal: np.ndarray, along: np.ndarray, *, distance_mm: float) -> np.ndarray:
+    """``T_frame_head`` (4, 4) looking at ``point`` along ``-normal`` from ``distance_mm``,
+    head x along ``along`` (projected into the view plane)."""
+    z = -np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    x = np.asarray(along, dtype=float) - (np.asarray(along, dtype=float) @ z) * z
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    T[:3, 3] = np.asarray(point, dtype=float) - distance_mm * z
+    return T
+
+
+def check_spot(patch: SurfacePatch, u_mm: float, v_mm: float, context: StationContext, field_: HeadField, *,
+               reference_joints_rad: np.ndarray | None = None, label: str = "pose") -> CheckedPose:
+    """The checked flange pose facing patch spot (u, v) (PoseRejected if it fails)."""
+    T_base_head = facing_pose(patch.point(u_mm, v_mm), patch.normal, patch.u_axis, distance_mm=field_.working_distance_mm)
+    return check_pose(T_base_head @ np.linalg.inv(context.T_flange_head), kinematics=context.kinematics, walls=context.walls,
+                      envelope=context.envelope, clearance_mm=context.clearance_mm, reference_joints_rad=reference_joints_rad,
+                      label=label)
+
+
+def reach_grid(patch: SurfacePatch, context: StationContext, field_: HeadField, step_mm: float) -> np.ndarray:
+    """(rows, columns) bool: whether a pose facing each spot (multiples of ``step_mm``, edges
+    included) passes its check."""
+    us = np.linspace(0.0, patch.size_mm[0], max(2, int(round(patch.size_mm[0] / step_mm)) + 1))
+    vs = np.linspace(0.0, patch.size_mm[1], max(2, int(round(patch.size_mm[1] / step_mm)) + 1))
+    reach = np.zeros((len(vs), len(us)), dtype=bool)
+    for j, v in enumerate(vs):
+        for i, u in enumerate(us):
+            try:
+                check_spot(patch, u, v, context, field_)
+                reach[j, i] = True
+            except PoseRejected:
+                pass
+    return reach
+
+
+def assigned_window(patch: SurfacePatch, reach: np.ndarray, field_: HeadField, settings: PlanSettings) -> tuple[float, ...]:
+    """(u0, u1, v0, v1) mm: the largest window the grid covers at ``min_overlap``, centred on
+    the reachable spots and kept inside the patch."""
+    if not reach.any():
+        raise PoseRejected("out_of_reach", "no spot of the section is in reach from this station: move the platform or the lift")
+    rows, columns = np.nonzero(reach)
+    centre = (columns.mean() / (reach.shape[1] - 1) * patch.size_mm[0], rows.mean() / (reach.shape[0] - 1) * patch.size_mm[1])
+    window = []
+    for k, (count, size, extent) in enumerate(((settings.columns, field_.width_mm, patch.size_mm[0]),
+                                               (settings.rows, field_.height_mm, patch.size_mm[1]))):
+        span = min(extent, size + (count - 1) * (1.0 - settings.min_overlap - settings.overlap_margin) * size)
+        start = float(np.clip(centre[k] - span / 2, 0.0, extent - span))
+        window += [start, start + span]
+    return tuple(window)
+
+
+def grid_spots(window: Sequence[float], field_: HeadField, settings: PlanSettings) -> np.ndarray:
+    """(columns * rows, 2) spots (u, v) spread evenly over ``window``, in serpentine order."""
+    u0, u1, v0, v1 = window
+    us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, settings.columns)
+    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, settings.rows)
+    return np.array([(u, v) for j, v in enumerate(vs) for u in (us if j % 2 == 0 else us[::-1])])
