@@ -88,6 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help="colour calibration (default colour-calibration.json beside the head calibration; "
                             "if it does not exist, colour is calibrated first and saved there)")
     check.add_argument("--section", default="north-panel-A", help="section to measure and put the charts up before")
+    plan = commands.add_parser("plan", help="plan a whole site (every section) and quote it, nothing moved")
+    plan.add_argument("site", type=Path, nargs="?", default=None, help="site file (default: sites/demo-cabinet.toml)")
+    plan.add_argument("--dry-run", action="store_true", help="plan and report only (required in this version)")
+    plan.add_argument("--json", action="store_true", help="print one JSON object on one line")
+    plan.add_argument("--hand-eye", type=Path, default=None,
+                      help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)")
     decode = commands.add_parser("decode", help="decode a raw capture folder into a scan (PLY, head frame)")
     decode.add_argument("capture", type=Path, help="capture folder (written by `cell capture` or described the same way)")
     decode.add_argument("--calibration", type=Path, required=True, help="head calibration file (JSON)")
@@ -130,7 +136,8 @@ def hand_eye_calibration(path: Path | None):  # type: ignore[no-untyped-def]
     from cell.hand_eye_file import DEFAULT_NAME, HandEyeCalibration
 
     if path is None and not Path(DEFAULT_NAME).is_file():
-        print(f"no {DEFAULT_NAME} here: the pose record uses the nominal head design (run `cell calibrate hand-eye`)", file=sys.stderr)
+        print(f"no {DEFAULT_NAME} here: using the nominal head design for the head on the flange (run `cell calibrate hand-eye`)",
+              file=sys.stderr)
         return None
     return HandEyeCalibration.load(path or Path(DEFAULT_NAME))
 
@@ -199,6 +206,12 @@ def _colour_check(args: argparse.Namespace) -> int:
     return colour_check(args)
 
 
+def _plan(args: argparse.Namespace) -> int:
+    from cell.cli_plan import plan
+
+    return plan(args)
+
+
 def _decode(args: argparse.Namespace) -> int:
     from headdriver.calibration import HeadCalibration
     from headdriver.capture_io import read_capture
@@ -226,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     handler = {"demo": _demo, "capture": _capture, "calibrate": _calibrate, "decode": _decode, "verify": _verify,
-               "colour-check": _colour_check,
+               "colour-check": _colour_check, "plan": _plan,
                "doctor": _doctor}[args.command]
     try:
         return handler(args)

@@ -15,13 +15,15 @@ from planning.view_plan import PlanSettings, StationContext, assigned_window, ch
 @dataclass(frozen=True)
 class StationPlan:
     """The poses to take, in order, with their aims ``spots_mm`` (k, 2) (u, v on the patch);
-    ``assigned_mm`` (u0, u1, v0, v1) the window this station covers; ``refused`` why each
+    ``assigned_mm`` (u0, u1, v0, v1) the window this station covers, by a grid of
+    ``grid_shape`` (columns, rows) in serpentine order; ``refused`` why each
     planned pose that failed its check did; the expected ``coverage`` of the window, the least
     ``neighbour_overlap`` of grid neighbours, and the estimated ``duration_s``."""
 
     poses: tuple[CheckedPose, ...]
     spots_mm: np.ndarray
     assigned_mm: tuple[float, float, float, float]
+    grid_shape: tuple[int, int]
     refused: tuple[str, ...]
     coverage: float
     neighbour_overlap: float
@@ -36,12 +38,15 @@ def move_s(start_rad: np.ndarray, end_rad: np.ndarray, settings: PlanSettings) -
     return travel / settings.speed_fraction + settings.settle_s if travel > 0 else 0.0
 
 
-def grid_neighbours(settings: PlanSettings) -> list[tuple[int, int]]:
-    """Index pairs of neighbouring poses in serpentine order (along a row, and between rows)."""
+def grid_neighbours(shape: tuple[int, int]) -> list[tuple[int, int]]:
+    """Index pairs of neighbouring poses of a (columns, rows) grid in serpentine order (along
+    a row, and between rows)."""
+    columns, rows = shape
+
     def index(i: int, j: int) -> int:
-        return j * settings.columns + (i if j % 2 == 0 else settings.columns - 1 - i)
-    pairs = [(index(i, j), index(i + 1, j)) for j in range(settings.rows) for i in range(settings.columns - 1)]
-    return pairs + [(index(i, j), index(i, j + 1)) for j in range(settings.rows - 1) for i in range(settings.columns)]
+        return j * columns + (i if j % 2 == 0 else columns - 1 - i)
+    pairs = [(index(i, j), index(i + 1, j)) for j in range(rows) for i in range(columns - 1)]
+    return pairs + [(index(i, j), index(i, j + 1)) for j in range(rows - 1) for i in range(columns)]
 
 
 def _checked(patch: SurfacePatch, spots: np.ndarray, context: StationContext, field_: HeadField,
@@ -62,19 +67,21 @@ def _checked(patch: SurfacePatch, spots: np.ndarray, context: StationContext, fi
 
 
 def plan_station(patch: SurfacePatch, field_: HeadField, context: StationContext, *, start_joints_rad: np.ndarray | None = None,
-                 settings: PlanSettings = PlanSettings()) -> StationPlan:
-    """The automatic poses of the station whose arm ``context`` describes, facing ``patch``."""
-    reach = reach_grid(patch, context, field_, settings.reach_step_mm)
-    window = assigned_window(patch, reach, field_, settings)
-    spots = grid_spots(window, field_, settings)
+                 settings: PlanSettings = PlanSettings(), share_mm: tuple[float, float, float, float] | None = None,
+                 reach: np.ndarray | None = None) -> StationPlan:
+    """The automatic poses of the station whose arm ``context`` describes, facing ``patch``
+    (within ``share_mm``, its share of the patch; ``reach``: its reach grid if already made)."""
+    reach = reach_grid(patch, context, field_, settings.reach_step_mm) if reach is None else reach
+    window, shape = assigned_window(patch, reach, field_, settings, share_mm)
+    spots = grid_spots(window, field_, shape)
     poses, refused = _checked(patch, spots, context, field_, start_joints_rad)
     T_base_heads = [p.T_base_flange @ context.T_flange_head for p in poses if p is not None]
     uv, prints = footprints(patch, T_base_heads, field_, step_mm=settings.raster_mm)
     inside = (uv[:, 0] >= window[0]) & (uv[:, 0] <= window[1]) & (uv[:, 1] >= window[2]) & (uv[:, 1] <= window[3])
     kept = np.cumsum([p is not None for p in poses]) - 1
-    pairs = [(kept[a], kept[b]) for a, b in grid_neighbours(settings) if poses[a] is not None and poses[b] is not None]
+    pairs = [(kept[a], kept[b]) for a, b in grid_neighbours(shape) if poses[a] is not None and poses[b] is not None]
     joints = [start_joints_rad] + [p.joints_rad for p in poses if p is not None]
     duration = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:]) if a is not None) + settings.measurement_s * len(T_base_heads)
-    return StationPlan(tuple(p for p in poses if p is not None), spots[[p is not None for p in poses]], window, tuple(refused),
+    return StationPlan(tuple(p for p in poses if p is not None), spots[[p is not None for p in poses]], window, shape, tuple(refused),
                        float(prints[:, inside].any(axis=0).mean()) if len(prints) else 0.0,
                        min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0), float(duration), reach)

@@ -3,8 +3,9 @@
 Everything in the robot base frame, mm. The section is a :class:`planning.footprint.SurfacePatch`.
 Its part in reach is found by checking a pose facing each spot of a coarse grid at the
 working distance (reach, joint limits and clearance, as before any move). The station is
-assigned the window a ``columns`` x ``rows`` grid of fields can cover with ``min_overlap``
-between neighbours, centred on what is in reach; the poses are spread evenly over it, in
+assigned the window a grid of at most ``max_poses`` fields can cover with ``min_overlap``
+between neighbours (the grid's shape chosen to cover most of the station's share, with the
+fewest poses among equals), centred on what is in reach; the poses are spread evenly over it, in
 serpentine order (row by row, turning at the ends), each checked with the previous one's
 joints as reference so that the arm never swaps configuration between neighbours.
 """
@@ -23,14 +24,13 @@ from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, WallPlane, 
 
 @dataclass(frozen=True)
 class PlanSettings:
-    """How a station is planned. ``columns`` x ``rows`` automatic poses; ``min_overlap`` the
+    """How a station is planned. At most ``max_poses`` automatic poses; ``min_overlap`` the
     least shared fraction of neighbouring fields; ``reach_step_mm`` the grid the part in reach
     is sampled on; ``raster_mm`` the raster coverage is measured on; the arm's top joint speeds
     (UR10e), the fraction of them moves use, settling after a move and one measurement's time
     for the duration."""
 
-    columns: int = 5
-    rows: int = 5
+    max_poses: int = 25
     min_overlap: float = 0.25
     overlap_margin: float = 0.03
     """Planned above ``min_overlap`` by this, so that the overlap measured on the raster with
@@ -92,25 +92,48 @@ def reach_grid(patch: SurfacePatch, context: StationContext, field_: HeadField, 
     return reach
 
 
-def assigned_window(patch: SurfacePatch, reach: np.ndarray, field_: HeadField, settings: PlanSettings) -> tuple[float, ...]:
-    """(u0, u1, v0, v1) mm: the largest window the grid covers at ``min_overlap``, centred on
-    the reachable spots and kept inside the patch."""
-    if not reach.any():
-        raise PoseRejected("out_of_reach", "no spot of the section is in reach from this station: move the platform or the lift")
+def reach_spots(patch: SurfacePatch, reach: np.ndarray) -> np.ndarray:
+    """(m, 2) (u, v) mm of the reachable spots of a reach grid over ``patch``."""
     rows, columns = np.nonzero(reach)
-    centre = (columns.mean() / (reach.shape[1] - 1) * patch.size_mm[0], rows.mean() / (reach.shape[0] - 1) * patch.size_mm[1])
+    return np.stack([columns / (reach.shape[1] - 1) * patch.size_mm[0], rows / (reach.shape[0] - 1) * patch.size_mm[1]], axis=1)
+
+
+def _spans(shape: tuple[int, int], share: tuple[float, ...], field_: HeadField, settings: PlanSettings) -> tuple[float, float]:
+    """What a grid of ``shape`` (columns, rows) covers of ``share`` at the planned overlap (mm, mm)."""
+    step = 1.0 - settings.min_overlap - settings.overlap_margin
+    return (min(share[1] - share[0], field_.width_mm * (1 + (shape[0] - 1) * step)),
+            min(share[3] - share[2], field_.height_mm * (1 + (shape[1] - 1) * step)))
+
+
+def grid_shape(share: tuple[float, ...], field_: HeadField, settings: PlanSettings) -> tuple[int, int]:
+    """(columns, rows) of at most ``max_poses`` that cover most of ``share`` (u0, u1, v0, v1),
+    the fewest poses among equals."""
+    shapes = [(c, r) for c in range(1, settings.max_poses + 1) for r in range(1, settings.max_poses // c + 1)]
+    return max(shapes, key=lambda s: (round(np.prod(_spans(s, share, field_, settings)), 3), -s[0] * s[1]))
+
+
+def assigned_window(patch: SurfacePatch, reach: np.ndarray, field_: HeadField, settings: PlanSettings,
+                    share_mm: tuple[float, float, float, float] | None = None) -> tuple[tuple[float, ...], tuple[int, int]]:
+    """(u0, u1, v0, v1) mm: the window the grid covers at ``min_overlap``, centred on the
+    reachable spots, inside ``share_mm`` (this station's share of the patch; default all of
+    it); and the grid's (columns, rows)."""
+    share = share_mm if share_mm is not None else (0.0, patch.size_mm[0], 0.0, patch.size_mm[1])
+    spots = reach_spots(patch, reach)
+    spots = spots[(spots[:, 0] >= share[0]) & (spots[:, 0] <= share[1]) & (spots[:, 1] >= share[2]) & (spots[:, 1] <= share[3])]
+    if not len(spots):
+        raise PoseRejected("out_of_reach", "no spot of the section is in reach from this station: move the platform or the lift")
+    shape = grid_shape(share, field_, settings)
     window = []
-    for k, (count, size, extent) in enumerate(((settings.columns, field_.width_mm, patch.size_mm[0]),
-                                               (settings.rows, field_.height_mm, patch.size_mm[1]))):
-        span = min(extent, size + (count - 1) * (1.0 - settings.min_overlap - settings.overlap_margin) * size)
-        start = float(np.clip(centre[k] - span / 2, 0.0, extent - span))
+    for k, span in enumerate(_spans(shape, share, field_, settings)):
+        low, high = share[2 * k], share[2 * k + 1]
+        start = float(np.clip(spots[:, k].mean() - span / 2, low, high - span))
         window += [start, start + span]
-    return tuple(window)
+    return tuple(window), shape
 
 
-def grid_spots(window: Sequence[float], field_: HeadField, settings: PlanSettings) -> np.ndarray:
+def grid_spots(window: Sequence[float], field_: HeadField, shape: tuple[int, int]) -> np.ndarray:
     """(columns * rows, 2) spots (u, v) spread evenly over ``window``, in serpentine order."""
     u0, u1, v0, v1 = window
-    us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, settings.columns)
-    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, settings.rows)
+    us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, shape[0])
+    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, shape[1])
     return np.array([(u, v) for j, v in enumerate(vs) for u in (us if j % 2 == 0 else us[::-1])])

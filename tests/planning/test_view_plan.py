@@ -41,7 +41,8 @@ def test_neighbours_overlap_by_at_least_a_quarter(plan, station) -> None:
     patch = section_patch(station, nominal_T_room_base(station))
     heads = [p.T_base_flange @ T_flange_head_of(None) for p in plan.poses]
     _, prints = footprints(patch, heads, head_field(), step_mm=2.0)
-    shares = [overlap(prints[a], prints[b]) for a, b in grid_neighbours(PlanSettings())]
+    assert plan.grid_shape == (5, 5)
+    shares = [overlap(prints[a], prints[b]) for a, b in grid_neighbours(plan.grid_shape)]
     assert len(shares) == 40 and min(shares) >= 0.25
     assert max(shares) < 0.5  # spread out, not piled up
 
