@@ -8,6 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
+from cell.archive import ArchiveError
 from cell.backends import HardwareUnavailableError
 from cell.colour_chart import ColourChartError
 from cell.hand_eye_motion import HandEyeError
@@ -25,7 +26,7 @@ REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
                 HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError,
-                ColourCaptureError, HandEyeError)
+                ColourCaptureError, HandEyeError, ArchiveError, FileNotFoundError)
 
 
 def default_site() -> Path:
@@ -94,6 +95,11 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="print one JSON object on one line")
     plan.add_argument("--hand-eye", type=Path, default=None,
                       help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)")
+    archive = commands.add_parser("archive", help="find measurements in the dated archive")
+    archive.add_argument("action", choices=["ls", "show"], help="ls ARCHIVE: every measurement; show FOLDER: one record")
+    archive.add_argument("path", type=Path, help="the archive (ls) or a measurement folder (show)")
+    archive.add_argument("--day", default=None, help="ls: only this day (YYYYMMDD)")
+    archive.add_argument("--verify", action="store_true", help="show: check the files against their checksums")
     decode = commands.add_parser("decode", help="decode a raw capture folder into a scan (PLY, head frame)")
     decode.add_argument("capture", type=Path, help="capture folder (written by `cell capture` or described the same way)")
     decode.add_argument("--calibration", type=Path, required=True, help="head calibration file (JSON)")
@@ -206,6 +212,12 @@ def _colour_check(args: argparse.Namespace) -> int:
     return colour_check(args)
 
 
+def _archive(args: argparse.Namespace) -> int:
+    from cell.cli_archive import archive
+
+    return archive(args)
+
+
 def _plan(args: argparse.Namespace) -> int:
     from cell.cli_plan import plan
 
@@ -239,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     handler = {"demo": _demo, "capture": _capture, "calibrate": _calibrate, "decode": _decode, "verify": _verify,
-               "colour-check": _colour_check, "plan": _plan,
+               "colour-check": _colour_check, "plan": _plan, "archive": _archive,
                "doctor": _doctor}[args.command]
     try:
         return handler(args)
