@@ -1,9 +1,10 @@
 """`cell plan SITE --dry-run`: every section of a site planned, so a team can quote a room.
 
-A section is shared among its stations (each platform position at each lift height): along
-the wall at the midpoints between the platform positions' reach, up the wall at the
-midpoints between the lift heights' reach, each share reaching past a split by half the
-overlap neighbours need, so that stations overlap too. Each station is planned within its share
+A section is shared among its stations (each platform position at each lift height): the
+platform positions split it at the midpoints between their reach along the axis where
+their reach differs most (along a wall; across a ceiling as the positions lie), the lift
+heights split the other axis (up a wall) at the midpoints between theirs, each share
+reaching past a split by half the overlap neighbours need, so that stations overlap too. Each station is planned within its share
 (:func:`planning.station_plan.plan_station`: 25 checked poses). The section's planned
 coverage is the union of the stations' footprints; what no station covers is reported, so
 the site file can get another lift height or platform position. Durations add the stations'
@@ -76,17 +77,20 @@ def plan_section(site: Site, wall: Wall, section: Section, kinematics: ArmKinema
                                 head_field(), settings.reach_step_mm)
         spots = reach_spots(section_patch(station, T_room_base), reach[key])
         centres[key] = spots.mean(axis=0) if len(spots) else np.array([np.nan, np.nan])
-    spots_u = {s.name: float(np.nanmean([centres[(s.name, h)][0] for h in section.lift_heights_mm])) for s in section.platform_positions}
-    heights_v = {h: float(np.nanmean([centres[(s.name, h)][1] for s in section.platform_positions])) for h in section.lift_heights_mm}
+    by_spot = {s.name: np.nanmean([centres[(s.name, h)] for h in section.lift_heights_mm], axis=0) for s in section.platform_positions}
+    by_height = {h: np.nanmean([centres[(s.name, h)] for s in section.platform_positions], axis=0) for h in section.lift_heights_mm}
+    spread = np.ptp(np.array(list(by_spot.values())), axis=0) if len(by_spot) > 1 else np.zeros(2)
+    spot_axis = int(np.argmax(spread)) if len(by_spot) > 1 else 0  # platform positions split where they differ most
     field = head_field()
-    margin = settings.min_overlap / 2
-    u_share = dict(zip(spots_u, _boundaries(list(spots_u.values()), 0.0, section.size_mm[0], margin * field.width_mm)))
-    v_share = dict(zip(heights_v, _boundaries(list(heights_v.values()), 0.0, section.size_mm[1], margin * field.height_mm)))
+    sizes, margins = section.size_mm, (settings.min_overlap / 2 * field.width_mm, settings.min_overlap / 2 * field.height_mm)
+    spot_share = dict(zip(by_spot, _boundaries([float(c[spot_axis]) for c in by_spot.values()], 0.0, sizes[spot_axis], margins[spot_axis])))
+    other = 1 - spot_axis
+    height_share = dict(zip(by_height, _boundaries([float(c[other]) for c in by_height.values()], 0.0, sizes[other], margins[other])))
     results, union = [], None
     for (name, height), station in stations.items():
         T_room_base = nominal_T_room_base(station)
         patch, context = section_patch(station, T_room_base), station_context(station, T_room_base, kinematics, hand_eye)
-        share = (*u_share[name], *v_share[height])
+        share = (*spot_share[name], *height_share[height]) if spot_axis == 0 else (*height_share[height], *spot_share[name])
         plan = plan_station(patch, head_field(), context, settings=settings, share_mm=share, reach=reach[(name, height)])
         _, prints = footprints(patch, [p.T_base_flange @ context.T_flange_head for p in plan.poses], head_field(),
                                step_mm=settings.raster_mm)
@@ -100,7 +104,7 @@ def plan_campaign(site: Site, kinematics: ArmKinematics, hand_eye: HandEyeCalibr
                   settings: PlanSettings = PlanSettings(), assumptions: CampaignAssumptions = CampaignAssumptions(),
                   progress: Callable[[int, int, str], None] | None = None) -> dict:
     """The whole site's plan and quote (JSON-ready)."""
-    sections = [(wall, section) for wall in site.walls for section in wall.sections]
+    sections = [(wall, section) for wall in site.planes for section in wall.sections]
     out, stations_total, measurements, scanning_s = [], 0, 0, 0.0
     for k, (wall, section) in enumerate(sections):
         results, coverage = plan_section(site, wall, section, kinematics, hand_eye, settings)

@@ -75,7 +75,7 @@ def walls_in_base(site: Site, T_room_base: np.ndarray) -> list[WallPlane]:
     """Every wall of ``site`` as a plane in the base frame, with its sections' relief envelope."""
     T_base_room = np.linalg.inv(T_room_base)
     planes = []
-    for wall in site.walls:
+    for wall in site.planes:
         envelope = max((s.relief_mm for s in wall.sections), default=0.0)
         point = T_base_room[:3, :3] @ wall.origin_mm + T_base_room[:3, 3]
         planes.append(WallPlane(wall.name, point, T_base_room[:3, :3] @ wall.normal, envelope))

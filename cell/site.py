@@ -20,13 +20,21 @@ from cell.site_schema import Fields, SiteFileError
 
 SCHEMA_VERSION = 1
 DEFAULT_LIFT_HEIGHTS_MM = (500.0, 1500.0, 2500.0)
+MAX_LIFT_MM = 5500.0
+"""The extended lift set-up's top (DESIGN.md), for ceilings."""
 
 
 @dataclass(frozen=True)
 class PlatformSpot:
+    """Where the platform stands: for a wall, ``along_mm`` its u axis and ``distance_mm`` out
+    from it, facing it; for a ceiling, ``floor_mm`` (x, y) on the floor, its y axis (the arm's
+    forward) ``heading_deg`` from the room's x axis."""
+
     name: str
-    along_mm: float
-    distance_mm: float
+    along_mm: float = 0.0
+    distance_mm: float = 0.0
+    floor_mm: tuple[float, float] | None = None
+    heading_deg: float = 90.0
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,8 @@ class Wall:
     width_mm: float
     height_mm: float
     sections: tuple[Section, ...] = ()
+    kind: str = "wall"
+    """"wall" or "ceiling" (horizontal axes, normal down; scanned from the extended lift)."""
 
     @property
     def normal(self) -> np.ndarray:
@@ -77,6 +87,13 @@ class Wall:
 
     def T_room_platform(self, spot: PlatformSpot) -> np.ndarray:
         """(4, 4) nominal platform frame at ``spot`` to room (floor at room z = 0)."""
+        if spot.floor_mm is not None:
+            heading = np.radians(spot.heading_deg)
+            forward = np.array([np.cos(heading), np.sin(heading), 0.0])
+            T = np.eye(4)
+            T[:3, :3] = np.stack([np.cross(forward, [0.0, 0.0, 1.0]), forward, [0.0, 0.0, 1.0]], axis=1)
+            T[:3, 3] = [spot.floor_mm[0], spot.floor_mm[1], 0.0]
+            return T
         up = np.array([0.0, 0.0, 1.0])
         toward_wall = -self.normal
         x_axis = np.cross(toward_wall, up)
@@ -108,6 +125,12 @@ class Site:
     walls: tuple[Wall, ...]
     head: HeadSettings = field(default_factory=HeadSettings)
     safety: SafetySettings = field(default_factory=SafetySettings)
+    ceilings: tuple[Wall, ...] = ()
+
+    @property
+    def planes(self) -> tuple[Wall, ...]:
+        """Every wall and ceiling: what is planned, and what the arm keeps clear of."""
+        return self.walls + self.ceilings
 
     def wall(self, name: str) -> Wall:
         for wall in self.walls:
@@ -116,11 +139,11 @@ class Site:
         raise KeyError(f"{self.path}: no wall named {name!r} (walls: {', '.join(w.name for w in self.walls)})")
 
     def section(self, name: str) -> tuple[Wall, Section]:
-        for wall in self.walls:
+        for wall in self.planes:
             for section in wall.sections:
                 if section.name == name:
                     return wall, section
-        names = [s.name for w in self.walls for s in w.sections]
+        names = [s.name for w in self.planes for s in w.sections]
         raise KeyError(f"{self.path}: no section named {name!r} (sections: {', '.join(names)})")
 
 
@@ -142,35 +165,44 @@ def _parse_site(top: Fields, path: Path) -> Site:
         raise top.error("schema", f"must be {SCHEMA_VERSION} (this scancell reads schema {SCHEMA_VERSION}), got {schema}")
     name = top.text("name")
     walls = tuple(_parse_wall(w) for w in top.table_list("walls"))
-    _require_unique(top, "walls", [w.name for w in walls])
-    _require_unique(top, "walls[*].sections", [s.name for w in walls for s in w.sections])
-    site = Site(name, str(path), walls, _parse_head(top.sub("head")), _parse_safety(top.sub("safety")))
+    ceilings = tuple(_parse_ceiling(c) for c in top.table_list("ceilings", required=False))
+    _require_unique(top, "walls and ceilings", [w.name for w in walls + ceilings])
+    _require_unique(top, "walls[*].sections and ceilings[*].sections", [s.name for w in walls + ceilings for s in w.sections])
+    site = Site(name, str(path), walls, _parse_head(top.sub("head")), _parse_safety(top.sub("safety")), ceilings)
     top.reject_unknown()
     return site
 
 
-def _parse_wall(fields: Fields) -> Wall:
+def _parse_wall(fields: Fields, kind: str = "wall") -> Wall:
     name = fields.text("name")
     u_axis, v_axis = fields.unit_vector("u_axis"), fields.unit_vector("v_axis")
     if abs(float(u_axis @ v_axis)) > 1e-6:
         raise fields.error("v_axis", "must be perpendicular to u_axis")
+    if kind == "ceiling" and (abs(u_axis[2]) > 1e-6 or abs(v_axis[2]) > 1e-6 or np.cross(u_axis, v_axis)[2] > 0):
+        raise fields.error("v_axis", "a ceiling's u_axis and v_axis must be horizontal, with u x v pointing down into the room "
+                                     f"(got u {u_axis.tolist()}, v {v_axis.tolist()}: swap or negate v_axis)")
     width, height = fields.number("width_mm", low=1.0), fields.number("height_mm", low=1.0)
     origin = np.array(fields.numbers("origin_mm", 3))
-    wall = Wall(name, origin, u_axis, v_axis, width, height)
+    wall = Wall(name, origin, u_axis, v_axis, width, height, kind=kind)
     sections = tuple(_parse_section(s, wall) for s in fields.table_list("sections", required=False))
     fields.reject_unknown()
-    return Wall(name, origin, u_axis, v_axis, width, height, sections)
+    return Wall(name, origin, u_axis, v_axis, width, height, sections, kind)
+
+
+def _parse_ceiling(fields: Fields) -> Wall:
+    return _parse_wall(fields, "ceiling")
 
 
 def _parse_section(fields: Fields, wall: Wall) -> Section:
-    spots = tuple(_parse_spot(p, wall) for p in fields.table_list("platform_positions"))
+    parse = _parse_floor_spot if wall.kind == "ceiling" else _parse_spot
+    spots = tuple(parse(p, wall) for p in fields.table_list("platform_positions"))
     _require_unique(fields, "platform_positions", [p.name for p in spots])
     section = Section(
         name=fields.text("name"),
         wall=wall.name,
         u_mm=fields.interval("u_mm", 0.0, wall.width_mm),
         v_mm=fields.interval("v_mm", 0.0, wall.height_mm),
-        lift_heights_mm=fields.numbers("lift_heights_mm", default=list(DEFAULT_LIFT_HEIGHTS_MM), low=0.0),
+        lift_heights_mm=_lift_heights(fields, wall),
         platform_positions=spots,
         relief_mm=fields.number("relief_mm", 30.0, low=0.0, high=500.0),
         decoration=fields.get("decoration", None),
@@ -190,6 +222,24 @@ def _parse_spot(fields: Fields, wall: Wall) -> PlatformSpot:
     )
     fields.reject_unknown()
     return spot
+
+
+def _parse_floor_spot(fields: Fields, wall: Wall) -> PlatformSpot:
+    spot = PlatformSpot(fields.text("name"), floor_mm=tuple(fields.numbers("floor_mm", 2)),  # type: ignore[arg-type]
+                        heading_deg=fields.number("heading_deg", 90.0, low=-360.0, high=360.0))
+    fields.reject_unknown()
+    return spot
+
+
+def _lift_heights(fields: Fields, wall: Wall) -> tuple[float, ...]:
+    """A section's lift heights: the presets for a wall by default; a ceiling must name its own."""
+    if wall.kind == "ceiling" and "lift_heights_mm" not in fields.table:
+        raise fields.error("lift_heights_mm", "is required for a ceiling section (the extended lift set-up: up to "
+                                              f"{MAX_LIFT_MM:.0f} mm)")
+    heights = fields.numbers("lift_heights_mm", default=list(DEFAULT_LIFT_HEIGHTS_MM), low=0.0)
+    if max(heights) > MAX_LIFT_MM:
+        raise fields.error("lift_heights_mm", f"must be at most {MAX_LIFT_MM:.0f} mm (the extended lift set-up), got {list(heights)}")
+    return heights
 
 
 def _colour_exposures(fields: Fields, default: tuple[float, ...]) -> tuple[float, ...]:

@@ -32,6 +32,17 @@ def test_the_demo_section_is_covered_by_its_two_lift_heights(campaign) -> None:
         assert station["poses"] <= 25 and not station["refused"] and station["neighbour_overlap"] >= 0.25
 
 
+def test_the_ceiling_section_is_planned_from_its_two_floor_positions(campaign) -> None:
+    """Scanned looking up from the extended lift; its two platform positions split it across
+    the room (where their reach differs), each station's poses checked."""
+    ceiling = next(s for s in campaign["sections"] if s["wall"] == "ceiling")
+    assert [s["platform_position"] for s in ceiling["stations"]] == ["C1", "C2"]
+    assert ceiling["planned_coverage"] > 0.9
+    first, second = (s["share_mm"] for s in ceiling["stations"])
+    assert first[0] == second[0] == 0.0 and first[1] == second[1] == 1200.0  # split across v, not u
+    assert all(s["poses"] >= 20 and s["neighbour_overlap"] >= 0.25 for s in ceiling["stations"])
+
+
 def test_neighbouring_stations_overlap(campaign) -> None:
     low, high = (s["share_mm"] for s in campaign["sections"][0]["stations"])
     shared = low[3] - high[2]
@@ -41,8 +52,10 @@ def test_neighbouring_stations_overlap(campaign) -> None:
 def test_the_quote_adds_up(campaign) -> None:
     assumptions = CampaignAssumptions()
     stations = campaign["sections"][0]["stations"]
-    assert campaign["measurements"] == sum(s["poses"] for s in stations)
-    seconds = sum(s["duration_s"] for s in stations) + assumptions.lift_move_s * 2 + assumptions.platform_move_s
+    assert campaign["measurements"] == sum(s["poses"] for section in campaign["sections"] for s in section["stations"])
+    assert len(stations) == 2
+    all_stations = [s for section in campaign["sections"] for s in section["stations"]]
+    seconds = sum(s["duration_s"] for s in all_stations) + assumptions.lift_move_s * len(all_stations) + assumptions.platform_move_s * 3
     assert campaign["scanning_hours"] == pytest.approx(seconds / 3600, abs=0.006)
     assert campaign["days"] == pytest.approx(campaign["scanning_hours"] / 8, abs=0.006)
     assert campaign["data_gb"] == pytest.approx(campaign["measurements"] * 12e6 * 40 / 1e9, abs=0.06)
@@ -52,7 +65,7 @@ def test_a_gap_no_station_covers_is_reported(tmp_path, capsys) -> None:
     site = tmp_path / "one-height.toml"
     site.write_text((REPO / "sites" / "demo-cabinet.toml").read_text().replace("lift_heights_mm = [700, 1300]", "lift_heights_mm = [700]"))
     campaign = plan_campaign(load_site(site), KINEMATICS)
-    assert 0.6 < campaign["sections"][0]["planned_coverage"] < 0.75 and campaign["measurements"] == 25
+    assert 0.6 < campaign["sections"][0]["planned_coverage"] < 0.75 and len(campaign["sections"][0]["stations"]) == 1
     assert main(["plan", str(site), "--dry-run"]) == 0
     assert "is in no station's window: add a lift height" in capsys.readouterr().out
 
@@ -60,6 +73,6 @@ def test_a_gap_no_station_covers_is_reported(tmp_path, capsys) -> None:
 def test_cli_prints_one_json_line_and_needs_dry_run(capsys) -> None:
     assert main(["plan", "--dry-run", "--json"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 1 and json.loads(lines[0])["stations"] == 2
+    assert len(lines) == 1 and json.loads(lines[0])["stations"] == 4
     assert main(["plan"]) == 2
     assert "--dry-run" in capsys.readouterr().err

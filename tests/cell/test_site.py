@@ -52,6 +52,10 @@ def _demo_with(old: str, new: str) -> str:
          "walls[0].sections[0].platform_positions", "repeated: P1"),
         ("colour_exposures_ms = [150, 600]", "colour_exposure_ms = 150", "head.colour_exposure_ms", "replaced by colour_exposures_ms"),
         ("colour_exposures_ms = [150, 600]", "colour_exposures_ms = [600, 150]", "head.colour_exposures_ms", "shortest first"),
+        ("v_axis = [0, -1, 0]          # south", "v_axis = [0, 1, 0]           # north", "ceilings[0].v_axis", "pointing down"),
+        ("lift_heights_mm = [1900]", "seed = 3", "ceilings[0].sections[0].lift_heights_mm", "required for a ceiling"),
+        ("lift_heights_mm = [1900]", "lift_heights_mm = [6000]", "ceilings[0].sections[0].lift_heights_mm", "at most 5500"),
+        ("floor_mm = [2000, 1000]", "along_mm = 100", "ceilings[0].sections[0].platform_positions[0].floor_mm", "missing"),
     ],
 )
 def test_bad_field_is_named(tmp_path: Path, old: str, new: str, field: str, words: str) -> None:
