@@ -45,13 +45,15 @@ class CampaignAssumptions:
 
 @dataclass(frozen=True)
 class StationResult:
-    """One station's plan within its share of the section."""
+    """One station's plan within its share of the section (None, with ``reason``, where
+    nothing of the section is in its reach)."""
 
     section: str
     platform_position: str
     lift_height_mm: float
-    share_mm: tuple[float, float, float, float]
-    plan: StationPlan
+    share_mm: tuple[float, float, float, float] | None
+    plan: StationPlan | None
+    reason: str = ""
 
 
 def _boundaries(centres: list[float], low: float, high: float, margin: float) -> list[tuple[float, float]]:
@@ -65,39 +67,52 @@ def _boundaries(centres: list[float], low: float, high: float, margin: float) ->
     return shares
 
 
+def _mean_centres(centres: dict, keys: list, index: int) -> dict:
+    """The mean reach centre (2,) of each key (a platform position, index 0 of a station's
+    key; or a lift height, index 1) over the stations that reach the section at all."""
+    out = {}
+    for key in keys:
+        found = [c for station, c in centres.items() if station[index] == key]
+        if found:
+            out[key] = np.mean(found, axis=0)
+    return out
+
+
+def _shares(section: Section, centres: dict, settings: PlanSettings) -> dict:
+    """Each reaching station's share (u0, u1, v0, v1) of the section: platform positions split
+    it where their reach differs most, lift heights the other axis."""
+    by_spot = _mean_centres(centres, [s.name for s in section.platform_positions], 0)
+    by_height = _mean_centres(centres, list(section.lift_heights_mm), 1)
+    spot_axis = int(np.argmax(np.ptp(np.array(list(by_spot.values())), axis=0))) if len(by_spot) > 1 else 0
+    field = head_field()
+    sizes, margins = section.size_mm, (settings.min_overlap / 2 * field.width_mm, settings.min_overlap / 2 * field.height_mm)
+    along = dict(zip(by_spot, _boundaries([float(c[spot_axis]) for c in by_spot.values()], 0.0, sizes[spot_axis], margins[spot_axis])))
+    other = 1 - spot_axis
+    up = dict(zip(by_height, _boundaries([float(c[other]) for c in by_height.values()], 0.0, sizes[other], margins[other])))
+    return {(name, height): (*along[name], *up[height]) if spot_axis == 0 else (*up[height], *along[name]) for name, height in centres}
+
+
 def plan_section(site: Site, wall: Wall, section: Section, kinematics: ArmKinematics, hand_eye: HandEyeCalibration | None,
                  settings: PlanSettings) -> tuple[list[StationResult], float]:
     """Every station of ``section`` planned in its share, and the section's planned coverage."""
     stations = {(spot.name, height): Station(site, wall, section, spot, height)
                 for spot in section.platform_positions for height in section.lift_heights_mm}
-    reach, centres = {}, {}
-    for key, station in stations.items():
-        T_room_base = nominal_T_room_base(station)
-        reach[key] = reach_grid(section_patch(station, T_room_base), station_context(station, T_room_base, kinematics, hand_eye),
-                                head_field(), settings.reach_step_mm)
-        spots = reach_spots(section_patch(station, T_room_base), reach[key])
-        centres[key] = spots.mean(axis=0) if len(spots) else np.array([np.nan, np.nan])
-    by_spot = {s.name: np.nanmean([centres[(s.name, h)] for h in section.lift_heights_mm], axis=0) for s in section.platform_positions}
-    by_height = {h: np.nanmean([centres[(s.name, h)] for s in section.platform_positions], axis=0) for h in section.lift_heights_mm}
-    spread = np.ptp(np.array(list(by_spot.values())), axis=0) if len(by_spot) > 1 else np.zeros(2)
-    spot_axis = int(np.argmax(spread)) if len(by_spot) > 1 else 0  # platform positions split where they differ most
-    field = head_field()
-    sizes, margins = section.size_mm, (settings.min_overlap / 2 * field.width_mm, settings.min_overlap / 2 * field.height_mm)
-    spot_share = dict(zip(by_spot, _boundaries([float(c[spot_axis]) for c in by_spot.values()], 0.0, sizes[spot_axis], margins[spot_axis])))
-    other = 1 - spot_axis
-    height_share = dict(zip(by_height, _boundaries([float(c[other]) for c in by_height.values()], 0.0, sizes[other], margins[other])))
-    results, union = [], None
-    for (name, height), station in stations.items():
-        T_room_base = nominal_T_room_base(station)
-        patch, context = section_patch(station, T_room_base), station_context(station, T_room_base, kinematics, hand_eye)
-        share = (*spot_share[name], *height_share[height]) if spot_axis == 0 else (*height_share[height], *spot_share[name])
-        plan = plan_station(patch, head_field(), context, settings=settings, share_mm=share, reach=reach[(name, height)])
+    views = {key: (section_patch(station, nominal_T_room_base(station)),
+                   station_context(station, nominal_T_room_base(station), kinematics, hand_eye)) for key, station in stations.items()}
+    reach = {key: reach_grid(patch, context, head_field(), settings.reach_step_mm) for key, (patch, context) in views.items()}
+    centres = {key: reach_spots(views[key][0], grid).mean(axis=0) for key, grid in reach.items() if grid.any()}
+    shares = _shares(section, centres, settings)
+    results, union = [], np.zeros(0, dtype=bool)
+    for (name, height), (patch, context) in views.items():
+        if (name, height) not in shares:
+            results.append(StationResult(section.name, name, height, None, None, "nothing of the section is in reach from here"))
+            continue
+        plan = plan_station(patch, head_field(), context, settings=settings, share_mm=shares[(name, height)], reach=reach[(name, height)])
         _, prints = footprints(patch, [p.T_base_flange @ context.T_flange_head for p in plan.poses], head_field(),
                                step_mm=settings.raster_mm)
-        covered = prints.any(axis=0)
-        union = covered if union is None else union | covered
-        results.append(StationResult(section.name, name, height, share, plan))
-    return results, float(union.mean()) if union is not None else 0.0
+        union = prints.any(axis=0) if not len(union) else union | prints.any(axis=0)
+        results.append(StationResult(section.name, name, height, shares[(name, height)], plan))
+    return results, float(union.mean()) if len(union) else 0.0
 
 
 def plan_campaign(site: Site, kinematics: ArmKinematics, hand_eye: HandEyeCalibration | None = None, *,
@@ -108,8 +123,9 @@ def plan_campaign(site: Site, kinematics: ArmKinematics, hand_eye: HandEyeCalibr
     out, stations_total, measurements, scanning_s = [], 0, 0, 0.0
     for k, (wall, section) in enumerate(sections):
         results, coverage = plan_section(site, wall, section, kinematics, hand_eye, settings)
-        measurements += sum(len(r.plan.poses) for r in results)
-        scanning_s += sum(r.plan.duration_s for r in results) + assumptions.lift_move_s * len(results)
+        planned = [r for r in results if r.plan is not None]
+        measurements += sum(len(r.plan.poses) for r in planned)
+        scanning_s += sum(r.plan.duration_s for r in planned) + assumptions.lift_move_s * len(planned)
         scanning_s += assumptions.platform_move_s * len(section.platform_positions)
         stations_total += len(results)
         out.append(_section_record(wall, section, results, coverage))
@@ -124,8 +140,13 @@ def plan_campaign(site: Site, kinematics: ArmKinematics, hand_eye: HandEyeCalibr
 def _section_record(wall: Wall, section: Section, results: list[StationResult], coverage: float) -> dict:
     return {"section": section.name, "wall": wall.name, "size_mm": list(section.size_mm), "planned_coverage": round(coverage, 4),
             "platform_positions": [s.name for s in section.platform_positions], "lift_heights_mm": list(section.lift_heights_mm),
-            "stations": [{"platform_position": r.platform_position, "lift_height_mm": r.lift_height_mm,
-                          "share_mm": [round(v, 1) for v in r.share_mm], "window_mm": [round(v, 1) for v in r.plan.assigned_mm],
-                          "poses": len(r.plan.poses), "refused": list(r.plan.refused), "coverage_of_window": round(r.plan.coverage, 4),
-                          "neighbour_overlap": round(r.plan.neighbour_overlap, 3), "duration_s": round(r.plan.duration_s, 1)}
-                         for r in results]}
+            "stations": [_station_record(r) for r in results]}
+
+
+def _station_record(r: StationResult) -> dict:
+    head = {"platform_position": r.platform_position, "lift_height_mm": r.lift_height_mm}
+    if r.plan is None or r.share_mm is None:
+        return {**head, "unreachable": r.reason, "poses": 0, "refused": [], "duration_s": 0.0}
+    return {**head, "share_mm": [round(v, 1) for v in r.share_mm], "window_mm": [round(v, 1) for v in r.plan.assigned_mm],
+            "poses": len(r.plan.poses), "refused": list(r.plan.refused), "coverage_of_window": round(r.plan.coverage, 4),
+            "neighbour_overlap": round(r.plan.neighbour_overlap, 3), "duration_s": round(r.plan.duration_s, 1)}

@@ -18,6 +18,9 @@ def summary_lines(campaign: dict) -> list[str]:
                      f"{100 * section['planned_coverage']:.1f} %" + (f"; {100 * gap:.1f} % is in no station's window: add a lift "
                                                                      "height or a platform position" if gap > 0.005 else ""))
         for station in section["stations"]:
+            if "unreachable" in station:
+                lines.append(f"  {station['platform_position']} at lift {station['lift_height_mm']:.0f} mm: {station['unreachable']}")
+                continue
             u0, u1, v0, v1 = station["window_mm"]
             refused = f", {len(station['refused'])} refused" if station["refused"] else ""
             lines.append(f"  {station['platform_position']} at lift {station['lift_height_mm']:.0f} mm: {station['poses']} poses"

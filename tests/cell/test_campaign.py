@@ -76,3 +76,16 @@ def test_cli_prints_one_json_line_and_needs_dry_run(capsys) -> None:
     assert len(lines) == 1 and json.loads(lines[0])["stations"] == 4
     assert main(["plan"]) == 2
     assert "--dry-run" in capsys.readouterr().err
+
+
+def test_a_platform_position_out_of_reach_is_reported_and_the_rest_planned(tmp_path) -> None:
+    site = tmp_path / "far.toml"
+    far = 'distance_mm = 1050             # wall plane to the arm base axis\n\n[[walls.sections.platform_positions]]\nname = "P9"\nalong_mm = 3900\ndistance_mm = 2900'
+    text = (REPO / "sites" / "demo-cabinet.toml").read_text()
+    assert "distance_mm = 1050" in text
+    site.write_text(text.replace(text[text.index("distance_mm = 1050"):text.index("\n", text.index("distance_mm = 1050"))], far, 1))
+    campaign = plan_campaign(load_site(site), KINEMATICS)
+    stations = campaign["sections"][0]["stations"]
+    unreachable = [s for s in stations if "unreachable" in s]
+    assert {s["platform_position"] for s in unreachable} == {"P9"} and len(unreachable) == 2
+    assert campaign["sections"][0]["planned_coverage"] > 0.999  # P1 still covers the section
