@@ -18,6 +18,7 @@ import os
 from datetime import datetime, timezone
 from pathlib import Path
 
+from headdriver.json_files import read_json
 from headdriver.scan import Scan
 
 FORMAT_NAME = "scancell-measurement"
@@ -101,12 +102,8 @@ def measurements(root: Path, day: str | None = None) -> list[Path]:
 def read_record(folder: Path) -> dict:
     """The measurement's record; ArchiveError if it is not a scancell measurement record."""
     path = Path(folder) / RECORD
-    try:
-        document = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ArchiveError(f"{folder}: no {RECORD} there; it is not a measurement folder of the archive") from None
-    except json.JSONDecodeError as exc:
-        raise ArchiveError(f"{path}: damaged ({exc}); restore it from the backup copy") from None
+    document = read_json(path, ArchiveError, missing="not there: this is not a measurement folder of the archive",
+                         damaged="restore it from the backup copy")
     if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
         raise ArchiveError(f"{path}: not a scancell measurement record version {FORMAT_VERSION}")
     return document

@@ -5,13 +5,13 @@ calibration is redone)."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from headdriver.calibration import CalibrationFileError, new_calibration_id
+from headdriver.json_files import read_json, write_json_atomic
 
 FORMAT_NAME = "scancell-hand-eye-calibration"
 FORMAT_VERSION = 1
@@ -41,20 +41,13 @@ class HandEyeCalibration:
         path = Path(path)
         document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "id": self.id, "head_calibration_id": self.head_calibration_id,
                     "T_flange_head": self.T_flange_head.tolist(), "T_base_board": self.T_base_board.tolist(), "report": self.report}
-        partial = path.with_name(path.name + ".partial")
-        partial.write_text(json.dumps(document, indent=1))
-        partial.replace(path)
-        return path
+        return write_json_atomic(path, document)
 
     @classmethod
     def load(cls, path: Path | str) -> HandEyeCalibration:
         path = Path(path)
-        try:
-            document = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise CalibrationFileError(f"{path}: no hand-eye calibration there; run `cell calibrate hand-eye` first") from None
-        except json.JSONDecodeError as exc:
-            raise CalibrationFileError(f"{path}: not valid JSON ({exc}); restore the file from a copy or calibrate again") from None
+        document = read_json(path, CalibrationFileError, missing="no hand-eye calibration there; run `cell calibrate hand-eye` first",
+                             damaged="restore the file from a copy or calibrate again")
         if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
             raise CalibrationFileError(f"{path}: not a scancell hand-eye calibration version {FORMAT_VERSION} (format "
                                        f"{document.get('format')!r}, version {document.get('version')!r})")

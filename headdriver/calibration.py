@@ -8,7 +8,6 @@ Saved as versioned JSON with an id that every scan records.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from headdriver.camera_model import CameraModel
+from headdriver.json_files import read_json, write_json_atomic
 
 FORMAT_NAME = "scancell-head-calibration"
 FORMAT_VERSION = 1
@@ -61,20 +61,13 @@ class HeadCalibration:
             "T_head_cams": [np.asarray(T).tolist() for T in self.T_head_cams],
             "projector": self.projector.to_dict(), "report": self.report, "camera_serials": list(self.camera_serials),
         }
-        partial = path.with_name(path.name + ".partial")
-        partial.write_text(json.dumps(document, indent=1))
-        partial.replace(path)
-        return path
+        return write_json_atomic(path, document)
 
     @classmethod
     def load(cls, path: Path | str) -> HeadCalibration:
         path = Path(path)
-        try:
-            document = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise CalibrationFileError(f"{path}: no such calibration file; run `cell calibrate head` first") from None
-        except json.JSONDecodeError as exc:
-            raise CalibrationFileError(f"{path}: not valid JSON ({exc}); restore the file from a copy") from None
+        document = read_json(path, CalibrationFileError, missing="no such calibration file; run `cell calibrate head` first",
+                             damaged="restore the file from a copy")
         if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
             raise CalibrationFileError(
                 f"{path}: not a scancell head calibration version {FORMAT_VERSION} "
