@@ -23,7 +23,6 @@ from cell.hand_eye_file import HandEyeCalibration
 from cell.positioning import Station
 from cell.site import Section, Site, Wall
 from cell.station_planning import head_field, nominal_T_room_base, section_patch, station_context
-from planning.footprint import footprints
 from planning.kinematics import ArmKinematics
 from planning.station_plan import StationPlan, plan_station
 from planning.view_plan import PlanSettings, reach_grid, reach_spots
@@ -108,9 +107,7 @@ def plan_section(site: Site, wall: Wall, section: Section, kinematics: ArmKinema
             results.append(StationResult(section.name, name, height, None, None, "nothing of the section is in reach from here"))
             continue
         plan = plan_station(patch, head_field(), context, settings=settings, share_mm=shares[(name, height)], reach=reach[(name, height)])
-        _, prints = footprints(patch, [p.T_base_flange @ context.T_flange_head for p in plan.poses], head_field(),
-                               step_mm=settings.raster_mm)
-        union = prints.any(axis=0) if not len(union) else union | prints.any(axis=0)
+        union = plan.covered if not len(union) else union | plan.covered
         results.append(StationResult(section.name, name, height, shares[(name, height)], plan))
     return results, float(union.mean()) if len(union) else 0.0
 

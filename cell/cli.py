@@ -136,16 +136,17 @@ def _capture(args: argparse.Namespace) -> int:
     return 0
 
 
-def hand_eye_calibration(path: Path | None):  # type: ignore[no-untyped-def]
-    """The hand-eye calibration at ``path``; where None, hand-eye-calibration.json if it
-    exists here, else None (the nominal design; said on stderr)."""
+def hand_eye_calibration(path: Path | None, default: Path | None = None):  # type: ignore[no-untyped-def]
+    """The hand-eye calibration at ``path``; where None, the one at ``default`` (default
+    hand-eye-calibration.json here) if it exists, else None (the nominal design; said on stderr)."""
     from cell.hand_eye_file import DEFAULT_NAME, HandEyeCalibration
 
-    if path is None and not Path(DEFAULT_NAME).is_file():
-        print(f"no {DEFAULT_NAME} here: using the nominal head design for the head on the flange (run `cell calibrate hand-eye`)",
+    default = Path(DEFAULT_NAME) if default is None else default
+    if path is None and not default.is_file():
+        print(f"no {default}: using the nominal head design for the head on the flange (run `cell calibrate hand-eye`)",
               file=sys.stderr)
         return None
-    return HandEyeCalibration.load(path or Path(DEFAULT_NAME))
+    return HandEyeCalibration.load(path or default)
 
 
 def _calibrate(args: argparse.Namespace) -> int:

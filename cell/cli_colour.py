@@ -23,13 +23,10 @@ def head_calibration(path: Path, why: str = "colour is measured through it") -> 
 def hand_eye_beside(head_path: Path):  # type: ignore[no-untyped-def]
     """hand-eye-calibration.json beside the head calibration, if it is there (else None: the
     nominal design, said on stderr)."""
-    from cell.hand_eye_file import DEFAULT_NAME, HandEyeCalibration
+    from cell.cli import hand_eye_calibration
+    from cell.hand_eye_file import DEFAULT_NAME
 
-    path = head_path.with_name(DEFAULT_NAME)
-    if not path.is_file():
-        print(f"no {path}: the lights are placed by the nominal head design (run `cell calibrate hand-eye`)", file=sys.stderr)
-        return None
-    return HandEyeCalibration.load(path)
+    return hand_eye_calibration(None, head_path.with_name(DEFAULT_NAME))
 
 
 def pair_summary(calibration) -> list[dict]:  # type: ignore[no-untyped-def]

@@ -57,11 +57,15 @@ def reprojection(T_cam_board: np.ndarray, camera: CameraModel, board_points: np.
     return projected.reshape(-1, 2) - pixels
 
 
-def view_residuals(T_head_board: np.ndarray, view: HandEyeView, optics: HeadOptics, board: cv2.aruco.CharucoBoard,
+def board_corners_mm(board: cv2.aruco.CharucoBoard) -> np.ndarray:
+    """(k, 3) float64 the board's chessboard corners in its frame (float64: FACTS.md)."""
+    return np.asarray(board.getChessboardCorners(), dtype=np.float64)
+
+
+def view_residuals(T_head_board: np.ndarray, view: HandEyeView, optics: HeadOptics, corner_points: np.ndarray,
                    min_corners: int) -> np.ndarray:
     """(2m,) reprojection residuals px of ``view``'s corners in every camera that saw at least
-    ``min_corners``, the board at ``T_head_board``."""
-    corner_points = np.asarray(board.getChessboardCorners(), dtype=np.float64)
+    ``min_corners``, the board (corners ``corner_points`` (k, 3) mm) at ``T_head_board``."""
     parts = [reprojection(np.linalg.inv(T_head_cam) @ T_head_board, camera, corner_points[found.ids], found.points).ravel()
              for found, camera, T_head_cam in zip(view.corners, optics.cameras, optics.T_head_cams) if len(found) >= min_corners]
     return np.concatenate(parts) if parts else np.zeros(0)
@@ -75,12 +79,13 @@ def board_in_head(view: HandEyeView, optics: HeadOptics, board: cv2.aruco.Charuc
     if counts[best] < min_corners:
         return None
     found, camera = view.corners[best], optics.cameras[best]
-    object_points = np.asarray(board.getChessboardCorners(), dtype=np.float64)[found.ids]  # float64: FACTS.md
+    corner_points = board_corners_mm(board)
+    object_points = corner_points[found.ids]
     ok, rvec, tvec = cv2.solvePnP(object_points, found.points, camera.matrix, np.asarray(camera.distortion), flags=cv2.SOLVEPNP_IPPE)
     if not ok:
         return None
     start = optics.T_head_cams[best] @ transform(rvec.ravel(), tvec.ravel())
-    fit = least_squares(lambda step: view_residuals(perturbed(start, step), view, optics, board, min_corners), np.zeros(6),
+    fit = least_squares(lambda step: view_residuals(perturbed(start, step), view, optics, corner_points, min_corners), np.zeros(6),
                         x_scale=np.array([1e-3] * 3 + [0.1] * 3), method="lm")
     return perturbed(start, fit.x)
 

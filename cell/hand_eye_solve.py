@@ -19,7 +19,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from cell.hand_eye_board import HandEyeView, HeadOptics, board_poses, perturbed, view_residuals
+from cell.hand_eye_board import HandEyeView, HeadOptics, board_corners_mm, board_poses, perturbed, view_residuals
 from cell.hand_eye_motion import DEFAULT_LIMITS, HandEyeError, HandEyeLimits, check_motion
 
 logger = logging.getLogger("scancell.cell")
@@ -135,11 +135,12 @@ def refine(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.aruco.Ch
     view's reported flange pose corrected within ``arm``'s accuracy); the final reprojection
     residuals (2m,) px and the flange corrections (n, 6) (rotation vector rad, translation mm)."""
     prior = np.array([np.radians(arm.rotation_deg)] * 3 + [arm.position_mm] * 3)
+    corner_points = board_corners_mm(board)
 
     def reprojections(step: np.ndarray) -> list[np.ndarray]:
         X_inv, B = np.linalg.inv(perturbed(X0, step[:6])), perturbed(B0, step[6:12])
         return [view_residuals(X_inv @ np.linalg.inv(perturbed(v.T_base_flange, step[12 + 6 * i:18 + 6 * i])) @ B, v, optics,
-                               board, min_corners) for i, v in enumerate(views)]
+                               corner_points, min_corners) for i, v in enumerate(views)]
 
     def residuals(step: np.ndarray) -> np.ndarray:
         return np.concatenate([*(r / arm.corner_px for r in reprojections(step)), step[12:] / np.tile(prior, len(views))])
@@ -175,7 +176,7 @@ def solve_hand_eye(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.
     X0 = methods[centre]
     B0 = mean_pose([A @ X0 @ B for A, B in zip(T_base_flanges, T_head_boards)])
     X, B, residuals, corrections = refine(kept, optics, board, X0, B0, limits.min_corners, arm)
-    corners = np.asarray(board.getChessboardCorners(), dtype=np.float64)
+    corners = board_corners_mm(board)
     centres = board_centres(T_base_flanges, T_head_boards, X, (corners.min(axis=0) + corners.max(axis=0)) / 2)
     spread = _rms(centres - centres.mean(axis=0))
     report = {"poses": len(kept), "poses_without_board": len(views) - len(kept),

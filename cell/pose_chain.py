@@ -30,6 +30,12 @@ def T_flange_head_of(hand_eye: HandEyeCalibration | None) -> np.ndarray:
     return NOMINAL_HEAD.T_flange_head() if hand_eye is None else np.array(hand_eye.T_flange_head)
 
 
+def chain_T_room_head(T_room_platform: np.ndarray, lift_height_mm: float, T_base_flange: np.ndarray, T_flange_head: np.ndarray,
+                      design: CellDesign = NOMINAL_CELL) -> np.ndarray:
+    """(4, 4) ``T_room_head`` = T_room_platform @ T_platform_base(lift) @ T_base_flange @ T_flange_head."""
+    return np.asarray(T_room_platform) @ design.T_platform_base(lift_height_mm) @ np.asarray(T_base_flange) @ np.asarray(T_flange_head)
+
+
 def chain_record(T_room_platform: np.ndarray, lift_height_mm: float, T_base_flange: np.ndarray,
                  hand_eye: HandEyeCalibration | None, design: CellDesign = NOMINAL_CELL) -> dict:
     """The links of the chain and ``T_room_head`` (JSON-ready), with the hand-eye calibration's
@@ -43,7 +49,7 @@ def chain_record(T_room_platform: np.ndarray, lift_height_mm: float, T_base_flan
         "hand_eye_calibration_id": None if hand_eye is None else hand_eye.id,
         "hand_eye_head_calibration_id": None if hand_eye is None else hand_eye.head_calibration_id,
         "T_flange_head_source": NOMINAL_SOURCE if hand_eye is None else f"hand-eye calibration {hand_eye.id}",
-        "T_room_head": (np.asarray(T_room_platform) @ T_platform_base @ np.asarray(T_base_flange) @ T_flange_head).tolist(),
+        "T_room_head": chain_T_room_head(T_room_platform, lift_height_mm, T_base_flange, T_flange_head, design).tolist(),
     }
 
 
@@ -52,7 +58,7 @@ def T_room_head_of(record: dict, hand_eye: HandEyeCalibration | None = None, des
     calibration redone since) or, if None, the record's own ``T_flange_head``."""
     T_flange_head = np.asarray(record["T_flange_head"]) if hand_eye is None else hand_eye.T_flange_head
     T_room_platform = np.asarray(record["platform"]["T_room_platform"] if "platform" in record else record["T_room_platform"])
-    return T_room_platform @ design.T_platform_base(record["lift_height_mm"]) @ np.asarray(record["T_base_flange_reported"]) @ T_flange_head
+    return chain_T_room_head(T_room_platform, record["lift_height_mm"], record["T_base_flange_reported"], T_flange_head, design)
 
 
 def T_room_base(T_room_platform: np.ndarray, lift_height_mm: float, design: CellDesign) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 
 from cell.devices.bundle import CellDevices
 from cell.hand_eye_file import HandEyeCalibration
-from cell.pose_chain import T_flange_head_of, T_room_head_of, chain_record
+from cell.pose_chain import T_flange_head_of, chain_T_room_head
 from cell.positioning import Station, face_spot, spot_on_section
 from cell.station_planning import head_field
 from planning.footprint import footprint
@@ -72,7 +72,7 @@ def run_pose_chain_check(devices: CellDevices, truth, station: Station, hand_eye
         true.append(truth.rig_pose().T_room_head)
 
     def rms(T_flange_head: np.ndarray) -> list[float]:
-        believed = [T_room_head_of({**chain_record(*link, None), "T_flange_head": T_flange_head}) for link in links]
+        believed = [chain_T_room_head(*link, T_flange_head) for link in links]
         return misalignment_mm(station, believed, true)
     pairs = rms(T_flange_head_of(hand_eye))
     figures = {"pre_icp_misalignment_rms_mm": float(np.sqrt(np.mean(np.square(pairs)))), "pre_icp_misalignment_max_pair_mm": max(pairs),

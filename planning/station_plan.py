@@ -30,6 +30,8 @@ class StationPlan:
     duration_s: float
     reach: np.ndarray = field(repr=False)
     """(rows, columns) bool: the reach grid (spots every ``reach_step_mm``, edges included)."""
+    covered: np.ndarray = field(repr=False)
+    """(m,) bool: the cells of the patch's raster (``SurfacePatch.grid(raster_mm)``) the poses measure."""
 
 
 def move_s(start_rad: np.ndarray, end_rad: np.ndarray, settings: PlanSettings) -> float:
@@ -84,4 +86,5 @@ def plan_station(patch: SurfacePatch, field_: HeadField, context: StationContext
     duration = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:]) if a is not None) + settings.measurement_s * len(T_base_heads)
     return StationPlan(tuple(p for p in poses if p is not None), spots[[p is not None for p in poses]], window, shape, tuple(refused),
                        float(prints[:, inside].any(axis=0).mean()) if len(prints) else 0.0,
-                       min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0), float(duration), reach)
+                       min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0), float(duration), reach,
+                       prints.any(axis=0))
