@@ -47,8 +47,9 @@ def station_context(station: Station, T_room_base: np.ndarray, kinematics: ArmKi
 
 def plan_for(station: Station, kinematics: ArmKinematics, hand_eye: HandEyeCalibration | None = None, *,
              T_room_base: np.ndarray | None = None, start_joints_rad: np.ndarray | None = None,
-             settings: PlanSettings = PlanSettings()) -> StationPlan:
-    """The automatic poses of ``station`` (at the site file's base pose unless ``T_room_base``)."""
+             settings: PlanSettings = PlanSettings(), share_mm: tuple[float, float, float, float] | None = None) -> StationPlan:
+    """The automatic poses of ``station`` (at the site file's base pose unless ``T_room_base``;
+    within ``share_mm`` (u0, u1, v0, v1) of its section, default all of it)."""
     T_room_base = nominal_T_room_base(station) if T_room_base is None else T_room_base
     return plan_station(section_patch(station, T_room_base), head_field(), station_context(station, T_room_base, kinematics, hand_eye),
-                        start_joints_rad=start_joints_rad, settings=settings)
+                        start_joints_rad=start_joints_rad, settings=settings, share_mm=share_mm)

@@ -6,7 +6,8 @@ working distance (reach, joint limits and clearance, as before any move). The st
 assigned the window a grid of at most ``max_poses`` fields can cover with ``min_overlap``
 between neighbours (the grid's shape chosen to cover most of the station's share, with the
 fewest poses among equals), centred on what is in reach; the poses are spread evenly over it, in
-serpentine order (row by row, turning at the ends), each checked with the previous one's
+serpentine order (row by row, turning at the ends; a grid one row short of the budget gets
+one more pose in some rows, :func:`row_counts`), each checked with the previous one's
 joints as reference so that the arm never swaps configuration between neighbours.
 """
 
@@ -131,9 +132,25 @@ def assigned_window(patch: SurfacePatch, reach: np.ndarray, field_: HeadField, s
     return tuple(window), shape
 
 
-def grid_spots(window: Sequence[float], field_: HeadField, shape: tuple[int, int]) -> np.ndarray:
-    """(columns * rows, 2) spots (u, v) spread evenly over ``window``, in serpentine order."""
+def row_counts(shape: tuple[int, int], max_poses: int) -> tuple[int, ...]:
+    """Poses in each row of a grid of ``shape`` (columns, rows). A grid that leaves fewer
+    poses of the budget unused than it has rows spends them: one more pose in as many rows
+    (the middle ones first), for more overlap there; a smaller grid is kept as it is."""
+    columns, rows = shape
+    spare = max_poses - columns * rows
+    if spare <= 0 or spare >= rows:
+        return (columns,) * rows
+    middle_first = sorted(range(rows), key=lambda j: (abs(j - (rows - 1) / 2), j))[:spare]
+    return tuple(columns + (j in middle_first) for j in range(rows))
+
+
+def grid_spots(window: Sequence[float], field_: HeadField, counts: Sequence[int]) -> np.ndarray:
+    """(sum(counts), 2) spots (u, v) spread evenly over ``window``, ``counts[j]`` in row j,
+    in serpentine order (even rows left to right, odd rows back)."""
     u0, u1, v0, v1 = window
-    us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, shape[0])
-    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, shape[1])
-    return np.array([(u, v) for j, v in enumerate(vs) for u in (us if j % 2 == 0 else us[::-1])])
+    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, len(counts))
+    spots = []
+    for j, (v, count) in enumerate(zip(vs, counts)):
+        us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, count)
+        spots += [(u, v) for u in (us if j % 2 == 0 else us[::-1])]
+    return np.array(spots)

@@ -14,7 +14,7 @@ from planning.footprint import HeadField, SurfacePatch, footprint, footprints, o
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 from planning.safety import CheckedPose, PoseRejected
 from planning.station_plan import grid_neighbours, move_s
-from planning.view_plan import PlanSettings, facing_pose
+from planning.view_plan import PlanSettings, facing_pose, row_counts
 
 KINEMATICS = ArmKinematics(UR10E_DH, UR10E_LIMITS)
 HOME = np.array((0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0))
@@ -42,7 +42,7 @@ def test_neighbours_overlap_by_at_least_a_quarter(plan, station) -> None:
     heads = [p.T_base_flange @ T_flange_head_of(None) for p in plan.poses]
     _, prints = footprints(patch, heads, head_field(), step_mm=2.0)
     assert plan.grid_shape == (5, 5)
-    shares = [overlap(prints[a], prints[b]) for a, b in grid_neighbours(plan.grid_shape)]
+    shares = [overlap(prints[a], prints[b]) for a, b in grid_neighbours(plan.row_counts)]
     assert len(shares) == 40 and min(shares) >= 0.25
     assert max(shares) < 0.5  # spread out, not piled up
 
@@ -109,3 +109,35 @@ def test_footprints_near_the_aim_equal_the_whole_raster() -> None:
     _, points = patch.grid(4.0)
     for T, found in zip(poses, prints):
         assert found.any() and np.array_equal(found, footprint(points, T, field))
+
+
+def test_a_grid_one_row_short_of_the_budget_spends_it_in_the_middle_rows() -> None:
+    assert row_counts((6, 4), 25) == (6, 7, 6, 6)
+    assert row_counts((5, 5), 25) == (5,) * 5
+    assert row_counts((2, 2), 25) == (2, 2)  # a small window keeps its small grid
+
+
+def test_neighbours_of_uneven_rows_pair_each_pose_with_the_nearest_of_the_next_row() -> None:
+    # rows of 2 and 3, serpentine: row 0 is poses 0, 1 (left to right), row 1 is 4, 3, 2
+    pairs = {tuple(sorted(pair)) for pair in grid_neighbours((2, 3))}
+    assert pairs == {(0, 1), (2, 3), (3, 4), (0, 4), (0, 3), (1, 2)}
+    assert len(grid_neighbours((5,) * 5)) == 40
+
+
+def test_a_station_sharing_its_section_still_takes_25_poses(station) -> None:
+    """The lower half of the demo section (as the campaign shares it with the second lift
+    height) fits a 6 x 4 grid; the 25th pose goes into a middle row."""
+    plan = plan_for(station, KINEMATICS, start_joints_rad=HOME, share_mm=(0.0, 1200.0, 0.0, 523.0))
+    assert len(plan.poses) == 25 and sorted(plan.row_counts) == [6, 6, 6, 7]
+    assert plan.coverage > 0.99  # the window's top edge cuts the 2 mm raster's last row of cells
+    assert plan.neighbour_overlap >= 0.25
+
+
+def test_a_top_up_that_would_thin_the_overlap_keeps_the_regular_grid(station) -> None:
+    """The ceiling's C1 share (rows 28 % apart) staggered would overlap its neighbours by
+    only about 20 %: the plan keeps its 6 x 4 grid."""
+    site = station.site
+    wall, section = site.section("ceiling-rosette")
+    ceiling = Station(site, wall, section, section.platform_positions[0], section.lift_heights_mm[0])
+    plan = plan_for(ceiling, KINEMATICS, share_mm=(0.0, 1200.0, 620.0, 1200.0))
+    assert plan.row_counts == (6, 6, 6, 6) and plan.neighbour_overlap >= 0.25
