@@ -10,9 +10,11 @@ from pathlib import Path
 
 from cell.archive import ArchiveError
 from cell.backends import HardwareUnavailableError
+from cell.cli_run import add_run_parser
 from cell.colour_chart import ColourChartError
 from cell.hand_eye_motion import HandEyeError
 from cell.point_colour import ColourCaptureError
+from cell.run_plan import RunError
 from cell.site_schema import SiteFileError
 from headdriver.calibration import CalibrationFileError
 from headdriver.capture_io import CaptureFormatError
@@ -26,7 +28,7 @@ REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
                 HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError,
-                ColourCaptureError, HandEyeError, ArchiveError, FileNotFoundError)
+                ColourCaptureError, HandEyeError, ArchiveError, FileNotFoundError, RunError)
 
 
 def default_site() -> Path:
@@ -100,6 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     archive.add_argument("path", type=Path, help="the archive (ls) or a measurement folder (show)")
     archive.add_argument("--day", default=None, help="ls: only this day (YYYYMMDD)")
     archive.add_argument("--verify", action="store_true", help="show: check the files against their checksums")
+    add_run_parser(commands)
     decode = commands.add_parser("decode", help="decode a raw capture folder into a scan (PLY, head frame)")
     decode.add_argument("capture", type=Path, help="capture folder (written by `cell capture` or described the same way)")
     decode.add_argument("--calibration", type=Path, required=True, help="head calibration file (JSON)")
@@ -240,6 +243,12 @@ def _decode(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from cell.cli_run import run
+
+    return run(args)
+
+
 def _doctor(args: argparse.Namespace) -> int:
     from cell.doctor import diagnose
 
@@ -252,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     handler = {"demo": _demo, "capture": _capture, "calibrate": _calibrate, "decode": _decode, "verify": _verify,
-               "colour-check": _colour_check, "plan": _plan, "archive": _archive,
+               "colour-check": _colour_check, "plan": _plan, "archive": _archive, "run": _run,
                "doctor": _doctor}[args.command]
     try:
         return handler(args)

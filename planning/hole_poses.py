@@ -22,7 +22,9 @@ from planning.safety import CheckedPose, PoseRejected
 from planning.view_plan import StationContext
 
 TILTS_DEG = ((20.0, 0.0), (-20.0, 0.0), (0.0, 20.0), (0.0, -20.0), (15.0, 15.0), (-15.0, -15.0))
-"""Tilts tried, in turn, for a hole that was in view (about the head's x, then y)."""
+"""Tilts tried, in turn, for a hole that was in view (about the head's x, then y; the head's
+x lies along the patch's u). A hole longer along v than along u (a shadow beside a vertical
+step) tries the tilts about y first: those look across the step (:func:`tilts_for`)."""
 MIN_HOLE_MM2 = 25.0
 """Holes smaller than this (5 x 5 mm) get no pose of their own."""
 
@@ -39,10 +41,18 @@ class HoleProposal:
     reason: str = ""
 
 
+def tilts_for(hole: Hole) -> tuple[tuple[float, float], ...]:
+    """:data:`TILTS_DEG` in the order to try for ``hole``: across its long side first."""
+    u0, u1, v0, v1 = hole.box_mm
+    if v1 - v0 <= u1 - u0:
+        return TILTS_DEG
+    return tuple(t for t in TILTS_DEG if t[0] == 0.0) + tuple(t for t in TILTS_DEG if t[0] != 0.0)
+
+
 def _propose(hole: Hole, patch: SurfacePatch, context: StationContext, field: HeadField, seen: bool) -> HoleProposal:
     point = patch.point(*hole.centre_mm)
     refusals = []
-    for tilt in TILTS_DEG if seen else ((0.0, 0.0),):
+    for tilt in tilts_for(hole) if seen else ((0.0, 0.0),):
         try:
             pose = manual_pose(point, patch.normal, context, field, tilt_deg=tilt, along=patch.u_axis, label="hole")
             return HoleProposal(hole, pose, tilt, seen)
@@ -52,11 +62,13 @@ def _propose(hole: Hole, patch: SurfacePatch, context: StationContext, field: He
 
 
 def propose_hole_poses(coverage: Coverage, patch: SurfacePatch, measured_T_heads: Sequence[np.ndarray], context: StationContext,
-                       field: HeadField, *, limit: int | None = None) -> list[HoleProposal]:
-    """Proposals for the holes of ``coverage`` (on ``patch``) of at least MIN_HOLE_MM2, largest
-    first, at most ``limit``; ``measured_T_heads``: the head poses (the patch's frame) of the
-    measurements taken, to tell a hole that was in view from one that was not."""
-    holes = [h for h in coverage.holes if h.area_mm2 >= MIN_HOLE_MM2][:limit]
+                       field: HeadField, *, limit: int | None = None, min_area_mm2: float | None = None) -> list[HoleProposal]:
+    """Proposals for the holes of ``coverage`` (on ``patch``) of at least ``min_area_mm2``
+    (default MIN_HOLE_MM2), largest first, at most ``limit``; ``measured_T_heads``: the head
+    poses (the patch's frame) of the measurements taken, to tell a hole that was in view from
+    one that was not."""
+    least = MIN_HOLE_MM2 if min_area_mm2 is None else min_area_mm2
+    holes = [h for h in coverage.holes if h.area_mm2 >= least][:limit]
     proposals = []
     for hole in holes:
         centre = patch.point(*hole.centre_mm)[None, :]

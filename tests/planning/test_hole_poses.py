@@ -50,3 +50,14 @@ def test_small_holes_get_no_pose(setting) -> None:
     pin = (np.abs((cloud - patch.point(600, 500)) @ patch.u_axis) < 2) & (np.abs((cloud - patch.point(600, 500)) @ patch.v_axis) < 2)
     coverage = measured_coverage(patch, [cloud[~pin]])
     assert coverage.holes and propose_hole_poses(coverage, patch, [], context, head_field()) == []
+
+
+def test_a_hole_long_along_v_is_looked_at_across_its_long_side_first() -> None:
+    from planning.coverage import Hole
+    from planning.hole_poses import tilts_for
+
+    beside_a_vertical_step = Hole((1175.0, 412.0), 440.0, (1174.0, 1176.0, 302.0, 522.0))
+    under_a_horizontal_one = Hole((600.0, 100.0), 400.0, (500.0, 700.0, 99.0, 101.0))
+    assert tilts_for(beside_a_vertical_step)[:2] == ((0.0, 20.0), (0.0, -20.0))
+    assert tilts_for(under_a_horizontal_one)[:2] == ((20.0, 0.0), (-20.0, 0.0))
+    assert sorted(tilts_for(beside_a_vertical_step)) == sorted(tilts_for(under_a_horizontal_one))
