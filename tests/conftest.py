@@ -49,3 +49,24 @@ def cell_facing(demo_site: Site) -> Callable:
         return devices, truth, station
 
     return make
+
+
+@pytest.fixture(scope="session")
+def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
+    """A folder with ``head-calibration.json`` (the virtual head's own, scale 0.1, seed 4) and
+    ``colour-calibration.json`` fitted through it (made once a session), for runs at that
+    scale and seed."""
+    from cell.colour_calibration import calibrate_colour_job
+    from headdriver.calibration import HeadCalibration
+
+    folder = tmp_path_factory.mktemp("run-calibrations")
+    devices, truth = build_virtual_cell(demo_site, scale=0.1, seed=4)
+    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector)
+    head.save(folder / "head-calibration.json")
+    devices.connect()
+    try:
+        colour = calibrate_colour_job(devices, demo_site, head, section="north-panel-A", place_chart=truth.place_colour_chart)
+    finally:
+        devices.close()
+    colour.save(folder / "colour-calibration.json")
+    return folder
