@@ -98,8 +98,11 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--hand-eye", type=Path, default=None,
                       help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)")
     archive = commands.add_parser("archive", help="find measurements in the dated archive")
-    archive.add_argument("action", choices=["ls", "show"], help="ls ARCHIVE: every measurement; show FOLDER: one record")
-    archive.add_argument("path", type=Path, help="the archive (ls) or a measurement folder (show)")
+    archive.add_argument("action", choices=["ls", "show", "export"],
+                         help="ls ARCHIVE: every measurement; show FOLDER: one record; export NODE: a node's measurements to --out")
+    archive.add_argument("path", type=Path, help="the archive (ls), a measurement folder (show) or any folder of the tree (export)")
+    archive.add_argument("--out", type=Path, default=None, help="export: the file to write (.e57 or .ply; never overwritten)")
+    archive.add_argument("--format", choices=["e57", "ply"], default=None, help="export: the format (default: from --out's suffix)")
     archive.add_argument("--day", default=None, help="ls: only this day (YYYYMMDD)")
     archive.add_argument("--verify", action="store_true", help="show: check the files against their checksums")
     add_run_parser(commands)

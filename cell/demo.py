@@ -5,8 +5,9 @@ Stages so far: calibrate the head from board views; calibrate the head's pose on
 measurements are apart before ICP; calibrate colour from the ColorChecker; capture one
 measurement of the demo section (its pose record built with the hand-eye calibration) and
 check it from its images; decode it with that calibration and colour every point; the colour
-check's figures. Planning and alignment
-add their stages as they arrive. Figures against the virtual truth are marked
+check's figures; then a run of the demo section at its first station (25 automatic poses
+and manual ones for the holes their coverage left) into ``out/archive``. Alignment adds its
+stage when it arrives. Figures against the virtual truth are marked
 ``virtual_cell_*``.
 """
 
@@ -23,7 +24,7 @@ import numpy as np
 from cell.backends import open_cell
 from cell.capture_check import check_capture
 from cell.calibrate_job import calibrate_head_job
-from cell.capture_job import CaptureRequest, take_capture
+from cell.capture_job import CaptureRequest, settings_for, take_capture
 from cell.cli_colour import pair_summary
 from cell.colour_calibration import calibrate_colour_job
 from cell.colour_check import run_colour_check
@@ -33,6 +34,9 @@ from cell.hand_eye_file import HandEyeCalibration
 from cell.hand_eye_job import calibrate_hand_eye_job
 from cell.pose_chain_check import run_pose_chain_check
 from cell.positioning import Station
+from cell.run_engine import RunHooks
+from cell.run_measurement import Processing
+from cell.run_session import RunSession
 from cell.point_colour import scan_colour
 from cell.site import load_site
 from headdriver.calibration import HeadCalibration
@@ -42,6 +46,8 @@ from scancolour.calibration_file import ColourCalibration
 
 logger = logging.getLogger("scancell.cell")
 DEMO_SECTION = "north-panel-A"
+DEMO_STATION = ("P1", 700.0)
+DEMO_MANUAL_POSES = 4
 CALIBRATION_VIEWS = 12
 
 
@@ -68,6 +74,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
         }
         _decode(folder, calibration, colour_calibration, truth, out / "scans" / f"{run_id}.ply", report)
         _colour_check(devices, site, truth, calibration, colour_calibration, hand_eye, report)
+        _run_section(devices, site, truth, Processing(calibration, colour_calibration, hand_eye, settings_for(site)), out, report)
     finally:
         devices.close()
     report["duration_s"] = round(time.monotonic() - started, 1)
@@ -139,6 +146,25 @@ def _decode(folder: Path, calibration: HeadCalibration, colour_calibration: Colo
     }
 
 
+def _run_section(devices, site, truth, processing: Processing, out: Path, report: dict) -> None:  # type: ignore[no-untyped-def]
+    """The demo section's run at its first station: 25 automatic poses, then manual ones for
+    the largest holes coverage left (at least two); the head's true clearance at each pose."""
+    started = time.monotonic()
+    session = RunSession.start(site, DEMO_SECTION, out / "archive", processing.hand_eye, new=True, stations=[DEMO_STATION])
+    clearances: list[float] = []
+    hooks = RunHooks(confirm_platform=lambda name, where: True,
+                     after_pose=lambda pose, folder, record: clearances.append(truth.head_clearance_mm(site)))
+    run = session.execute_on(devices, processing, hooks, fill_holes=DEMO_MANUAL_POSES, at_least=2)
+    station = run["stations"][0]
+    report.update({"coverage": station["coverage"], "coverage_auto": station["coverage_auto"], "ik_failures": run["ik_failures"],
+                   "clearance_violations": run["clearance_violations"], "measurements": run["measurements"]})
+    report["stages"]["run_section"] = {**run, "automatic_poses": station["automatic"], "manual_poses": station["manual"],
+                                       "clearance_required_mm": site.safety.clearance_mm,
+                                       "virtual_cell_min_clearance_mm": round(min(clearances), 1),
+                                       "virtual_cell_clearance_violations": sum(c < site.safety.clearance_mm for c in clearances),
+                                       "duration_s": round(time.monotonic() - started, 1)}
+
+
 def summary_lines(report: dict) -> list[str]:
     """A few lines an operator reads at the end of the demo."""
     capture = report["stages"]["capture"]
@@ -171,8 +197,19 @@ def summary_lines(report: dict) -> list[str]:
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
                  f"hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a platform position)")
+    lines += _run_lines(report)
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
     return lines
+
+
+def _run_lines(report: dict) -> list[str]:
+    """The section run's lines of the summary."""
+    run = report["stages"]["run_section"]
+    return [f"run          {run['run_id']}: {run['automatic_poses']} automatic + {run['manual_poses']} manual poses, "
+            f"{report['measurements']} measurements in {run['duration_s']:.0f} s; coverage {100 * report['coverage_auto']:.1f} % "
+            f"after the automatic poses, {100 * report['coverage']:.1f} % after the manual ones",
+            f"             {report['ik_failures']} IK failures, {report['clearance_violations']} clearance violations; the head's "
+            f"true clearance at least {run['virtual_cell_min_clearance_mm']:.0f} mm ({run['clearance_required_mm']:.0f} mm required)"]
 
 
 def _hand_eye_lines(hand_eye: dict) -> list[str]:

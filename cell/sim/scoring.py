@@ -77,3 +77,15 @@ def relief_report(truth: SimTruth, scan, section: str) -> dict[str, float]:  # t
     shift_mm = float(np.linalg.norm(fitted.mean(axis=0) - room.mean(axis=0)))
     return {**_distance_figures(surface.surface_distance(room)), **_distance_figures(surface.surface_distance(fitted), "_fitted"),
             "fit_shift_mm": round(shift_mm, 4), "fit_rotation_deg": round(float(np.degrees(Rotation.from_matrix(fit[:3, :3]).magnitude())), 5)}
+
+
+def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-untyped-def]
+    """The head's true clearance now: the least distance of its envelope (where the arm
+    really holds it, the platform where it really stands) beyond any wall's or ceiling's
+    relief envelope, mm."""
+    from cell.pose_chain import walls_in_base
+    from planning.safety import HeadEnvelope
+
+    T_room_flange = truth.rig_pose().T_room_base @ truth.T_base_flange()
+    corners = HeadEnvelope.box().points_flange_mm @ T_room_flange[:3, :3].T + T_room_flange[:3, 3]
+    return min(float(w.distance_mm(corners).min() - w.relief_envelope_mm) for w in walls_in_base(site, np.eye(4)))

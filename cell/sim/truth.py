@@ -63,6 +63,12 @@ class SimTruth:
 
         return transform_error(T_flange_head, self.head.T_flange_head)
 
+    def head_clearance_mm(self, site) -> float:  # type: ignore[no-untyped-def]
+        """The head's true clearance from the site's walls and ceilings now (cell.sim.scoring)."""
+        from cell.sim.scoring import true_head_clearance_mm
+
+        return true_head_clearance_mm(self, site)
+
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection

@@ -35,3 +35,18 @@ def test_mismatched_inputs_are_refused() -> None:
         display_colour([np.zeros((3, 3))], [np.zeros((2, 3))], radius_mm=1.0)
     with pytest.raises(ValueError, match="radius_mm"):
         display_colour([np.zeros((3, 3))], [np.zeros((3, 3))], radius_mm=0.0)
+
+
+def test_lab_to_srgb8_on_known_colours() -> None:
+    """White and mid grey (L* 50, the sRGB value 119) of D65; a saturated red stays red and
+    a colour out of gamut is clipped; no colour is shown grey; the input is untouched."""
+    from scancolour.srgb import NO_COLOUR_RGB, lab_to_srgb8
+
+    lab = np.array([[100.0, 0.0, 0.0], [50.0, 0.0, 0.0], [53.24, 80.09, 67.20], [60.0, 150.0, 0.0], [np.nan, np.nan, np.nan]])
+    copy = lab.copy()
+    rgb = lab_to_srgb8(lab)
+    assert rgb.dtype == np.uint8 and np.array_equal(lab, copy, equal_nan=True)
+    assert tuple(rgb[0]) == (255, 255, 255) and np.all(np.abs(rgb[1].astype(int) - 119) <= 1)
+    assert rgb[2, 0] >= 254 and rgb[2, 1] <= 2 and rgb[2, 2] <= 2  # sRGB red, (255, 0, 0)
+    assert rgb[3, 0] == 255 and rgb[3, 2] > rgb[3, 1]
+    assert tuple(rgb[4]) == NO_COLOUR_RGB

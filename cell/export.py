@@ -1,0 +1,116 @@
+"""Exporting an archive node (a day, a platform position, a lift height, a kind, or one
+measurement: any folder of the tree) for CloudCompare and similar tools.
+
+- E57 (ASTM E2807): one scan per measurement, its points in the head frame as measured and
+  its pose ``T_room_head`` as the scan's pose (so a reader puts it in the room), colour as
+  8-bit sRGB from the CIELab (:func:`scancolour.srgb.lab_to_srgb8`). Written with pye57
+  (libE57Format): E57's paged, checksummed binary sections are not worth writing ourselves.
+- PLY: every measurement's points in the room frame in one binary file, CIELab kept as float
+  properties (with normals, the predicted sigma and the scan's index), and each scan's id
+  and pose in a header comment: ``comment scan K ID T_room_head r00 r01 ... r33``.
+
+Files are written beside their destination and renamed into place when complete. Only
+measurements with status "ok" are exported; the originals are only read.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from cell.archive import POINTS, RECORD, ArchiveError, read_record
+from headdriver.scan import Scan
+from scancolour.srgb import lab_to_srgb8
+
+PLY_PROPERTIES = (("x", "f8"), ("y", "f8"), ("z", "f8"), ("nx", "f4"), ("ny", "f4"), ("nz", "f4"), ("cielab_l", "f4"),
+                  ("cielab_a", "f4"), ("cielab_b", "f4"), ("sigma_mm", "f4"), ("scan", "u4"))
+PLY_TYPES = {"f8": "double", "f4": "float", "u4": "uint"}
+
+
+def node_measurements(node: Path) -> list[Path]:
+    """Every valid measurement folder at or under ``node``, in time order; ArchiveError if none."""
+    node = Path(node)
+    folders = [node] if (node / RECORD).is_file() else sorted((r.parent for r in node.rglob(RECORD)), key=lambda p: (p.name, str(p)))
+    folders = [f for f in folders if not f.name.startswith(".") and read_record(f)["status"] == "ok"]
+    if not folders:
+        raise ArchiveError(f"{node}: no valid measurement at or under this folder of the archive")
+    return folders
+
+
+def _scan_and_pose(folder: Path) -> tuple[str, Scan, np.ndarray]:
+    record = read_record(folder)
+    return record["id"], Scan.load_ply(folder / POINTS), np.asarray(record["pose"]["T_room_head"], dtype=float)
+
+
+def export_e57(node: Path, out: Path) -> Path:
+    """Write the node's measurements to the E57 file ``out`` (not overwritten)."""
+    import pye57
+
+    out = _fresh(out)
+    partial = out.with_name(out.name + ".partial.e57")
+    e57 = pye57.E57(str(partial), mode="w")
+    try:
+        for folder in node_measurements(node):
+            name, scan, T = _scan_and_pose(folder)
+            x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
+            rgb = lab_to_srgb8(scan.lab) if scan.lab is not None else np.full((len(scan), 3), 128, dtype=np.uint8)
+            data = {"cartesianX": scan.points[:, 0].astype(np.float64), "cartesianY": scan.points[:, 1].astype(np.float64),
+                    "cartesianZ": scan.points[:, 2].astype(np.float64),
+                    "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
+            e57.write_scan_raw(data, name=name, rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
+    finally:
+        e57.close()
+    partial.replace(out)
+    return out
+
+
+def export_ply(node: Path, out: Path) -> Path:
+    """Write the node's measurements, in the room frame, to the binary PLY ``out`` (not overwritten)."""
+    out = _fresh(out)
+    tables, comments = [], []
+    for k, folder in enumerate(node_measurements(node)):
+        name, scan, T = _scan_and_pose(folder)
+        table = np.empty(len(scan), dtype=[(n, "<" + t) for n, t in PLY_PROPERTIES])
+        room = scan.points.astype(np.float64) @ T[:3, :3].T + T[:3, 3]
+        normals = scan.normals @ T[:3, :3].T.astype(np.float32)
+        for i, axis in enumerate("xyz"):
+            table[axis], table["n" + axis] = room[:, i], normals[:, i]
+        lab = scan.lab if scan.lab is not None else np.full((len(scan), 3), np.nan, dtype=np.float32)
+        table["cielab_l"], table["cielab_a"], table["cielab_b"] = lab[:, 0], lab[:, 1], lab[:, 2]
+        table["sigma_mm"], table["scan"] = scan.sigma_mm, k
+        tables.append(table)
+        comments.append(f"comment scan {k} {name} T_room_head " + " ".join(repr(float(v)) for v in T.ravel()))
+    header = ["ply", "format binary_little_endian 1.0", "comment scancell export, room frame, mm; CIELab D65 2 deg", *comments,
+              f"element vertex {sum(len(t) for t in tables)}", *[f"property {PLY_TYPES[t]} {n}" for n, t in PLY_PROPERTIES], "end_header"]
+    partial = out.with_name(out.name + ".partial")
+    with open(partial, "wb") as handle:
+        handle.write(("\n".join(header) + "\n").encode())
+        for table in tables:
+            handle.write(table.tobytes())
+    partial.replace(out)
+    return out
+
+
+def read_ply_export(path: Path) -> tuple[np.ndarray, dict[int, tuple[str, np.ndarray]]]:
+    """An :func:`export_ply` file: its vertex table and each scan's (id, T_room_head (4, 4))."""
+    data = Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode().splitlines()
+    count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
+    poses = {}
+    for line in header:
+        if line.startswith("comment scan "):
+            parts = line.split()
+            poses[int(parts[2])] = (parts[3], np.array([float(v) for v in parts[5:21]]).reshape(4, 4))
+    table = np.frombuffer(data[end:], dtype=[(n, "<" + t) for n, t in PLY_PROPERTIES], count=count)
+    return table, poses
+
+
+def _fresh(out: Path) -> Path:
+    out = Path(out)
+    if out.exists():
+        raise FileExistsError(f"{out} already exists; exports are never overwritten. Choose another --out.")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out

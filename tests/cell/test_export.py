@@ -1,0 +1,85 @@
+"""Exporting an archive node: E57 (per-scan poses, sRGB from CIELab) and PLY (room frame,
+CIELab floats, poses in the header), read back and checked against the measurements."""
+
+from __future__ import annotations
+
+from datetime import datetime, timedelta, timezone
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from cell.archive import ArchiveError, write_measurement
+from cell.cli import main
+from cell.export import export_e57, export_ply, read_ply_export
+from headdriver.scan import Scan
+from scancolour.srgb import lab_to_srgb8
+
+WHEN = datetime(2026, 12, 18, 14, 5, 9, tzinfo=timezone.utc)
+
+
+def _scan(n: int, seed: int) -> Scan:
+    rng = np.random.default_rng(seed)
+    normals = np.tile(np.float32([0, 0, -1]), (n, 1))
+    lab = np.column_stack([rng.uniform(20, 90, n), rng.uniform(-40, 40, n), rng.uniform(-40, 40, n)]).astype(np.float32)
+    return Scan(np.column_stack([rng.uniform(-150, 150, (n, 2)), rng.uniform(480, 520, n)]).astype(np.float32), normals,
+                rng.uniform(10, 100, n).astype(np.float32), rng.uniform(0.005, 0.02, n).astype(np.float32),
+                np.zeros(n, np.uint8), np.zeros((n, 2), np.uint16), lab=lab)
+
+
+def _pose(seed: int) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(np.random.default_rng(seed).normal(size=3) * 0.5).as_matrix()
+    T[:3, 3] = [1500.0 + 100 * seed, 2700.0, 900.0 - 50 * seed]
+    return T
+
+
+@pytest.fixture()
+def node(tmp_path: Path) -> tuple[Path, list[Scan], list[np.ndarray]]:
+    scans, poses = [_scan(500 + 100 * k, k) for k in range(3)], [_pose(k) for k in range(3)]
+    for k, (scan, T) in enumerate(zip(scans, poses)):
+        write_measurement(tmp_path / "archive", WHEN + timedelta(seconds=k), "P1", 700.0, "auto", {"pose": {"T_room_head": T.tolist()}}, scan)
+    write_measurement(tmp_path / "archive", WHEN + timedelta(seconds=9), "P1", 700.0, "auto", {"failure": "out of reach"}, None)
+    return tmp_path / "archive" / "20261218" / "P1" / "lift-0700mm" / "auto", scans, poses
+
+
+def test_e57_holds_each_scan_with_its_pose_and_srgb_colour(node, tmp_path: Path) -> None:
+    import pye57
+
+    folder, scans, poses = node
+    e57 = pye57.E57(str(export_e57(folder, tmp_path / "node.e57")))
+    assert e57.scan_count == 3  # the failed pose has no points and is not exported
+    for k, (scan, T) in enumerate(zip(scans, poses)):
+        header, raw = e57.get_header(k), e57.read_scan_raw(k)
+        w, x, y, z = header.rotation
+        assert np.allclose(Rotation.from_quat([x, y, z, w]).as_matrix(), T[:3, :3], atol=1e-12)
+        assert np.allclose(header.translation, T[:3, 3], atol=1e-9)
+        points = np.column_stack([raw["cartesianX"], raw["cartesianY"], raw["cartesianZ"]])
+        assert np.allclose(points, scan.points, atol=1e-4)  # head frame, as measured
+        rgb = np.column_stack([raw["colorRed"], raw["colorGreen"], raw["colorBlue"]])
+        assert np.array_equal(rgb, lab_to_srgb8(scan.lab))
+
+
+def test_ply_holds_the_room_frame_points_cielab_and_poses(node, tmp_path: Path) -> None:
+    folder, scans, poses = node
+    table, header_poses = read_ply_export(export_ply(folder, tmp_path / "node.ply"))
+    assert len(table) == sum(len(s) for s in scans) and sorted(header_poses) == [0, 1, 2]
+    for k, (scan, T) in enumerate(zip(scans, poses)):
+        rows = table[table["scan"] == k]
+        assert np.array_equal(header_poses[k][1], T) and header_poses[k][0] == (WHEN + timedelta(seconds=k)).strftime("%Y%m%d_%H%M%S")
+        room = np.column_stack([rows["x"], rows["y"], rows["z"]])
+        assert np.allclose(room, scan.points.astype(np.float64) @ T[:3, :3].T + T[:3, 3], atol=1e-9)
+        assert np.array_equal(np.column_stack([rows["cielab_l"], rows["cielab_a"], rows["cielab_b"]]), scan.lab)
+        assert np.allclose(np.column_stack([rows["nx"], rows["ny"], rows["nz"]]), -T[:3, 2], atol=1e-6)
+
+
+def test_exports_are_never_overwritten_and_need_a_measurement(node, tmp_path: Path, capsys) -> None:
+    folder, _, _ = node
+    assert main(["archive", "export", str(folder), "--out", str(tmp_path / "a.ply")]) == 0
+    assert "3 measurements" in capsys.readouterr().out
+    assert main(["archive", "export", str(folder), "--out", str(tmp_path / "a.ply")]) == 2
+    assert "never overwritten" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ArchiveError, match="no valid measurement"):
+        export_e57(tmp_path / "empty", tmp_path / "b.e57")
