@@ -1,4 +1,4 @@
-"""The virtual room built from a site file: plain walls, decorated sections, artefacts."""
+"""The virtual room built from a site file: plain walls and ceilings, decorated sections, artefacts."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def _decoration(site: Site, wall: Wall, section: Section) -> Decoration | None:
 def build_room(site: Site) -> VirtualRoom:
     walls: list[Surface] = []
     sections: dict[str, DecoratedSection] = {}
-    for wall in site.walls:
+    for wall in site.planes:  # walls and ceilings alike
         holes = []
         for section in wall.sections:
             decoration = _decoration(site, wall, section)

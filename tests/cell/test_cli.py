@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cell.archive import measurements
 from cell.cli import main
 from cell.pose_chain import T_room_head_of
 from headdriver.capture_io import read_capture
@@ -73,6 +74,14 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     assert report["stages"]["colour_check"]["heldout_mean_de2000"] < 2.0
     assert "report.json" in result.stdout and "held-out CIE 2017" in result.stdout
     assert "gilt" in result.stdout.split("by finish")[1]  # gilt is reported apart, never hidden in an average
+    # the section run: 25 automatic poses at one station, then manual ones for the holes left
+    run = report["stages"]["run_section"]
+    assert run["automatic_poses"] == 25 and run["manual_poses"] >= 2
+    assert report["measurements"] == run["automatic_poses"] + run["manual_poses"] - run["failed"]
+    assert report["coverage"] >= 0.97 and report["coverage"] >= report["coverage_auto"] > 0.9
+    assert report["ik_failures"] == 0 and report["clearance_violations"] == 0
+    assert run["virtual_cell_clearance_violations"] == 0 and run["virtual_cell_min_clearance_mm"] >= 150.0
+    assert len(measurements(tmp_path / "archive")) == run["automatic_poses"] + run["manual_poses"]
 
 
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
