@@ -27,6 +27,9 @@ from planning.hole_poses import propose_hole_poses
 from planning.kinematics import ArmKinematics
 
 logger = logging.getLogger("scancell.cell")
+HOLE_PIECE = 0.6
+"""Holes are cut into pieces of at most this fraction of the field, so that a view aimed at a
+piece's centre sees all of it with room to spare for a tilt."""
 
 
 def station_clouds(archive, plan: RunPlan, station: tuple[str, float], kinds: Sequence[str] = ("auto", "manual")
@@ -46,13 +49,14 @@ def station_clouds(archive, plan: RunPlan, station: tuple[str, float], kinds: Se
 
 
 def station_coverage(archive, site: Site, plan: RunPlan, station: tuple[str, float],  # type: ignore[no-untyped-def]
-                     kinds: Sequence[str] = ("auto", "manual")) -> tuple[Coverage, list[np.ndarray]]:
+                     kinds: Sequence[str] = ("auto", "manual"), split_mm: tuple[float, float] | None = None
+                     ) -> tuple[Coverage, list[np.ndarray]]:
     """Coverage of the station's assigned window by its measurements of ``kinds``, and their
-    head poses (room frame)."""
+    head poses (room frame); ``split_mm`` cuts large holes (:func:`planning.coverage.measured_coverage`)."""
     at = station_of(site, plan.section, station)
     clouds = station_clouds(archive, plan, station, kinds)
     patch = section_patch(at, np.eye(4))
-    coverage = measured_coverage(patch, [points for points, _ in clouds], window_mm=plan.window(station))
+    coverage = measured_coverage(patch, [points for points, _ in clouds], window_mm=plan.window(station), split_mm=split_mm)
     return coverage, [T for _, T in clouds]
 
 
@@ -63,11 +67,12 @@ def hole_poses(archive, site: Site, plan: RunPlan, station: tuple[str, float], k
     coverage they were proposed from."""
     at = station_of(site, plan.section, station)
     T_room_base = nominal_T_room_base(at)
-    coverage, T_room_heads = station_coverage(archive, site, plan, station)
+    field = head_field()
+    coverage, T_room_heads = station_coverage(archive, site, plan, station, split_mm=(HOLE_PIECE * field.width_mm, HOLE_PIECE * field.height_mm))
     patch = section_patch(at, T_room_base)
     T_base_room = np.linalg.inv(T_room_base)
     context = station_context(at, T_room_base, kinematics, hand_eye)
-    proposals = propose_hole_poses(coverage, patch, [T_base_room @ T for T in T_room_heads], context, head_field(), limit=limit,
+    proposals = propose_hole_poses(coverage, patch, [T_base_room @ T for T in T_room_heads], context, field, limit=limit,
                                    min_area_mm2=None if sum(h.area_mm2 >= 25.0 for h in coverage.holes) >= at_least else 0.0)
     poses = []
     for k, proposal in enumerate(proposals):

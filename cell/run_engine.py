@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import enum
 import logging
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,7 +104,7 @@ class RunEngine:
         """Take every pending pose; RunPaused if the run had to stop before the end."""
         pending = self.pending()
         summary = RunSummary(already_done=len(self.plan.poses) - len(pending))
-        self._started, self._done, self._total = time.monotonic(), 0, len(pending)
+        self._done, self._total = 0, len(pending)
         try:
             for station in self.plan.stations:
                 self._run_station(station, summary)
@@ -143,7 +142,6 @@ class RunEngine:
             self._take(pose, summary)
             self._done += 1
             if self.hooks.progress:
-                eta = (time.monotonic() - self._started) / self._done * (self._total - self._done)
                 self.hooks.progress(self._done, self._total, pose.label)
 
     def _set_up(self, key: tuple[str, float]) -> None:

@@ -52,9 +52,12 @@ def covered_cells(patch: SurfacePatch, clouds: Sequence[np.ndarray], *, step_mm:
 
 
 def measured_coverage(patch: SurfacePatch, clouds: Sequence[np.ndarray], *, window_mm: tuple[float, float, float, float] | None = None,
-                      step_mm: float = 2.0, max_offset_mm: float = 50.0) -> Coverage:
+                      step_mm: float = 2.0, max_offset_mm: float = 50.0, split_mm: tuple[float, float] | None = None) -> Coverage:
     """Coverage of ``window_mm`` (u0, u1, v0, v1; default the whole patch) by ``clouds``
-    (measurements' valid points, (n, 3) mm each, the patch's frame), and its holes."""
+    (measurements' valid points, (n, 3) mm each, the patch's frame), and its holes; with
+    ``split_mm`` (du, dv), a hole larger than that (a network of thin gaps along relief) is
+    cut into pieces of at most that size, each a hole of its own, so that one view can
+    take each."""
     covered = covered_cells(patch, clouds, step_mm=step_mm, max_offset_mm=max_offset_mm)
     u0, u1, v0, v1 = window_mm if window_mm is not None else (0.0, patch.size_mm[0], 0.0, patch.size_mm[1])
     centres_u = (np.arange(covered.shape[1]) + 0.5) * step_mm
@@ -65,8 +68,24 @@ def measured_coverage(patch: SurfacePatch, clouds: Sequence[np.ndarray], *, wind
     for k, found in enumerate(ndimage.find_objects(labels), start=1):
         rows, columns = np.nonzero(labels[found] == k)
         rows, columns = rows + found[0].start, columns + found[1].start
-        holes.append(Hole((float(centres_u[columns].mean()), float(centres_v[rows].mean())), float(len(rows) * step_mm**2),
-                          (float(columns.min() * step_mm), float((columns.max() + 1) * step_mm),
-                           float(rows.min() * step_mm), float((rows.max() + 1) * step_mm))))
+        for piece_rows, piece_columns in _pieces(rows, columns, step_mm, split_mm):
+            holes.append(_hole(piece_rows, piece_columns, centres_u, centres_v, step_mm))
     fraction = float(covered[assigned].mean()) if assigned.any() else 0.0
     return Coverage(fraction, tuple(sorted(holes, key=lambda h: -h.area_mm2)), covered, step_mm)
+
+
+def _pieces(rows: np.ndarray, columns: np.ndarray, step_mm: float, split_mm: tuple[float, float] | None):  # type: ignore[no-untyped-def]
+    """The cells of one hole, whole or cut by a grid of ``split_mm`` tiles from its corner."""
+    if split_mm is None:
+        yield rows, columns
+        return
+    tiles = np.stack([(columns - columns.min()) * step_mm // split_mm[0], (rows - rows.min()) * step_mm // split_mm[1]], axis=1)
+    for tile in np.unique(tiles, axis=0):
+        inside = np.all(tiles == tile, axis=1)
+        yield rows[inside], columns[inside]
+
+
+def _hole(rows: np.ndarray, columns: np.ndarray, centres_u: np.ndarray, centres_v: np.ndarray, step_mm: float) -> Hole:
+    return Hole((float(centres_u[columns].mean()), float(centres_v[rows].mean())), float(len(rows) * step_mm**2),
+                (float(columns.min() * step_mm), float((columns.max() + 1) * step_mm),
+                 float(rows.min() * step_mm), float((rows.max() + 1) * step_mm)))

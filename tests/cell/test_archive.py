@@ -79,11 +79,13 @@ def test_unknown_folders_are_errors(tmp_path) -> None:
 def test_cli_lists_and_shows(tmp_path, capsys) -> None:
     from cell.cli import main
 
-    folder = write_measurement(tmp_path, WHEN, "P1", 700.0, "auto", {"section": "north-panel-A"}, _scan())
-    write_measurement(tmp_path, WHEN.replace(second=30), "P1", 700.0, "auto", {"section": "north-panel-A", "reason": "no answer"}, None)
+    run = {"id": "r1", "section": "north-panel-A", "label": "P1 lift 700 auto 1"}
+    folder = write_measurement(tmp_path, WHEN, "P1", 700.0, "auto", {"run": run}, _scan())
+    write_measurement(tmp_path, WHEN.replace(second=30), "P1", 700.0, "auto", {"run": {**run, "label": "P1 lift 700 auto 2"},
+                                                                            "failure": "no answer"}, None)
     assert main(["archive", "ls", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "20261218/P1/lift-0700mm/auto/20261218_140509  north-panel-A  ok  1000 points" in out
+    assert "20261218/P1/lift-0700mm/auto/20261218_140509  north-panel-A  P1 lift 700 auto 1  ok  1000 points" in out
     assert "failed: no answer" in out and "2 measurements" in out
     assert main(["archive", "show", str(folder), "--verify"]) == 0
     assert "checksums verified: points.ply" in capsys.readouterr().out

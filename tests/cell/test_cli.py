@@ -12,6 +12,7 @@ import pytest
 
 from cell.archive import measurements
 from cell.cli import main
+from cell.hand_eye_file import HandEyeCalibration
 from cell.pose_chain import T_room_head_of
 from headdriver.capture_io import read_capture
 from headdriver.patterns import sequence_from_list
@@ -49,7 +50,7 @@ def test_capture_refuses_an_existing_folder_and_hardware(tmp_path: Path, capsys)
 
 
 def test_demo_writes_its_report(tmp_path: Path) -> None:
-    result = subprocess.run([sys.executable, "-m", "cell", "demo", "--scale", "0.2", "--out", str(tmp_path)],
+    result = subprocess.run([sys.executable, "-m", "cell", "demo", "--scale", "0.15", "--out", str(tmp_path)],
                             cwd=REPO, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
@@ -64,7 +65,18 @@ def test_demo_writes_its_report(tmp_path: Path) -> None:
     assert hand_eye["poses"] == 20 and capture["hand_eye_calibration_id"] == hand_eye["id"]
     assert hand_eye["virtual_cell_translation_error_mm"] <= 0.5 and hand_eye["virtual_cell_rotation_error_deg"] <= 0.05
     assert errors["hand_eye_error_mm"] == pytest.approx(hand_eye["virtual_cell_translation_error_mm"], abs=1e-3)
-    assert hand_eye["virtual_cell_neighbours"]["pre_icp_misalignment_rms_mm"] <= 1.5
+    neighbours = hand_eye["virtual_cell_neighbours"]
+    assert neighbours["pre_icp_misalignment_rms_mm"] <= 1.5
+    # better than the nominal head design, about the arm's own error (the true hand-eye)
+    assert neighbours["pre_icp_misalignment_rms_mm"] < neighbours["pre_icp_misalignment_nominal_hand_eye_rms_mm"]
+    assert neighbours["pre_icp_misalignment_rms_mm"] < 3 * neighbours["pre_icp_misalignment_true_hand_eye_rms_mm"]
+    # the checks that need no truth: the board holds still in the base frame to within the
+    # arm's error, the images fit the solution at the detection's noise, the methods agree
+    assert 0.05 < hand_eye["board_spread_mm"] < 1.5 and hand_eye["reprojection_rms_px"] < 0.2
+    assert len(hand_eye["methods_agreeing"]) >= 3
+    saved = HandEyeCalibration.load(hand_eye["calibration"])
+    assert saved.id == hand_eye["id"] and saved.head_calibration_id == report["stages"]["calibrate_head"]["id"]
+    assert np.allclose(saved.T_flange_head[:3, :3] @ saved.T_flange_head[:3, :3].T, np.eye(3), atol=1e-9)
     decoded = report["stages"]["decode"]
     assert decoded["points"] > 100_000 and Path(decoded["scan"]).is_file()
     assert decoded["virtual_cell_relief"]["relief_rms_mm"] < 0.1

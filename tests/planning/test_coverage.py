@@ -47,3 +47,18 @@ def test_holes_come_largest_first() -> None:
     gappy = [_points(0, 100, 0, 200), _points(110, 300, 0, 200), _points(330, 400, 0, 200)]
     holes = measured_coverage(PATCH, gappy).holes
     assert [h.area_mm2 for h in holes] == pytest.approx([30 * 200, 10 * 200])
+
+
+def test_a_large_hole_is_cut_into_pieces_one_view_can_take() -> None:
+    """An L of thin gaps 300 mm along u and 200 mm up v from one corner, cut at 100 x 100 mm
+    from that corner: the corner tile, two more along u and one more up v; none larger
+    than a tile, with the same area in all."""
+    patch = SurfacePatch(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0]), (400.0, 300.0))
+    u, v = np.meshgrid(np.arange(0.5, 400, 1.0), np.arange(0.5, 300, 1.0))
+    gap = ((v >= 50) & (v < 54) & (u >= 50) & (u < 350)) | ((u >= 50) & (u < 54) & (v >= 50) & (v < 250))
+    cloud = np.column_stack([u[~gap], v[~gap], np.zeros((~gap).sum())])
+    whole = measured_coverage(patch, [cloud], step_mm=2.0)
+    cut = measured_coverage(patch, [cloud], step_mm=2.0, split_mm=(100.0, 100.0))
+    assert len(whole.holes) == 1 and len(cut.holes) == 4
+    assert sum(h.area_mm2 for h in cut.holes) == whole.holes[0].area_mm2
+    assert all(h.box_mm[1] - h.box_mm[0] <= 100 and h.box_mm[3] - h.box_mm[2] <= 100 for h in cut.holes)
