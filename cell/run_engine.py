@@ -94,6 +94,7 @@ class RunEngine:
         self.processing, self.hooks = processing, hooks
         self.state = RunState.READY
         self.current: PlannedPose | None = None
+        self.setting_up: tuple[str, float] = ("", 0.0)
 
     def pending(self) -> list[PlannedPose]:
         """The poses not yet in the archive, in the order they will be taken."""
@@ -111,7 +112,8 @@ class RunEngine:
             self.state = RunState.FINISHED
         except (ProtectiveStopError, DeviceError) as exc:
             self.state = RunState.PAUSED
-            raise RunPaused(f"run {self.plan.run_id} paused at {self.current.label if self.current else 'set-up'}: {exc}. "
+            where = self.current.label if self.current else f"the set-up of {self.setting_up[0]} at lift {self.setting_up[1]:.0f} mm"
+            raise RunPaused(f"run {self.plan.run_id} paused at {where}: {exc}. "
                             f"Make the cell safe and clear the fault, then run the same command with --resume "
                             f"(measurements already written are kept).") from exc
         finally:
@@ -122,20 +124,23 @@ class RunEngine:
 
     def _run_station(self, station: tuple[str, float], summary: RunSummary) -> None:
         """The station's pending poses; then, if it has no manual poses yet, those the
-        ``queue_manual`` hook asks for (saved in a new plan revision first), and those."""
+        ``queue_manual`` hook asks for (saved in a new plan revision first), and those. The
+        operator is asked to move the platform only if there is something to take."""
         pending = [p for p in self.pending() if p.station == station]
         queue = self.hooks.queue_manual is not None and not any(p.station == station and p.kind == "manual" for p in self.plan.poses)
-        if not pending and not queue:
+        if pending:
+            self._set_up(station)
+            self._take_all(pending, summary)
+        if not queue:
             return
-        self._set_up(station)
-        self._take_all(pending, summary)
-        if queue:
-            queued = self.hooks.queue_manual(station, self.plan)  # type: ignore[misc]
-            if queued:
-                self.plan = self.plan.with_manual(queued)
-                self.plan.save(self.run_folder)
-                self._total += len(queued)
-                self._take_all([p for p in self.pending() if p.station == station], summary)
+        queued = self.hooks.queue_manual(station, self.plan)  # type: ignore[misc]
+        if queued:
+            self.plan = self.plan.with_manual(queued)
+            self.plan.save(self.run_folder)
+            self._total += len(queued)
+            if not pending:
+                self._set_up(station)
+            self._take_all([p for p in self.pending() if p.station == station], summary)
 
     def _take_all(self, poses: list[PlannedPose], summary: RunSummary) -> None:
         for pose in poses:
@@ -145,6 +150,7 @@ class RunEngine:
                 self.hooks.progress(self._done, self._total, pose.label)
 
     def _set_up(self, key: tuple[str, float]) -> None:
+        self.current, self.setting_up = None, key
         station = station_of(self.site, self.plan.section, key)
         self.state = RunState.WAITING_FOR_PLATFORM
         spot = station.spot

@@ -91,7 +91,9 @@ class RunSession:
             devices.close()
 
     def execute_on(self, devices, processing: Processing, hooks: RunHooks, *, fill_holes: int = 0, at_least: int = 0) -> dict:  # type: ignore[no-untyped-def]
-        """Run on ``devices`` (connected); journal it; return and save the report."""
+        """Run on ``devices`` (connected); journal it; return and save the report. A head
+        calibration of other cameras is refused before anything moves."""
+        processing.head.check_cameras(tuple(str(camera.info.serial) for camera in devices.cameras))
         if not self.resumed:
             self.plan.save(self.folder)
         log_event(self.folder, "resumed" if self.resumed else "started", poses=len(self.plan.poses))

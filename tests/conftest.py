@@ -61,7 +61,8 @@ def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
 
     folder = tmp_path_factory.mktemp("run-calibrations")
     devices, truth = build_virtual_cell(demo_site, scale=0.1, seed=4)
-    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector)
+    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
+                           camera_serials=tuple(truth.head.serials))
     head.save(folder / "head-calibration.json")
     devices.connect()
     try:

@@ -137,3 +137,12 @@ def test_without_an_operator_the_run_refuses_to_start(tmp_path: Path, run_calibr
                             cwd=REPO, capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=120)
     assert result.returncode == 2 and "--yes" in result.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_calibration_of_other_cameras_is_refused_before_anything_moves(tmp_path: Path, run_calibrations: Path, capsys) -> None:
+    from cell.cli import main
+
+    archive = tmp_path / "archive"
+    assert main([*RUN[:8], "5", *RUN[9:], "--archive", str(archive), "--calibration", str(run_calibrations / "head-calibration.json")]) == 2
+    assert "run `cell calibrate head`" in capsys.readouterr().err
+    assert not archive.exists()
