@@ -37,6 +37,7 @@ def settings_for(site: Site) -> MeasurementSettings:
         exposures_ms=head.exposures_ms,
         sequence=SequenceSpec(head.phase_steps, head.period_px, head.complementary),
         colour_exposures_ms=head.colour_exposures_ms,
+        colour_lights=site.lights.colour,
     )
 
 

@@ -11,6 +11,7 @@ reference spectra give the target XYZ under D65.
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from collections.abc import Callable
 from datetime import datetime
 
@@ -40,7 +41,8 @@ from scancolour.reference import ILLUMINANT, OBSERVER, reference_xyz, white_xy
 logger = logging.getLogger("scancell.cell")
 
 CHART_SETTINGS = MeasurementSettings()
-"""Fringes for the chart's geometry, the ambient frame and one image per light."""
+"""Fringes for the chart's geometry, the ambient frame and one image per light (the site's
+colour lights, :func:`colour_settings`)."""
 CHART_SHAPE = colour.SpectralShape(380, 780, 5)
 """The wavelengths of the chart's reference spectra (:class:`cell.artefacts.PatchChartSpec`)."""
 CHART_STANDOFF_MM = 100.0
@@ -100,6 +102,11 @@ def locate(camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarr
     return located
 
 
+def colour_settings(site: Site) -> MeasurementSettings:
+    """What a colour calibration or check measures with: the design's exposures, the site's colour lights."""
+    return replace(CHART_SETTINGS, colour_lights=site.lights.colour)
+
+
 def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: HeadCalibration, *, section: str,
                          place_chart: Callable[[np.ndarray], None] | None = None,
                          spec: PatchChartSpec | None = None, hand_eye: HandEyeCalibration | None = None) -> ColourCalibration:
@@ -120,7 +127,7 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     T_head_chart = np.linalg.inv(T_room_head) @ T_room_chart
     if place_chart is not None:
         place_chart(T_head_chart)
-    capture = acquire(devices, CHART_SETTINGS)
+    capture = acquire(devices, colour_settings(site))
     _, maps = decode_capture(capture, head_calibration)
     images = capture_colour_images(capture)
     located = locate(images, maps, T_head_chart, spec)

@@ -26,7 +26,8 @@ from cell.colour_lights import lights_in_head
 from cell.hand_eye_file import HandEyeCalibration
 from cell.pose_chain import T_flange_head_of
 from cell.devices.bundle import CellDevices
-from cell.measure import MeasurementSettings, acquire
+from cell.colour_calibration import colour_settings
+from cell.measure import acquire
 from cell.point_colour import CameraImages, capture_colour_images, scan_colour
 from cell.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
@@ -112,7 +113,7 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     T_head_chart = _tilted_chart(spec, tilt_deg)
     truth.place_colour_chart(T_head_chart, spec)
     try:
-        capture = acquire(devices, MeasurementSettings())
+        capture = acquire(devices, colour_settings(station.site))
     finally:
         truth.remove_artefact(spec.name)
     scan, maps = decode_capture(capture, head)

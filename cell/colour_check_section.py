@@ -16,7 +16,8 @@ from cell.colour_lights import lights_in_head
 from cell.hand_eye_file import HandEyeCalibration
 from cell.pose_chain import T_flange_head_of
 from cell.devices.bundle import CellDevices
-from cell.measure import MeasurementSettings, acquire
+from cell.colour_calibration import colour_settings
+from cell.measure import acquire
 from cell.point_colour import scan_colour
 from cell.positioning import Station, face_spot
 from cell.verify import point_spacing_mm
@@ -93,7 +94,7 @@ def measure_section_colour(devices: CellDevices, truth, station: Station, head: 
     """Measure the section at ``spot_mm`` and colour every point (``hand_eye``: as in
     :func:`cell.colour_check.run_colour_check`)."""
     face_spot(devices, station, *spot_mm, T_flange_head=T_flange_head_of(hand_eye))
-    capture = acquire(devices, MeasurementSettings())
+    capture = acquire(devices, colour_settings(station.site))
     scan, maps = decode_capture(capture, head)
     lights = lights_in_head(devices.arm.reported_pose(), T_flange_head_of(hand_eye))
     point = scan_colour(capture, scan, calibration, head, lights, keep_signals=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cell.cell_design import LIGHT_NAMES
 from cell.site_schema import Fields, SiteFileError
 
 SCHEMA_VERSION = 1
@@ -114,6 +115,17 @@ class HeadSettings:
 
 
 @dataclass(frozen=True)
+class LightSettings:
+    """``colour``: the cell's lights each measurement takes a colour image under, in the
+    design's order (default all six). A site may leave some out (a light that glares on a
+    gilded ceiling, a light-sensitive surface); colour calibration, the colour check and runs
+    then use the same lights, and at least three stay (lightness is the median after the
+    brightest and darkest image are rejected)."""
+
+    colour: tuple[str, ...] = LIGHT_NAMES
+
+
+@dataclass(frozen=True)
 class SafetySettings:
     clearance_mm: float = 150.0
 
@@ -126,6 +138,7 @@ class Site:
     head: HeadSettings = field(default_factory=HeadSettings)
     safety: SafetySettings = field(default_factory=SafetySettings)
     ceilings: tuple[Wall, ...] = ()
+    lights: LightSettings = field(default_factory=LightSettings)
 
     @property
     def planes(self) -> tuple[Wall, ...]:
@@ -168,7 +181,8 @@ def _parse_site(top: Fields, path: Path) -> Site:
     ceilings = tuple(_parse_ceiling(c) for c in top.table_list("ceilings", required=False))
     _require_unique(top, "walls and ceilings", [w.name for w in walls + ceilings])
     _require_unique(top, "walls[*].sections and ceilings[*].sections", [s.name for w in walls + ceilings for s in w.sections])
-    site = Site(name, str(path), walls, _parse_head(top.sub("head")), _parse_safety(top.sub("safety")), ceilings)
+    site = Site(name, str(path), walls, _parse_head(top.sub("head")), _parse_safety(top.sub("safety")), ceilings,
+                _parse_lights(top.sub("lights")))
     top.reject_unknown()
     return site
 
@@ -262,6 +276,18 @@ def _parse_head(fields: Fields) -> HeadSettings:
     )
     fields.reject_unknown()
     return settings
+
+
+def _parse_lights(fields: Fields) -> LightSettings:
+    names = fields.get("colour", list(LIGHT_NAMES))
+    allowed = ", ".join(LIGHT_NAMES)
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise fields.error("colour", f"must be a list of light names ({allowed})")
+    unknown = [n for n in names if n not in LIGHT_NAMES]
+    if unknown or len(set(names)) != len(names) or len(names) < 3:
+        raise fields.error("colour", f"must name at least three distinct lights of the cell ({allowed}); got {names}")
+    fields.reject_unknown()
+    return LightSettings(tuple(n for n in LIGHT_NAMES if n in names))
 
 
 def _parse_safety(fields: Fields) -> SafetySettings:

@@ -52,6 +52,10 @@ def _demo_with(old: str, new: str) -> str:
          "walls[0].sections[0].platform_positions", "repeated: P1"),
         ("colour_exposures_ms = [150, 600]", "colour_exposure_ms = 150", "head.colour_exposure_ms", "replaced by colour_exposures_ms"),
         ("colour_exposures_ms = [150, 600]", "colour_exposures_ms = [600, 150]", "head.colour_exposures_ms", "shortest first"),
+        ('colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+         'colour = ["head-left", "head-middle", "column-upper-left"]', "lights.colour", "at least three distinct lights of the cell"),
+        ('colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+         'colour = ["head-left", "head-right"]', "lights.colour", "at least three"),
         ("v_axis = [0, -1, 0]          # south", "v_axis = [0, 1, 0]           # north", "ceilings[0].v_axis", "pointing down"),
         ("lift_heights_mm = [1900]", "seed = 3", "ceilings[0].sections[0].lift_heights_mm", "required for a ceiling"),
         ("lift_heights_mm = [1900]", "lift_heights_mm = [6000]", "ceilings[0].sections[0].lift_heights_mm", "at most 5500"),
@@ -78,3 +82,16 @@ def test_missing_field_and_syntax_and_file(tmp_path: Path) -> None:
 def test_unknown_section_lists_the_known_ones() -> None:
     with pytest.raises(KeyError, match="north-panel-A"):
         load_site(DEMO).section("south-door")
+
+
+def test_the_sites_colour_lights_reach_every_measurement(tmp_path: Path) -> None:
+    """A site that leaves two lights out: its lights in the design's order, and the
+    measurement settings of runs and captures take colour under those only."""
+    from cell.capture_job import settings_for
+    from cell.colour_calibration import colour_settings
+
+    site = load_site(_write(tmp_path, _demo_with(
+        'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+        'colour = ["column-lower-right", "head-left", "head-right", "column-upper-left"]')))
+    assert site.lights.colour == ("head-left", "head-right", "column-upper-left", "column-lower-right")
+    assert settings_for(site).colour_lights == colour_settings(site).colour_lights == site.lights.colour

@@ -146,3 +146,30 @@ def test_a_calibration_of_other_cameras_is_refused_before_anything_moves(tmp_pat
     assert main([*RUN[:8], "5", *RUN[9:], "--archive", str(archive), "--calibration", str(run_calibrations / "head-calibration.json")]) == 2
     assert "run `cell calibrate head`" in capsys.readouterr().err
     assert not archive.exists()
+
+
+def test_a_site_with_four_colour_lights_calibrates_and_colours_with_those(tmp_path: Path, demo_site, run_calibrations: Path) -> None:
+    """Two lights left out in the site file: colour is calibrated for the other four (8
+    camera-light pairs) and a run's points get colour from them."""
+    from dataclasses import replace
+
+    from cell.colour_calibration import calibrate_colour_job
+    from cell.run_measurement import Processing
+    from cell.capture_job import settings_for
+    from cell.site import LightSettings
+    from headdriver.calibration import HeadCalibration
+    from headdriver.scan import Scan
+
+    four = ("head-left", "head-right", "column-upper-left", "column-lower-right")
+    site = replace(demo_site, lights=LightSettings(four))
+    devices, truth = build_virtual_cell(site, scale=0.1, seed=4)
+    devices.connect()
+    head = HeadCalibration.load(run_calibrations / "head-calibration.json")
+    colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=truth.place_colour_chart)
+    truth.remove_artefact(colour.chart)
+    assert sorted({p.light for p in colour.pairs}) == sorted(four) and len(colour.pairs) == 8
+    session = RunSession.start(site, SECTION, tmp_path / "archive", None, stations=[STATION], settings=PlanSettings(max_poses=1))
+    report = session.execute_on(devices, Processing(head, colour, None, settings_for(site)), RunHooks(confirm_platform=lambda n, w: True))
+    assert report["measurements"] == 1
+    scan = Scan.load_ply(next(iter(recorded_poses(session.archive, session.plan.run_id).values())) / "points.ply")
+    assert np.isfinite(scan.lab).all(axis=1).mean() > 0.95
