@@ -11,15 +11,22 @@ NO_COLOUR_RGB = (128, 128, 128)
 """What a point without colour (NaN CIELab) is shown as."""
 
 
-def lab_to_srgb8(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> np.ndarray:
-    """(n, 3) uint8 sRGB (IEC 61966-2-1, D65) of ``lab`` (n, 3) CIELab relative to
-    ``illuminant_xy`` (chromatic adaptation to D65 where it differs); out-of-gamut colours
-    clipped, NaN rows NO_COLOUR_RGB. ``lab`` is not modified."""
+def lab_to_srgb(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> np.ndarray:
+    """(n, 3) float64 sRGB in [0, 1] (IEC 61966-2-1, D65, gamma-encoded) of ``lab`` (n, 3)
+    CIELab relative to ``illuminant_xy`` (chromatically adapted to D65 where it differs);
+    out-of-gamut colours clipped, NaN rows NaN. ``lab`` is not modified."""
     lab = np.asarray(lab, dtype=np.float64)
     valid = np.isfinite(lab).all(axis=1)
-    rgb = np.empty(lab.shape, dtype=np.uint8)
-    xyz = colour.Lab_to_XYZ(lab[valid], illuminant=illuminant_xy)
-    encoded = colour.XYZ_to_sRGB(xyz, illuminant=illuminant_xy)
-    rgb[valid] = np.round(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.uint8)
+    rgb = np.full(lab.shape, np.nan)
+    rgb[valid] = np.clip(colour.XYZ_to_sRGB(colour.Lab_to_XYZ(lab[valid], illuminant=illuminant_xy), illuminant=illuminant_xy), 0.0, 1.0)
+    return rgb
+
+
+def lab_to_srgb8(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> np.ndarray:
+    """(n, 3) uint8 :func:`lab_to_srgb`, NaN rows NO_COLOUR_RGB."""
+    encoded = lab_to_srgb(lab, illuminant_xy=illuminant_xy)
+    valid = np.isfinite(encoded).all(axis=1)
+    rgb = np.empty(encoded.shape, dtype=np.uint8)
+    rgb[valid] = np.round(encoded[valid] * 255.0).astype(np.uint8)
     rgb[~valid] = NO_COLOUR_RGB
     return rgb

@@ -1,0 +1,64 @@
+"""The data layer's texture feature: where painted colour changes, independent of lighting.
+
+Per point: CIELab -> sRGB -> HSL saturation (brightness and shading drop out; paint edges
+stay), then a difference of Gaussians over two fixed radii on the surface
+(:data:`alignment.tolerances.FEATURE_RADII_MM`), which keeps the edges between paints and
+drops both point noise and slow changes. A measurement is an organised pixel grid, so the
+Gaussians run on each camera's image grid (σ in pixels = radius / the point spacing there),
+weighted by which pixels hold a point: far cheaper than searching neighbours in 3D.
+The feature is mapped to [0, 1] (0.5 where nothing changes) for Open3D's coloured ICP.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from alignment import tolerances as tol
+from scancolour.srgb import D65_2DEG_XY, lab_to_srgb
+
+
+def hsl_saturation(rgb: np.ndarray) -> np.ndarray:
+    """(n,) HSL saturation in [0, 1] of ``rgb`` (n, 3) in [0, 1]; 0 for greys, NaN for NaN rows."""
+    high, low = np.max(rgb, axis=1), np.min(rgb, axis=1)
+    lightness = (high + low) / 2
+    denominator = 1.0 - np.abs(2 * lightness - 1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(denominator > 1e-9, (high - low) / np.where(denominator > 1e-9, denominator, 1.0), 0.0)
+
+
+def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
+    """The median distance (mm) between points of horizontally neighbouring pixels."""
+    order = np.lexsort((pixel[:, 0], pixel[:, 1]))
+    p, px = points[order], pixel[order].astype(np.int64)
+    neighbours = (px[1:, 1] == px[:-1, 1]) & (px[1:, 0] == px[:-1, 0] + 1)
+    if not neighbours.any():
+        raise ValueError("no two points lie on neighbouring pixels: the texture feature needs an organised measurement")
+    return float(np.median(np.linalg.norm(p[1:][neighbours] - p[:-1][neighbours], axis=1)))
+
+
+def _blurred(values: np.ndarray, weight: np.ndarray, sigma_px: float) -> np.ndarray:
+    total = ndimage.gaussian_filter(weight, sigma_px, mode="constant")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return ndimage.gaussian_filter(values * weight, sigma_px, mode="constant") / total
+
+
+def texture_feature(points: np.ndarray, lab: np.ndarray, camera: np.ndarray, pixel: np.ndarray, *,
+                    illuminant_xy: np.ndarray = D65_2DEG_XY, radii_mm: tuple[float, float] = tol.FEATURE_RADII_MM) -> np.ndarray:
+    """(n,) float64 in [0, 1]: the difference of Gaussians (``radii_mm`` inner, outer) of the
+    HSL saturation of each point's colour. ``points`` (n, 3) mm, ``lab`` (n, 3) CIELab
+    relative to ``illuminant_xy``, ``camera`` (n,) and ``pixel`` (n, 2) (x, y) the grid the
+    points were measured on. Points without colour get 0.5. Inputs are not modified."""
+    saturation = hsl_saturation(lab_to_srgb(lab, illuminant_xy=illuminant_xy))
+    dog = np.zeros(len(points))
+    for c in np.unique(camera):
+        rows = np.flatnonzero(camera == c)
+        x, y = pixel[rows, 0].astype(np.int64), pixel[rows, 1].astype(np.int64)
+        grid, weight = np.zeros((y.max() + 1, x.max() + 1)), np.zeros((y.max() + 1, x.max() + 1))
+        valid = np.isfinite(saturation[rows])
+        grid[y[valid], x[valid]], weight[y[valid], x[valid]] = saturation[rows][valid], 1.0
+        spacing = grid_spacing_mm(points[rows], pixel[rows])
+        inner, outer = (_blurred(grid, weight, r / spacing) for r in radii_mm)
+        dog[rows] = np.nan_to_num((inner - outer)[y, x]) * valid
+    scale = np.percentile(np.abs(dog), 99) if np.any(dog) else 1.0
+    return np.clip(0.5 + dog / (2 * max(scale, 1e-6)), 0.0, 1.0)

@@ -1,0 +1,73 @@
+"""A flat lacquered panel with strong colour texture and no relief: geometry alone cannot
+hold a slide along the surface, the data-layer ICP (saturation feature) registers it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from alignment.icp import Cloud, align, is_flat
+from alignment.texture import hsl_saturation, texture_feature
+
+STEP_MM = 0.15
+DISCS = np.random.default_rng(11).uniform([0, 0, 1.5, 0], [90, 40, 5.0, 3], (60, 4))
+"""(x, y, radius, paint) of painted discs on the black lacquer."""
+PAINTS = np.array([[45.0, 60.0, 40.0], [60.0, -20.0, 60.0], [50.0, 50.0, -45.0]])
+"""CIELab of vermilion, a green, a blue, on lacquer of L* 25."""
+
+
+def _panel(x0: float, x1: float, seed: int) -> tuple[Cloud, np.ndarray, np.ndarray, np.ndarray]:
+    """Points on the plane z = 0 (0.01 mm noise) over [x0, x1] x [0, 40] mm, measured on a
+    pixel grid; their CIELab, camera and pixel."""
+    gx, gy = np.meshgrid(np.arange(round((x1 - x0) / STEP_MM)), np.arange(round(40.0 / STEP_MM)))
+    x, y = x0 + gx.ravel() * STEP_MM, gy.ravel() * STEP_MM
+    lab = np.tile([25.0, 2.0, 1.0], (len(x), 1))
+    for cx, cy, radius, paint in DISCS:
+        lab[(x - cx) ** 2 + (y - cy) ** 2 < radius**2] = PAINTS[int(paint)]
+    z = np.random.default_rng(seed).normal(0.0, 0.01, len(x))
+    points, normals = np.column_stack([x, y, z]), np.tile([0.0, 0.0, 1.0], (len(x), 1))
+    pixel = np.column_stack([gx.ravel(), gy.ravel()]).astype(np.uint16)
+    return Cloud(points, normals), lab, np.zeros(len(x), np.uint8), pixel
+
+
+def _with_feature(cloud: Cloud, lab: np.ndarray, camera: np.ndarray, pixel: np.ndarray) -> Cloud:
+    return Cloud(cloud.points, cloud.normals, texture_feature(cloud.points, lab, camera, pixel))
+
+
+def _moved(cloud: Cloud, T: np.ndarray) -> Cloud:
+    return Cloud(cloud.points @ T[:3, :3].T + T[:3, 3], cloud.normals @ T[:3, :3].T, cloud.feature)
+
+
+def _in_plane_error_mm(T_estimate: np.ndarray, T_off: np.ndarray, points: np.ndarray) -> float:
+    T = T_estimate @ T_off
+    return float(np.sqrt(np.mean(np.sum((points @ T[:3, :3].T + T[:3, 3] - points) ** 2, axis=1))))
+
+
+@pytest.fixture(scope="module")
+def panels() -> tuple[Cloud, Cloud, np.ndarray]:
+    source, target = _panel(0.0, 60.0, 1), _panel(30.0, 90.0, 2)
+    T_off = np.eye(4)
+    T_off[:3, :3] = Rotation.from_euler("z", 0.3, degrees=True).as_matrix()
+    T_off[:3, 3] = [0.9, -0.5, 0.2]
+    return _moved(_with_feature(*source), T_off), _with_feature(*target), T_off
+
+
+def test_geometry_alone_slides_and_the_data_layer_registers(panels) -> None:
+    source, target, T_off = panels
+    overlap = (np.linalg.inv(T_off)[:3, :3] @ source.points.T).T + np.linalg.inv(T_off)[:3, 3]
+    overlap = overlap[overlap[:, 0] >= 30.0]
+    geometric = align(source, target, data_layer=False)
+    textured = align(source, target)
+    geometric_mm = _in_plane_error_mm(geometric.T_target_source, T_off, overlap)
+    textured_mm = _in_plane_error_mm(textured.T_target_source, T_off, overlap)
+    assert is_flat(target) and textured.stage == "data_layer"
+    assert geometric_mm > 0.3, geometric_mm  # nothing holds it along the plane (0.86 mm at the start)
+    assert "flat" in geometric.flagged and not textured.flagged  # the drift is flagged, never silently used
+    assert textured_mm <= 0.02, textured_mm
+
+
+def test_saturation_ignores_shading() -> None:
+    rgb = np.array([[0.8, 0.2, 0.2], [0.4, 0.1, 0.1], [0.5, 0.5, 0.5]])
+    s = hsl_saturation(rgb)
+    assert s[0] == pytest.approx(s[1]) and s[2] == 0.0
