@@ -2,31 +2,30 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from cell.cli import main
 from cell.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site import Site, load_site
 
 DEMO_SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
+DEMO_SCALE = 0.15
 
 
 @pytest.fixture(scope="session")
-def calibrated_head(tmp_path_factory) -> tuple[Path, dict]:
-    """`cell calibrate head --sim` at scale 0.2, seed 9, 12 views (made once a session):
-    the calibration file and the printed report."""
-    out = tmp_path_factory.mktemp("calibration") / "head.json"
-    printed = io.StringIO()
-    with contextlib.redirect_stdout(printed):
-        assert main(["calibrate", "head", "--sim", "--scale", "0.2", "--views", "12", "--seed", "9", "--out", str(out)]) == 0
-    return out, json.loads(printed.getvalue().strip().splitlines()[-1])
+def demo_output(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """`cell demo --scale 0.15` (made once a session, about 3 minutes): its output folder and
+    the finished process. Its head calibration (seed 2026, 12 views) also serves the tests
+    of `cell calibrate head`."""
+    out = tmp_path_factory.mktemp("demo")
+    result = subprocess.run([sys.executable, "-m", "cell", "demo", "--scale", str(DEMO_SCALE), "--out", str(out)],
+                            cwd=DEMO_SITE.parents[1], capture_output=True, text=True, timeout=900)
+    return out, result
 
 
 @pytest.fixture(scope="session")

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -49,9 +47,8 @@ def test_capture_refuses_an_existing_folder_and_hardware(tmp_path: Path, capsys)
     assert "--sim" in capsys.readouterr().err
 
 
-def test_demo_writes_its_report(tmp_path: Path) -> None:
-    result = subprocess.run([sys.executable, "-m", "cell", "demo", "--scale", "0.15", "--out", str(tmp_path)],
-                            cwd=REPO, capture_output=True, text=True, timeout=600)
+def test_demo_writes_its_report(demo_output) -> None:
+    tmp_path, result = demo_output
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     capture = report["stages"]["capture"]

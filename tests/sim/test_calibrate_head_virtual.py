@@ -18,21 +18,26 @@ from headdriver.calibration import HeadCalibration
 from headdriver.decode import decode_capture
 
 REPO = Path(__file__).resolve().parents[2]
-SCALE = 0.2
+SCALE, SEED = 0.15, 2026
 
 
 @pytest.fixture(scope="module")
-def calibrated(calibrated_head) -> tuple[Path, dict]:
-    return calibrated_head
+def calibrated(demo_output) -> tuple[Path, dict]:
+    """The head calibration `cell demo` made (12 board views at scale 0.15, the default seed)
+    and its report."""
+    out, result = demo_output
+    assert result.returncode == 0, result.stderr
+    report = json.loads((out / "report.json").read_text())["stages"]["calibrate_head"]
+    return Path(report["calibration"]), report
 
 
 def test_calibrated_head_is_close_to_the_head_as_built(calibrated) -> None:
     out, report = calibrated
     assert report["views"] >= 10 and report["bundle_rms_px"] < 0.15
     calibration = HeadCalibration.load(out)
-    assert calibration.camera_serials == ("VCAM-0009-0", "VCAM-0009-1")
+    assert calibration.camera_serials == ("VCAM-2026-0", "VCAM-2026-1")
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
-    devices, truth = build_virtual_cell(site, scale=SCALE, seed=9)  # the same virtual head
+    devices, truth = build_virtual_cell(site, scale=SCALE, seed=SEED)  # the same virtual head
     head = truth.head
     for estimated, true in zip(calibration.cameras, head.cameras):
         true = true.resampled(estimated.width, estimated.height)
@@ -59,7 +64,7 @@ def test_verify_with_the_estimated_calibration(calibrated, capsys) -> None:
     with every figure, the lengths on the certified artefacts within the targets."""
     out, _ = calibrated
     capsys.readouterr()
-    assert main(["verify", "--sim", "--json", "--scale", str(SCALE), "--seed", "9", "--calibration", str(out)]) == 0
+    assert main(["verify", "--sim", "--json", "--scale", str(SCALE), "--seed", str(SEED), "--calibration", str(out)]) == 0
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     keys = {"scale", "probing_form_mm", "probing_size_mm", "sphere_spacing_mm", "flatness_mm", "relief_rms_mm",
             "outlier_fraction", "point_spacing_mm", "noise_floor_ratio", "valid_fraction_hdr", "valid_fraction_best_single"}
@@ -71,4 +76,4 @@ def test_verify_with_the_estimated_calibration(calibrated, capsys) -> None:
 def test_verify_refuses_another_heads_calibration(calibrated, capsys) -> None:
     out, _ = calibrated
     assert main(["verify", "--sim", "--json", "--scale", "0.1", "--seed", "10", "--calibration", str(out)]) == 2
-    assert "VCAM-0009-0" in capsys.readouterr().err
+    assert "VCAM-2026-0" in capsys.readouterr().err
