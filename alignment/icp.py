@@ -76,7 +76,7 @@ class AlignmentResult:
                 "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5)} for s in self.stages]}
 
 
-def _o3d_cloud(cloud: Cloud, voxel_mm: float | None) -> o3d.geometry.PointCloud:
+def to_open3d(cloud: Cloud, voxel_mm: float | None) -> o3d.geometry.PointCloud:
     result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points)))  # Open3D takes writable buffers only
     result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals))
     if cloud.feature is not None:
@@ -89,10 +89,10 @@ def _criteria() -> REGISTRATION.ICPConvergenceCriteria:
                                                max_iteration=tol.ITERATIONS)
 
 
-def _stage(name: str, source: Cloud, target: Cloud, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
+def run_stage(name: str, source: Cloud, target: Cloud, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
            data_layer: bool = False) -> StageResult:
     """One ICP stage from the correction ``T``: point-to-plane, or coloured ICP over the texture feature."""
-    src, dst = _o3d_cloud(source, voxel_mm), _o3d_cloud(target, voxel_mm)
+    src, dst = to_open3d(source, voxel_mm), to_open3d(target, voxel_mm)
     if data_layer:
         fit = REGISTRATION.registration_colored_icp(src, dst, distance_mm, T, REGISTRATION.TransformationEstimationForColoredICP(
             lambda_geometric=tol.DATA_LAYER_WEIGHT), _criteria())
@@ -129,10 +129,10 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
     ``data_layer``; default: where the source is flat and both carry a feature) or else the
     detailed stage. A flat source aligned without the feature is flagged."""
     T = np.eye(4) if T_init is None else np.asarray(T_init, dtype=float)
-    stages = [_stage("initial", source, target, T, tol.INITIAL_VOXEL_MM, tol.INITIAL_DISTANCE_MM)]
+    stages = [run_stage("initial", source, target, T, tol.INITIAL_VOXEL_MM, tol.INITIAL_DISTANCE_MM)]
     converged = False
     for _ in range(tol.MAIN_ROUNDS):
-        stages.append(_stage("main", source, target, stages[-1].T_target_source, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM))
+        stages.append(run_stage("main", source, target, stages[-1].T_target_source, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM))
         converged = stages[-1].rmse_mm < tol.MAIN_RMSE_MM
         if converged or (len(stages) > 2 and stages[-1].rmse_mm >= stages[-2].rmse_mm * 0.999):
             break
@@ -141,9 +141,9 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
         if source.feature is None or target.feature is None:
             raise ValueError("the data-layer ICP needs a texture feature on both clouds")
         for distance in tol.DATA_LAYER_DISTANCES_MM:
-            stages.append(_stage("data_layer", source, target, stages[-1].T_target_source, tol.DATA_LAYER_VOXEL_MM, distance, True))
+            stages.append(run_stage("data_layer", source, target, stages[-1].T_target_source, tol.DATA_LAYER_VOXEL_MM, distance, True))
     else:
-        stages.append(_stage("detailed", source, target, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
+        stages.append(run_stage("detailed", source, target, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
     last = stages[-1]
     return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages),
                            _flag(last, T, slide_free=not use_data_layer and is_flat(source)))
