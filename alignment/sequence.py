@@ -4,7 +4,7 @@ The first measurement (the anchor) stays where the cell put it. Each next one, i
 given (a station's serpentine order: each overlaps the one before), is aligned
 (:func:`alignment.icp.align`) against the already aligned measurements that overlap it,
 cropped to its bounding box, so that the target stays the size of one field however long
-the sequence. Corrections are room-frame transforms ``T_aligned_believed`` per measurement.
+the sequence; only the source's points inside the target's box take part. Corrections are room-frame transforms ``T_aligned_believed`` per measurement.
 """
 
 from __future__ import annotations
@@ -51,24 +51,41 @@ def _cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Clou
 
 
 def align_sequence(clouds: Sequence[Cloud], *, progress: Callable[[int, int, str], None] | None = None) -> SequenceResult:
-    """Align ``clouds`` (room frame, as believed) in order, each against those before it."""
+    """Align ``clouds`` (room frame, as believed) in order, each against those before it. A
+    flagged alignment is recorded but not applied: that measurement stays where the cell put
+    it (its correction is the identity) until an operator has looked."""
     if not clouds:
         raise ValueError("a sequence to align needs at least one measurement")
     corrections, results, aligned = [np.eye(4)], [None], [clouds[0]]
     for k, cloud in enumerate(clouds[1:], start=1):
-        margin = tol.INITIAL_DISTANCE_MM
-        target = _cropped(aligned, cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin)
-        if target is None:
-            results.append(AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (),
-                                           "overlaps nothing aligned before it: left where the cell put it"))
-            corrections.append(np.eye(4))
-            aligned.append(cloud)
-            logger.warning("measurement %d overlaps nothing aligned before it: left where the cell put it", k)
-            continue
-        result = align(cloud, target)
-        corrections.append(result.T_target_source)
+        result = _align_to(cloud, aligned)
+        correction = np.eye(4) if result.flagged else result.T_target_source
+        corrections.append(correction)
         results.append(result)
-        aligned.append(moved(cloud, result.T_target_source))
+        aligned.append(moved(cloud, correction))
         if progress:
             progress(k, len(clouds) - 1, f"measurement {k + 1}: {result.rmse_mm * 1000:.0f} um RMS" + (f", {result.flagged}" if result.flagged else ""))
     return SequenceResult(tuple(corrections), tuple(results))
+
+
+def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """The points' bounding box less ``margin_mm`` along every axis it spans widely (more
+    than four margins); along the surface's normal (the relief's depth) it is kept whole."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    shrink = np.where(high - low > 4 * margin_mm, margin_mm, 0.0)
+    return low + shrink, high - shrink
+
+
+def _align_to(cloud: Cloud, aligned: Sequence[Cloud]) -> AlignmentResult:
+    """``cloud`` aligned to the part of ``aligned`` near it, with only its own points that lie
+    inside that part by the main stage's radius: points beyond the target's edge would
+    otherwise find false partners along it and pull the source sideways, iteration after
+    iteration (on the demo section one slid 66 mm along a moulding). A wider margin (the
+    initial stage's 8 mm) costs the overlap leverage: on the synthetic sequence the fourth
+    measurement ended 0.011 mm off instead of 0.003."""
+    margin = tol.INITIAL_DISTANCE_MM
+    target = _cropped(aligned, cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin)
+    source = None if target is None else _cropped([cloud], *_inner_box(target.points, tol.MAIN_DISTANCE_MM))
+    if target is None or source is None:
+        return AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (), "overlaps nothing aligned before it: left where the cell put it")
+    return align(source, target)
