@@ -33,7 +33,8 @@ def add_run_parser(commands) -> None:  # type: ignore[no-untyped-def]
                      help="only this station, e.g. P1:700 (repeatable; default every station of the section)")
     run.add_argument("--poses", type=int, default=25, metavar="N", help="automatic poses per station (default 25)")
     run.add_argument("--fill-holes", type=int, default=4, metavar="N",
-                     help="after each station's automatic poses, up to N manual poses aimed at the holes coverage left (default 4; 0: none)")
+                     help="after each station's automatic poses, up to N manual poses aimed at the holes coverage left (default 4; 0: "
+                          "none; a resumed run keeps what it was started with)")
     run.add_argument("--manual", type=Path, default=None, help="JSON list of clicked manual poses to queue: platform_position, "
                                                                "lift_height_mm, point_mm and normal (room frame), optional tilt_deg")
     run.add_argument("--dry-run", action="store_true", help="plan and print the run; nothing moves")
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     try:
         report = session.execute(RunHooks(confirm_platform=confirm_hook(args.yes)), sim=args.sim, scale=args.scale or 1.0, seed=args.seed,
-                                 head=args.calibration, colour=args.colour_calibration, fill_holes=args.fill_holes)
+                                 head=args.calibration, colour=args.colour_calibration)
     except RunPaused as paused:
         print(f"paused: {paused}", file=sys.stderr)
         return PAUSED_EXIT

@@ -150,11 +150,12 @@ def _run_section(devices, site, truth, processing: Processing, out: Path, report
     """The demo section's run at its first station: 25 automatic poses, then manual ones for
     the largest holes coverage left (at least two); the head's true clearance at each pose."""
     started = time.monotonic()
-    session = RunSession.start(site, DEMO_SECTION, out / "archive", processing.hand_eye, new=True, stations=[DEMO_STATION])
+    session = RunSession.start(site, DEMO_SECTION, out / "archive", processing.hand_eye, new=True, stations=[DEMO_STATION],
+                               fill_holes=DEMO_MANUAL_POSES)
     clearances: list[float] = []
     hooks = RunHooks(confirm_platform=lambda name, where: True,
                      after_pose=lambda pose, folder, record: clearances.append(truth.head_clearance_mm(site)))
-    run = session.execute_on(devices, processing, hooks, fill_holes=DEMO_MANUAL_POSES, at_least=2)
+    run = session.execute_on(devices, processing, hooks, at_least=2)
     station = run["stations"][0]
     report.update({"coverage": station["coverage"], "coverage_auto": station["coverage_auto"], "ik_failures": run["ik_failures"],
                    "clearance_violations": run["clearance_violations"], "measurements": run["measurements"]})

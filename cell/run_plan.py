@@ -92,6 +92,9 @@ class RunPlan:
     """Each station's assigned window (platform position, lift height, (u0, u1, v0, v1) mm of
     the section): the area its coverage is measured on."""
     revision: int = 1
+    fill_holes: int = 0
+    """At most this many manual poses per station for the holes its automatic poses left
+    (kept with the plan, so that a resumed run does what the started one was asked to)."""
 
     def __post_init__(self) -> None:
         indices = [p.index for p in self.poses]
@@ -129,7 +132,7 @@ class RunPlan:
     def to_dict(self) -> dict:
         return {"format": FORMAT_NAME, "version": FORMAT_VERSION, "run_id": self.run_id, "site": self.site,
                 "section": self.section, "created_utc": self.created_utc, "hand_eye_id": self.hand_eye_id,
-                "revision": self.revision, "poses": [p.to_dict() for p in self.poses],
+                "revision": self.revision, "fill_holes": self.fill_holes, "poses": [p.to_dict() for p in self.poses],
                 "windows": [{"platform_position": n, "lift_height_mm": h, "window_mm": list(w)} for n, h, w in self.windows]}
 
     def save(self, folder: Path) -> Path:
@@ -149,7 +152,7 @@ class RunPlan:
             windows = tuple((str(w["platform_position"]), float(w["lift_height_mm"]), tuple(float(x) for x in w["window_mm"]))
                             for w in data.get("windows", []))
             return cls(str(data["run_id"]), str(data["site"]), str(data["section"]), str(data["created_utc"]), data.get("hand_eye_id"),
-                       poses, windows, int(data.get("revision", 1)))
+                       poses, windows, int(data.get("revision", 1)), int(data.get("fill_holes", 0)))
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ArchiveError(f"{path}: damaged run plan ({exc}); the run cannot resume; start it again") from None
 

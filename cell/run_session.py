@@ -8,7 +8,7 @@ import argparse
 import json
 import logging
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -53,14 +53,15 @@ class RunSession:
         site = load_site(args.site or default_site())
         hand_eye = hand_eye_calibration(args.hand_eye, default=Path(args.calibration).parent / HAND_EYE_NAME)
         return cls.start(site, args.section, args.archive, hand_eye, resume=args.resume, new=args.new or args.dry_run,
-                         stations=stations, manual=args.manual, settings=PlanSettings(max_poses=args.poses))
+                         stations=stations, manual=args.manual, settings=PlanSettings(max_poses=args.poses), fill_holes=args.fill_holes)
 
     @classmethod
     def start(cls, site: Site, section: str, archive: Path, hand_eye: HandEyeCalibration | None, *, resume: bool = False,
               new: bool = False, stations: list[tuple[str, float]] | None = None, manual: Path | None = None,
-              settings: PlanSettings = PlanSettings()) -> RunSession:
-        """The section's newest unfinished run (``resume``), or a new plan (refused while one
-        is unfinished, unless ``new``)."""
+              settings: PlanSettings = PlanSettings(), fill_holes: int = 0) -> RunSession:
+        """The section's newest unfinished run (``resume``: as it was planned, ``fill_holes``
+        included), or a new plan (refused while one is unfinished, unless ``new``) with up to
+        ``fill_holes`` manual poses a station for the holes its automatic poses leave."""
         if resume:
             plan, folder = resumable(archive, section)
             if plan.hand_eye_id != (hand_eye.id if hand_eye else None):
@@ -69,7 +70,7 @@ class RunSession:
             return cls(site, plan, folder, Path(archive), hand_eye, True)
         if not new:
             refuse_if_unfinished(archive, section)
-        plan = plan_run(site, section, KINEMATICS, hand_eye, stations=stations, settings=settings)
+        plan = replace(plan_run(site, section, KINEMATICS, hand_eye, stations=stations, settings=settings), fill_holes=fill_holes)
         if manual is not None:
             plan = plan.with_manual(clicked_poses(site, plan, manual, hand_eye))
         return cls(site, plan, run_folder(archive, plan.run_id), Path(archive), hand_eye, False)
@@ -77,8 +78,7 @@ class RunSession:
     def dry_run(self) -> list[str]:
         return dry_run_lines(self.plan)
 
-    def execute(self, hooks: RunHooks, *, sim: bool, scale: float, seed: int | None, head: Path, colour: Path | None,
-                fill_holes: int = 0) -> dict:
+    def execute(self, hooks: RunHooks, *, sim: bool, scale: float, seed: int | None, head: Path, colour: Path | None) -> dict:
         """Open the cell, run, close it; the report."""
         from cell.backends import open_cell
 
@@ -86,20 +86,21 @@ class RunSession:
         devices, _ = open_cell(self.site, sim=sim, scale=scale, seed=seed)
         devices.connect()
         try:
-            return self.execute_on(devices, processing, hooks, fill_holes=fill_holes)
+            return self.execute_on(devices, processing, hooks)
         finally:
             devices.close()
 
-    def execute_on(self, devices, processing: Processing, hooks: RunHooks, *, fill_holes: int = 0, at_least: int = 0) -> dict:  # type: ignore[no-untyped-def]
+    def execute_on(self, devices, processing: Processing, hooks: RunHooks, *, at_least: int = 0) -> dict:  # type: ignore[no-untyped-def]
         """Run on ``devices`` (connected); journal it; return and save the report. A head
-        calibration of other cameras is refused before anything moves."""
+        calibration of other cameras is refused before anything moves. Holes are filled as
+        the plan says (``at_least``: that many manual poses a station even for small holes)."""
         processing.head.check_cameras(tuple(str(camera.info.serial) for camera in devices.cameras))
         if not self.resumed:
             self.plan.save(self.folder)
         log_event(self.folder, "resumed" if self.resumed else "started", poses=len(self.plan.poses))
         hooks.progress = hooks.progress or ProgressLine("run")
-        if fill_holes > 0:
-            hooks.queue_manual = lambda station, plan: self._holes(station, plan, fill_holes, at_least)
+        if self.plan.fill_holes > 0:
+            hooks.queue_manual = lambda station, plan: self._holes(station, plan, self.plan.fill_holes, at_least)
         engine = RunEngine(devices, self.site, self.plan, self.archive, processing, hooks, self.folder)
         try:
             engine.run()
