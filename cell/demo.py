@@ -148,13 +148,18 @@ def _decode(folder: Path, calibration: HeadCalibration, colour_calibration: Colo
 
 def _run_section(devices, site, truth, processing: Processing, out: Path, report: dict) -> None:  # type: ignore[no-untyped-def]
     """The demo section's run at its first station: 25 automatic poses, then manual ones for
-    the largest holes coverage left (at least two); the head's true clearance at each pose."""
+    the largest holes coverage left (at least two); the head's true clearance and true
+    ``T_room_head`` at each pose (by measurement id: what alignment is scored against)."""
     started = time.monotonic()
     session = RunSession.start(site, DEMO_SECTION, out / "archive", processing.hand_eye, new=True, stations=[DEMO_STATION],
                                fill_holes=DEMO_MANUAL_POSES)
     clearances: list[float] = []
-    hooks = RunHooks(confirm_platform=lambda name, where: True,
-                     after_pose=lambda pose, folder, record: clearances.append(truth.head_clearance_mm(site)))
+    true_poses: dict[str, list] = {}
+
+    def score(pose, folder: Path, record: dict) -> None:  # type: ignore[no-untyped-def]
+        clearances.append(truth.head_clearance_mm(site))
+        true_poses[folder.name] = np.round(truth.rig_pose().T_room_head, 6).tolist()
+    hooks = RunHooks(confirm_platform=lambda name, where: True, after_pose=score)
     run = session.execute_on(devices, processing, hooks, at_least=2)
     station = run["stations"][0]
     report.update({"coverage": station["coverage"], "coverage_auto": station["coverage_auto"], "ik_failures": run["ik_failures"],
@@ -163,6 +168,7 @@ def _run_section(devices, site, truth, processing: Processing, out: Path, report
                                        "clearance_required_mm": site.safety.clearance_mm,
                                        "virtual_cell_min_clearance_mm": round(min(clearances), 1),
                                        "virtual_cell_clearance_violations": sum(c < site.safety.clearance_mm for c in clearances),
+                                       "virtual_cell_T_room_head": true_poses,
                                        "duration_s": round(time.monotonic() - started, 1)}
 
 

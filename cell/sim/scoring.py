@@ -89,3 +89,20 @@ def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-u
     T_room_flange = truth.rig_pose().T_room_base @ truth.T_base_flange()
     corners = HeadEnvelope.box().points_flange_mm @ T_room_flange[:3, :3].T + T_room_flange[:3, 3]
     return min(float(w.distance_mm(corners).min() - w.relief_envelope_mm) for w in walls_in_base(site, np.eye(4)))
+
+
+def registration_errors_mm(clouds_room: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
+                           corrections: list[np.ndarray]) -> list[float]:
+    """Per measurement, the RMS distance (mm) between its points as aligned and where they
+    belong relative to the first measurement (the anchor: the platform's own error, common to
+    a platform position, is not alignment's to find). ``clouds_room`` (n_k, 3) each as
+    believed; ``T_believed`` and ``T_true`` each measurement's ``T_room_head`` as recorded
+    and as it really was; ``corrections`` alignment's ``T_aligned_believed``."""
+    anchor = T_true[0] @ np.linalg.inv(T_believed[0])
+    errors = []
+    for points, believed, true, correction in zip(clouds_room, T_believed, T_true, corrections):
+        should = np.linalg.inv(anchor) @ true @ np.linalg.inv(believed)
+        delta = correction @ np.linalg.inv(should)
+        moved = points @ delta[:3, :3].T + delta[:3, 3]
+        errors.append(float(np.sqrt(np.mean(np.sum((moved - points) ** 2, axis=1)))))
+    return errors

@@ -91,6 +91,7 @@ def test_demo_writes_its_report(demo_output) -> None:
     assert report["ik_failures"] == 0 and report["clearance_violations"] == 0
     assert run["virtual_cell_clearance_violations"] == 0 and run["virtual_cell_min_clearance_mm"] >= 150.0
     assert len(measurements(tmp_path / "archive")) == run["automatic_poses"] + run["manual_poses"]
+    assert sorted(run["virtual_cell_T_room_head"]) == sorted(f.name for f in measurements(tmp_path / "archive"))
 
 
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
