@@ -9,6 +9,7 @@ that does not deserve trust is flagged, never silently used.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,19 +17,23 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 from alignment import tolerances as tol
+from alignment.constraint import constraint_of, held_information, held_to_geometry
 
+logger = logging.getLogger("scancell.alignment")
 REGISTRATION = o3d.pipelines.registration
 
 
 @dataclass(frozen=True)
 class Cloud:
     """A measurement's points to align: ``points`` (n, 3) float64 mm, ``normals`` (n, 3) unit,
-    ``feature`` (n,) float in [0, 1] (the data layer's texture feature) or None. Arrays are
-    read-only copies."""
+    ``feature`` (n,) float in [0, 1] (the data layer's texture feature) or None, and
+    ``spacing_mm``, the typical distance between neighbouring points (estimated from the
+    points when not given). Arrays are read-only copies."""
 
     points: np.ndarray
     normals: np.ndarray
     feature: np.ndarray | None = None
+    spacing_mm: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("points", "normals", "feature"):
@@ -42,6 +47,16 @@ class Cloud:
             raise ValueError(f"points and normals must both be (n, 3), got {self.points.shape} and {self.normals.shape}")
         if self.feature is not None and self.feature.shape != (len(self.points),):
             raise ValueError(f"feature must be ({len(self.points)},), got {self.feature.shape}")
+        if self.spacing_mm is None and len(self.points) > 1:
+            object.__setattr__(self, "spacing_mm", estimate_spacing_mm(self.points))
+
+
+def estimate_spacing_mm(points: np.ndarray) -> float:
+    """The median distance (mm) from a point to its nearest neighbour, over up to 2,000 points
+    of ``points`` (n, 3) (a seeded sample)."""
+    sample = np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)
+    distances, _ = cKDTree(points).query(points[sample], k=2)
+    return float(np.median(distances[:, 1]))
 
 
 @dataclass(frozen=True)
@@ -53,6 +68,14 @@ class StageResult:
     fitness: float
     rmse_mm: float
     T_target_source: np.ndarray = field(repr=False)
+    weak_directions: int = 0
+    """How many of the six motions the overlap's geometry could not hold (:mod:`alignment.constraint`);
+    a geometric stage leaves them where it started."""
+    feature_agreement: float | None = None
+    """Data layer: the correlation of the texture feature over the final matches (1: the two
+    measurements see the same texture there; near 0: the feature is noise)."""
+    information: np.ndarray | None = field(default=None, repr=False)
+    """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`)."""
 
 
 @dataclass(frozen=True)
@@ -73,15 +96,29 @@ class AlignmentResult:
         """JSON-ready, for a node's metadata."""
         return {"T_target_source": self.T_target_source.tolist(), "fitness": round(self.fitness, 4), "rmse_mm": round(self.rmse_mm, 5),
                 "converged": self.converged, "stage": self.stage, "flagged": self.flagged,
-                "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5)} for s in self.stages]}
+                "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5),
+                            "weak_directions": s.weak_directions} for s in self.stages]}
 
 
-def to_open3d(cloud: Cloud, voxel_mm: float | None) -> o3d.geometry.PointCloud:
+def to_open3d(cloud: Cloud, voxel_mm: float | None, max_points: int | None = None) -> o3d.geometry.PointCloud:
+    """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point) and
+    then to at most ``max_points`` (a seeded random subset); the feature rides in all three
+    colour channels (FACTS.md)."""
     result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points)))  # Open3D takes writable buffers only
     result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals))
     if cloud.feature is not None:
         result.colors = o3d.utility.Vector3dVector(np.repeat(cloud.feature[:, None], 3, axis=1))
-    return result.voxel_down_sample(voxel_mm) if voxel_mm else result
+    if voxel_mm:
+        result = result.voxel_down_sample(max(voxel_mm, cloud.spacing_mm or 0.0))
+    if max_points is not None and len(result.points) > max_points:
+        keep = np.sort(np.random.default_rng(0).choice(len(result.points), max_points, replace=False))
+        result = result.select_by_index(keep.tolist())
+    return result
+
+
+def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
+    """``distance_mm``, widened to :data:`tol.SPACINGS_PER_RADIUS` point spacings of the sparser cloud."""
+    return max(distance_mm, tol.SPACINGS_PER_RADIUS * max(source.spacing_mm or 0.0, target.spacing_mm or 0.0))
 
 
 def _criteria() -> REGISTRATION.ICPConvergenceCriteria:
@@ -89,38 +126,62 @@ def _criteria() -> REGISTRATION.ICPConvergenceCriteria:
                                                max_iteration=tol.ITERATIONS)
 
 
-def run_stage(name: str, source: Cloud, target: Cloud, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
-           data_layer: bool = False) -> StageResult:
-    """One ICP stage from the correction ``T``: point-to-plane, or coloured ICP over the texture feature."""
-    src, dst = to_open3d(source, voxel_mm), to_open3d(target, voxel_mm)
+class ThinnedPair:
+    """A source and a target as Open3D clouds, thinned once per voxel size and reused by
+    every stage that asks for that size (the source also cut to :data:`tol.SOURCE_POINTS`)."""
+
+    def __init__(self, source: Cloud, target: Cloud) -> None:
+        self.source, self.target = source, target
+        self._made: dict[float | None, tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]] = {}
+
+    def at(self, voxel_mm: float | None) -> tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]:
+        if voxel_mm not in self._made:
+            self._made[voxel_mm] = (to_open3d(self.source, voxel_mm, tol.SOURCE_POINTS), to_open3d(self.target, voxel_mm))
+        return self._made[voxel_mm]
+
+
+def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
+              data_layer: bool = False) -> StageResult:
+    """One ICP stage of ``pair`` from the correction ``T``: point-to-plane, held to what the
+    overlap's geometry constrains (:func:`alignment.constraint.held_to_geometry`), or coloured
+    ICP over the texture feature (free in every direction); ``distance_mm`` is widened to the
+    points' spacing."""
+    src, dst = pair.at(voxel_mm)
+    distance = search_radius_mm(distance_mm, pair.source, pair.target)
     if data_layer:
-        fit = REGISTRATION.registration_colored_icp(src, dst, distance_mm, T, REGISTRATION.TransformationEstimationForColoredICP(
+        fit = REGISTRATION.registration_colored_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationForColoredICP(
             lambda_geometric=tol.DATA_LAYER_WEIGHT), _criteria())
     else:
-        fit = REGISTRATION.registration_icp(src, dst, distance_mm, T, REGISTRATION.TransformationEstimationPointToPlane(), _criteria())
-    return StageResult(name, float(fit.fitness), _plane_rmse_mm(src, dst, np.array(fit.transformation), distance_mm),
-                       np.array(fit.transformation))
+        fit = REGISTRATION.registration_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationPointToPlane(), _criteria())
+    matches = np.asarray(fit.correspondence_set)
+    if len(matches) < 10:
+        return StageResult(name, float(fit.fitness), float("inf"), np.array(T, dtype=float))
+    T_result = np.array(fit.transformation)
+    points = np.asarray(src.points)[matches[:, 0]] @ T_result[:3, :3].T + T_result[:3, 3]
+    target_points, target_normals = np.asarray(dst.points)[matches[:, 1]], np.asarray(dst.normals)[matches[:, 1]]
+    constraint = constraint_of(points, target_normals)
+    if not data_layer:
+        T_result = held_to_geometry(T, T_result, constraint)
+        points = np.asarray(src.points)[matches[:, 0]] @ T_result[:3, :3].T + T_result[:3, 3]
+    along = np.einsum("ij,ij->i", points - target_points, target_normals)
+    agreement = _feature_agreement(src, dst, matches) if data_layer else None
+    rmse = float(np.sqrt(np.mean(along**2)))
+    return StageResult(name, float(fit.fitness), rmse, T_result, int(constraint.weak.sum()), agreement,
+                       held_information(constraint, rmse))
 
 
-def _plane_rmse_mm(source: o3d.geometry.PointCloud, target: o3d.geometry.PointCloud, T: np.ndarray, distance_mm: float) -> float:
-    """RMS of the point-to-plane distances of the source's points (moved by ``T``) to their
-    nearest target point within ``distance_mm`` (along its normal): the misfit ICP minimises,
-    free of the spacing of the points (which the point-to-point RMSE of thinned clouds is not)."""
-    points = np.asarray(source.points) @ T[:3, :3].T + T[:3, 3]
-    target_points, target_normals = np.asarray(target.points), np.asarray(target.normals)
-    distances, nearest = cKDTree(target_points).query(points, distance_upper_bound=distance_mm)
-    found = np.isfinite(distances)
-    if not found.any():
-        return float("inf")
-    along = np.einsum("ij,ij->i", points[found] - target_points[nearest[found]], target_normals[nearest[found]])
-    return float(np.sqrt(np.mean(along**2)))
+def _feature_agreement(source: o3d.geometry.PointCloud, target: o3d.geometry.PointCloud, matches: np.ndarray) -> float:
+    a, b = np.asarray(source.colors)[matches[:, 0], 0], np.asarray(target.colors)[matches[:, 1], 0]
+    if a.std() < 1e-9 or b.std() < 1e-9:
+        return 0.0
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def is_flat(cloud: Cloud) -> bool:
-    """Whether the surface is too flat for geometry to hold a slide along it (:data:`tol.FLAT_NORMAL_SPREAD`)."""
-    normals = cloud.normals[np.isfinite(cloud.normals).all(axis=1)]
-    spread = np.sqrt(np.clip(np.linalg.eigvalsh(np.cov(normals.T)), 0.0, None))
-    return bool(spread[1] < tol.FLAT_NORMAL_SPREAD)
+    """Whether the surface's geometry leaves some motion unheld (a plane, a straight moulding:
+    :mod:`alignment.constraint`)."""
+    usable = np.isfinite(cloud.normals).all(axis=1)
+    return bool(constraint_of(cloud.points[usable], cloud.normals[usable]).weak.any())
 
 
 def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, data_layer: bool | None = None) -> AlignmentResult:
@@ -129,33 +190,54 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
     ``data_layer``; default: where the source is flat and both carry a feature) or else the
     detailed stage. A flat source aligned without the feature is flagged."""
     T = np.eye(4) if T_init is None else np.asarray(T_init, dtype=float)
-    stages = [run_stage("initial", source, target, T, tol.INITIAL_VOXEL_MM, tol.INITIAL_DISTANCE_MM)]
-    converged = False
-    for _ in range(tol.MAIN_ROUNDS):
-        stages.append(run_stage("main", source, target, stages[-1].T_target_source, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM))
+    pair = ThinnedPair(source, target)
+    stages = [run_stage("main", pair, T, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM)]
+    if stages[0].fitness < tol.MIN_FITNESS or stages[0].rmse_mm > tol.FAR_OFF_RMSE_MM:  # far off: the large radius first
+        stages = [run_stage("initial", pair, T, tol.INITIAL_VOXEL_MM, tol.INITIAL_DISTANCE_MM)]
+        stages.append(run_stage("main", pair, stages[-1].T_target_source, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM))
+    converged = stages[-1].rmse_mm < tol.MAIN_RMSE_MM
+    while not converged and len(stages) < tol.MAIN_ROUNDS + 1:
+        stages.append(run_stage("main", pair, stages[-1].T_target_source, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM))
         converged = stages[-1].rmse_mm < tol.MAIN_RMSE_MM
-        if converged or (len(stages) > 2 and stages[-1].rmse_mm >= stages[-2].rmse_mm * 0.999):
+        if stages[-1].rmse_mm >= stages[-2].rmse_mm * 0.999:
             break
-    use_data_layer = data_layer if data_layer is not None else (source.feature is not None and target.feature is not None and is_flat(source))
+    has_feature = source.feature is not None and target.feature is not None
+    use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
     if use_data_layer:
-        if source.feature is None or target.feature is None:
+        if not has_feature:
             raise ValueError("the data-layer ICP needs a texture feature on both clouds")
-        for distance in tol.DATA_LAYER_DISTANCES_MM:
-            stages.append(run_stage("data_layer", source, target, stages[-1].T_target_source, tol.DATA_LAYER_VOXEL_MM, distance, True))
-    else:
-        stages.append(run_stage("detailed", source, target, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
+        textured = _data_layer(pair, stages[-1].T_target_source)
+        stages += textured
+        if textured[-1].feature_agreement is None or textured[-1].feature_agreement < tol.MIN_FEATURE_AGREEMENT:
+            logger.info("texture feature agrees only %.2f over the overlap: the geometric result is kept", textured[-1].feature_agreement or 0.0)
+            use_data_layer = False
+    if not use_data_layer:
+        start = next(s for s in reversed(stages) if s.name != "data_layer").T_target_source
+        stages.append(run_stage("detailed", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
     last = stages[-1]
     return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages),
-                           _flag(last, T, slide_free=not use_data_layer and is_flat(source)))
+                           _flag(last, T))
 
 
-def _flag(last: StageResult, T_init: np.ndarray, *, slide_free: bool) -> str:
+def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:
+    """The data layer's passes (:data:`tol.DATA_LAYER_DISTANCES_MM`) from ``T``, stopped after
+    the first where the texture does not agree (the result will not be used)."""
+    stages: list[StageResult] = []
+    for distance in tol.DATA_LAYER_DISTANCES_MM:
+        stages.append(run_stage("data_layer", pair, stages[-1].T_target_source if stages else T, tol.DATA_LAYER_VOXEL_MM, distance, True))
+        if (stages[-1].feature_agreement or 0.0) < tol.MIN_FEATURE_AGREEMENT:
+            break
+    return stages
+
+
+def _flag(last: StageResult, T_init: np.ndarray) -> str:
     """Why a result should not be used without a look ("" if it can)."""
     correction = float(np.linalg.norm(last.T_target_source[:3, 3] - T_init[:3, 3]))
     if last.fitness < tol.MIN_FITNESS:
         return f"only {100 * last.fitness:.0f} % of the points overlap (at least {100 * tol.MIN_FITNESS:.0f} % needed)"
-    if slide_free:
-        return "the surface is flat and no texture feature was used: geometry cannot hold a slide along it"
+    if last.name != "data_layer" and last.weak_directions > tol.MAX_WEAK_DIRECTIONS:
+        return (f"the overlap's geometry holds only {6 - last.weak_directions} of the 6 motions and its texture does not agree "
+                "between the two measurements")
     if last.rmse_mm > tol.MAX_RMSE_MM:
         return f"residual {last.rmse_mm:.3f} mm RMS is above {tol.MAX_RMSE_MM} mm"
     if correction > tol.MAX_CORRECTION_MM:

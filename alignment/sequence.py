@@ -37,7 +37,7 @@ class SequenceResult:
 
 def moved(cloud: Cloud, T: np.ndarray) -> Cloud:
     """``cloud`` with ``T`` (4, 4) applied (points and normals; the feature travels along)."""
-    return Cloud(cloud.points @ T[:3, :3].T + T[:3, 3], cloud.normals @ T[:3, :3].T, cloud.feature)
+    return Cloud(cloud.points @ T[:3, :3].T + T[:3, 3], cloud.normals @ T[:3, :3].T, cloud.feature, cloud.spacing_mm)
 
 
 def _cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
@@ -47,25 +47,42 @@ def _cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Clou
     if not parts:
         return None
     feature = None if any(c.feature is None for c, _ in parts) else np.concatenate([c.feature[i] for c, i in parts])
-    return Cloud(np.concatenate([c.points[i] for c, i in parts]), np.concatenate([c.normals[i] for c, i in parts]), feature)
+    spacing = max(c.spacing_mm or 0.0 for c, _ in parts) or None
+    return Cloud(np.concatenate([c.points[i] for c, i in parts]), np.concatenate([c.normals[i] for c, i in parts]), feature, spacing)
 
 
 def align_sequence(clouds: Sequence[Cloud], *, progress: Callable[[int, int, str], None] | None = None) -> SequenceResult:
-    """Align ``clouds`` (room frame, as believed) in order, each against those before it. A
-    flagged alignment is recorded but not applied: that measurement stays where the cell put
-    it (its correction is the identity) until an operator has looked."""
+    """Align ``clouds`` (room frame, as believed) in order, each against those before it; the
+    first is the anchor. A flagged alignment is recorded but not applied: that measurement
+    stays where the cell put it (its correction is the identity) until an operator has looked."""
     if not clouds:
         raise ValueError("a sequence to align needs at least one measurement")
-    corrections, results, aligned = [np.eye(4)], [None], [clouds[0]]
-    for k, cloud in enumerate(clouds[1:], start=1):
-        result = _align_to(cloud, aligned)
+    rest = attach_each(clouds[1:], [clouds[0]], progress=progress)
+    return SequenceResult((np.eye(4), *rest.corrections), (None, *rest.results))
+
+
+def attach_each(clouds: Sequence[Cloud], aligned: Sequence[Cloud], *,
+                progress: Callable[[int, int, str], None] | None = None) -> SequenceResult:
+    """Attach ``clouds`` one by one to ``aligned`` (already in place) and to those attached
+    before them (as manual measurements join their aligned automatic node). Flagged results
+    are recorded, not applied."""
+    aligned, corrections, results = list(aligned), [], []
+    for k, cloud in enumerate(clouds):
+        result = align_to(cloud, aligned)
         correction = np.eye(4) if result.flagged else result.T_target_source
         corrections.append(correction)
         results.append(result)
         aligned.append(moved(cloud, correction))
         if progress:
-            progress(k, len(clouds) - 1, f"measurement {k + 1}: {result.rmse_mm * 1000:.0f} um RMS" + (f", {result.flagged}" if result.flagged else ""))
+            progress(k + 1, len(clouds), f"{result.rmse_mm * 1000:.0f} um RMS" + (f", {result.flagged}" if result.flagged else ""))
     return SequenceResult(tuple(corrections), tuple(results))
+
+
+def merged(clouds: Sequence[Cloud]) -> Cloud:
+    """``clouds`` as one cloud (their spacing the largest of theirs)."""
+    feature = None if any(c.feature is None for c in clouds) else np.concatenate([c.feature for c in clouds])
+    return Cloud(np.concatenate([c.points for c in clouds]), np.concatenate([c.normals for c in clouds]), feature,
+                 max(c.spacing_mm or 0.0 for c in clouds) or None)
 
 
 def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.ndarray]:
@@ -76,16 +93,23 @@ def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.nda
     return low + shrink, high - shrink
 
 
-def _align_to(cloud: Cloud, aligned: Sequence[Cloud]) -> AlignmentResult:
+def overlap_of(cloud: Cloud, aligned: Sequence[Cloud]) -> tuple[Cloud | None, Cloud | None]:
+    """(``cloud``'s points inside the target by the main stage's radius, the target: the
+    points of ``aligned`` near ``cloud``); None where there are none."""
+    margin = tol.INITIAL_DISTANCE_MM
+    target = _cropped(aligned, cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin)
+    source = None if target is None else _cropped([cloud], *_inner_box(target.points, tol.MAIN_DISTANCE_MM))
+    return source, target
+
+
+def align_to(cloud: Cloud, aligned: Sequence[Cloud]) -> AlignmentResult:
     """``cloud`` aligned to the part of ``aligned`` near it, with only its own points that lie
     inside that part by the main stage's radius: points beyond the target's edge would
     otherwise find false partners along it and pull the source sideways, iteration after
     iteration (on the demo section one slid 66 mm along a moulding). A wider margin (the
     initial stage's 8 mm) costs the overlap leverage: on the synthetic sequence the fourth
     measurement ended 0.011 mm off instead of 0.003."""
-    margin = tol.INITIAL_DISTANCE_MM
-    target = _cropped(aligned, cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin)
-    source = None if target is None else _cropped([cloud], *_inner_box(target.points, tol.MAIN_DISTANCE_MM))
+    source, target = overlap_of(cloud, aligned)
     if target is None or source is None:
-        return AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (), "overlaps nothing aligned before it: left where the cell put it")
+        return AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (), "overlaps nothing aligned before it")
     return align(source, target)

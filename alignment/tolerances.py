@@ -13,6 +13,11 @@ from __future__ import annotations
 INITIAL_VOXEL_MM = 2.0
 INITIAL_DISTANCE_MM = 8.0
 """Initial ICP: both clouds thinned to 2 mm voxels, correspondences up to 8 mm apart."""
+FAR_OFF_RMSE_MM = 0.2
+"""The initial stage runs only for a measurement far off: where the main stage from the
+cell's pose matches under a fifth of the points or leaves more than 0.2 mm RMS. From the
+arm's tenths of a millimetre the coarse stage only moves measurements along what 2 mm
+voxels cannot resolve, and the fine stages, held to their geometry, would not move them back."""
 MAIN_VOXEL_MM = 0.5
 MAIN_DISTANCE_MM = 1.5
 MAIN_RMSE_MM = 0.05
@@ -22,15 +27,32 @@ MAIN_ROUNDS = 4
 DETAILED_VOXEL_MM = 0.15
 DETAILED_DISTANCE_MM = 0.3
 """Detailed ICP: nearly every point (0.15 mm voxels), correspondences within 0.3 mm."""
+SPACINGS_PER_RADIUS = 2.0
+"""No correspondence radius is smaller than two point spacings and no voxel finer than
+one spacing: on measurements taken at a lower resolution (the demo's scale 0.25 spaces its
+points 0.36 mm apart, the tests' 0.1 0.9 mm) the radii above would find no partners."""
+SOURCE_POINTS = 60_000
+"""At most this many of the source's points (thinned, then a seeded random subset) take part
+in a stage; the target keeps all its thinned points. Point-to-plane ICP's error from the
+points' noise falls as one over the root of their number: 60,000 points of 0.02 mm noise
+leave about 0.0001 mm, while a full measurement (1 M points) would cost ten times the time."""
 ITERATIONS = 50
 RELATIVE_FITNESS = 1e-7
 RELATIVE_RMSE = 1e-7
 """Per stage: Open3D's convergence criteria."""
 
-FLAT_NORMAL_SPREAD = 0.05
-"""A surface is flat for alignment when the spread of its normals (the square root of the
-second eigenvalue of their covariance) is below this: geometry then cannot hold a slide
-along the surface, and the data-layer ICP joins the texture feature."""
+MAX_WEAK_DIRECTIONS = 1
+"""A geometric result leaving more motions than this unheld is flagged, not applied: on the
+virtual cell at scale 0.25 most overlaps of the painted panels hold only the three off the
+wall (the slides along it and the turn about its normal are free), and the fit of the three
+it holds then absorbs the error of the three it cannot see: applied, such corrections put
+neighbours 0.15 mm apart where the cell had left them 0.09 mm apart."""
+WEAK_DIRECTION_STRENGTH = 0.05**2
+"""A motion is held by the overlap's geometry when the normals' root mean square component
+along it (rotations scaled by the points' radius) is at least 0.05: a plane holds nothing
+along itself, a straight moulding nothing along its length (:mod:`alignment.constraint`).
+Geometric stages leave the weak motions where they started; the data layer's texture feature
+joins where there are any."""
 DATA_LAYER_WEIGHT = 0.3
 """Open3D coloured ICP's lambda: the share of geometry in the joint objective (on a flat
 panel the result hardly depends on it: geometry holds only the normal direction)."""
@@ -39,10 +61,35 @@ DATA_LAYER_DISTANCES_MM = (1.5, 0.3, 0.3)
 """Data-layer ICP: nearly every point, three passes with these correspondence radii. On the
 synthetic painted panel of tests/alignment/test_data_layer.py, passes at 0.5 mm voxels
 stopped at 0.04 mm; at 0.15 mm they reach 0.016 mm."""
+MIN_FEATURE_AGREEMENT = 0.6
+"""The data layer's result is used only where the texture feature correlates at least this
+well between the two measurements over its matches; elsewhere the feature is noise or the
+colour changes with the view (gilt), and the geometric result is kept. On the virtual cell
+at scale 0.25 (0.4 mm spacing, colour pooled over 2.2 mm) it correlated 0.24-0.30 and the
+coloured ICP slid 1.6-12 mm; on the synthetic painted panel it is above 0.9."""
 FEATURE_RADII_MM = (0.3, 1.0)
 """The difference of Gaussians of the saturation feature: inner and outer radius on the
 surface. Measured on that panel: (0.5, 2.0) 0.039 mm, (0.3, 1.0) 0.016 mm, (0.2, 0.8)
 0.012 mm; the smaller radii follow camera noise on real colour, so (0.3, 1.0)."""
+
+GLOBAL_VOXEL_MM = 3.0
+GLOBAL_FEATURE_RADIUS_MM = 15.0
+GLOBAL_ITERATIONS = 100_000
+"""Global registration of a station onto the model (FPFH + RANSAC), where its platform stood
+centimetres off: both thinned to 3 mm voxels, features over 15 mm (five voxels), RANSAC up
+to 100,000 iterations; the ICP stages then refine from there."""
+
+MIN_RESIDUAL_MM = 0.005
+"""A pair's information is its point-to-plane matrix over the square of its residual, never
+taken smaller than 0.005 mm (a residual below the points' noise says nothing more)."""
+ARM_PRIOR_MM = 0.3
+"""In the pose graph every measurement is also tied to where its sequence alignment left it,
+as if each of its points were known to 0.3 mm (the arm's accuracy): it settles the motions
+that no overlap holds (a slide along a straight moulding) and is a thousandth of what a
+good overlap says about the others."""
+GRAPH_MIN_SHARED = 0.1
+"""The pose graph joins two measurements of a station when at least a tenth of one's points
+lie in the other's box: neighbours of a 25 % overlap grid, not the corners that barely touch."""
 
 MIN_FITNESS = 0.2
 """A result whose final stage matched fewer than this fraction of the source's points is

@@ -1,0 +1,90 @@
+"""What the geometry of an overlap can hold, and keeping ICP to it.
+
+Point-to-plane ICP constrains a motion only where the surface's normals say something: on a
+plane nothing holds the two slides along it and the turn about its normal; along a straight
+moulding nothing holds the slide along the moulding. There ICP wanders with any small bias
+(on the demo section's overlap strips it slid 1-2 mm along the wall while its residual stayed
+at the points' noise). The weak directions are those of the small eigenvalues of the
+point-to-plane normal matrix (6 x 6, rotations scaled by the points' radius so that both
+parts are in the same units); a correction keeps its motion only along the well held
+directions and leaves the others where the cell put the measurement (the arm is good to
+tenths of a millimetre), for the data layer or the pose graph to settle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from alignment import tolerances as tol
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """The point-to-plane normal matrix of an overlap about the points' ``centre`` (3,) mm:
+    ``strengths`` (6,) its eigenvalues per point, ascending, with ``directions`` (6, 6) as
+    columns ((rx, ry, rz) scaled by ``radius_mm``, then (tx, ty, tz)). A strength is the mean
+    square of the normals' component along a direction: 1 for a plane facing it, 0 for a
+    slide along a plane."""
+
+    centre: np.ndarray
+    radius_mm: float
+    strengths: np.ndarray
+    directions: np.ndarray
+    count: int
+
+    @property
+    def weak(self) -> np.ndarray:
+        """(6,) bool: the directions held less than :data:`tol.WEAK_DIRECTION_STRENGTH`."""
+        return self.strengths < tol.WEAK_DIRECTION_STRENGTH
+
+
+def constraint_of(points: np.ndarray, normals: np.ndarray) -> Constraint:
+    """The constraint matched points (n, 3) mm on a surface with ``normals`` (n, 3) put on a motion."""
+    centre = points.mean(axis=0)
+    offsets = points - centre
+    radius = float(np.sqrt(np.mean(np.sum(offsets**2, axis=1)))) or 1.0
+    jacobian = np.hstack([np.cross(offsets, normals) / radius, normals])
+    strengths, directions = np.linalg.eigh(jacobian.T @ jacobian / len(points))
+    return Constraint(centre, radius, strengths, directions, len(points))
+
+
+def _twist(T: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(6,) the motion ``T`` (4, 4) about ``centre``: rotation vector times ``radius``, translation."""
+    translation = T[:3, :3] @ centre + T[:3, 3] - centre
+    return np.concatenate([Rotation.from_matrix(T[:3, :3]).as_rotvec() * radius, translation])
+
+
+def _motion(twist: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(twist[:3] / radius).as_matrix()
+    T[:3, 3] = twist[3:] + centre - T[:3, :3] @ centre
+    return T
+
+
+def held_to_geometry(T_start: np.ndarray, T_result: np.ndarray, constraint: Constraint) -> np.ndarray:
+    """``T_result`` (4, 4) with its motion from ``T_start`` kept only along the directions the
+    geometry holds (``constraint`` taken at the result, in the target's frame)."""
+    if not constraint.weak.any():
+        return T_result
+    step = T_result @ np.linalg.inv(T_start)
+    strong = constraint.directions[:, ~constraint.weak]
+    kept = strong @ (strong.T @ _twist(step, constraint.centre, constraint.radius_mm))
+    return _motion(kept, constraint.centre, constraint.radius_mm) @ T_start
+
+
+def held_information(constraint: Constraint, residual_mm: float) -> np.ndarray:
+    """(6, 6) what the overlap says about the motion, as Open3D's pose graph takes it (twist
+    (rx, ry, rz, tx, ty, tz) about the frame's origin, per mm² and rad²): the point-to-plane
+    normal matrix over the matched points, with nothing along the weak directions (a held
+    ICP did not estimate them), divided by the square of the matches' residual."""
+    strong = ~constraint.weak
+    about_centre = (constraint.directions[:, strong] * constraint.strengths[strong]) @ constraint.directions[:, strong].T
+    to_centre = np.zeros((6, 6))
+    to_centre[:3, :3] = constraint.radius_mm * np.eye(3)
+    to_centre[3:, 3:] = np.eye(3)
+    cx, cy, cz = constraint.centre
+    to_centre[3:, :3] = -np.array([[0.0, -cz, cy], [cz, 0.0, -cx], [-cy, cx, 0.0]])
+    return constraint.count * to_centre.T @ about_centre @ to_centre / max(residual_mm, tol.MIN_RESIDUAL_MM) ** 2
