@@ -39,7 +39,7 @@ def node_path(root: Path, when: datetime, platform_position: str, lift_height_mm
     return Path(root) / when.astimezone(timezone.utc).strftime("%Y%m%d") / platform_position / f"lift-{lift_height_mm:04.0f}mm" / kind
 
 
-def _sha256(path: Path) -> str:
+def sha256_of(path: Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 22), b""):
@@ -47,7 +47,7 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _fsync_folder(path: Path) -> None:
+def fsync_folder(path: Path) -> None:
     descriptor = os.open(path, os.O_RDONLY)
     try:
         os.fsync(descriptor)
@@ -72,7 +72,7 @@ def write_measurement(root: Path, when: datetime, platform_position: str, lift_h
     files = {}
     if scan is not None:
         scan.save_ply(partial / POINTS)
-        files[POINTS] = {"bytes": (partial / POINTS).stat().st_size, "sha256": _sha256(partial / POINTS)}
+        files[POINTS] = {"bytes": (partial / POINTS).stat().st_size, "sha256": sha256_of(partial / POINTS)}
     document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "id": name, "taken_utc": when.astimezone(timezone.utc).isoformat(),
                 "platform_position": platform_position, "lift_height_mm": float(lift_height_mm), "kind": kind,
                 "status": "ok" if scan is not None else "failed", "points": len(scan) if scan is not None else 0, "files": files, **record}
@@ -80,9 +80,9 @@ def write_measurement(root: Path, when: datetime, platform_position: str, lift_h
         json.dump(document, handle, indent=1)
         handle.flush()
         os.fsync(handle.fileno())
-    _fsync_folder(partial)
+    fsync_folder(partial)
     os.rename(partial, final)
-    _fsync_folder(node)
+    fsync_folder(node)
     return final
 
 
@@ -114,6 +114,6 @@ def verify_measurement(folder: Path) -> dict:
     document = read_record(folder)
     for name, expected in document["files"].items():
         path = Path(folder) / name
-        if not path.is_file() or path.stat().st_size != expected["bytes"] or _sha256(path) != expected["sha256"]:
+        if not path.is_file() or path.stat().st_size != expected["bytes"] or sha256_of(path) != expected["sha256"]:
             raise ArchiveError(f"{path}: missing or changed since it was written (checksum mismatch); restore it from the backup copy")
     return document

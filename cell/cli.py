@@ -10,6 +10,7 @@ from pathlib import Path
 
 from cell.archive import ArchiveError
 from cell.backends import HardwareUnavailableError
+from cell.cli_align import add_align_parser
 from cell.cli_run import add_run_parser
 from cell.colour_chart import ColourChartError
 from cell.hand_eye_motion import HandEyeError
@@ -28,7 +29,7 @@ REPO_SITES = Path(__file__).resolve().parents[1] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
 KNOWN_ERRORS = (SiteFileError, CaptureFormatError, CalibrationFileError, CalibrationError, SequenceError, DeviceError, PoseRejected,
                 HardwareUnavailableError, FileExistsError, ColourChartError, ColourCalibrationError,
-                ColourCaptureError, HandEyeError, ArchiveError, FileNotFoundError, RunError)
+                ColourCaptureError, HandEyeError, ArchiveError, FileNotFoundError, RunError, ConnectionError)
 
 
 def default_site() -> Path:
@@ -97,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="print one JSON object on one line")
     plan.add_argument("--hand-eye", type=Path, default=None,
                       help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)")
+    add_align_parser(commands)
     archive = commands.add_parser("archive", help="find measurements in the dated archive")
     archive.add_argument("action", choices=["ls", "show", "export"],
                          help="ls ARCHIVE: every measurement; show FOLDER: one record; export NODE: a node's measurements to --out")
@@ -246,6 +248,12 @@ def _decode(args: argparse.Namespace) -> int:
     return 0
 
 
+def _align(args: argparse.Namespace) -> int:
+    from cell.cli_align import align
+
+    return align(args)
+
+
 def _run(args: argparse.Namespace) -> int:
     from cell.cli_run import run
 
@@ -264,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     handler = {"demo": _demo, "capture": _capture, "calibrate": _calibrate, "decode": _decode, "verify": _verify,
-               "colour-check": _colour_check, "plan": _plan, "archive": _archive, "run": _run,
+               "colour-check": _colour_check, "plan": _plan, "archive": _archive, "run": _run, "align": _align,
                "doctor": _doctor}[args.command]
     try:
         return handler(args)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -91,18 +93,52 @@ def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-u
     return min(float(w.distance_mm(corners).min() - w.relief_envelope_mm) for w in walls_in_base(site, np.eye(4)))
 
 
-def registration_errors_mm(clouds_room: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
-                           corrections: list[np.ndarray]) -> list[float]:
-    """Per measurement, the RMS distance (mm) between its points as aligned and where they
-    belong relative to the first measurement (the anchor: the platform's own error, common to
-    a platform position, is not alignment's to find). ``clouds_room`` (n_k, 3) each as
-    believed; ``T_believed`` and ``T_true`` each measurement's ``T_room_head`` as recorded
-    and as it really was; ``corrections`` alignment's ``T_aligned_believed``."""
-    anchor = T_true[0] @ np.linalg.inv(T_believed[0])
+def overlap_registration_errors_mm(points_head: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
+                                   corrections: list[np.ndarray]) -> list[float]:
+    """Per overlapping pair of measurements, the RMS distance (mm) between where the two put
+    the same surface points once aligned: registration error over their overlap, blind to
+    any error the whole set shares (the platform's, or the first measurement's). ``points_head``
+    (n_k, 3) each in its head frame; ``T_believed`` and ``T_true`` each measurement's
+    ``T_room_head`` as recorded and as it really was; ``corrections`` alignment's
+    ``T_aligned_measured`` (identity: before alignment). Pairs overlap where at least a tenth
+    of one's points fall in the other's true bounding box."""
+    true_room = [p @ T[:3, :3].T + T[:3, 3] for p, T in zip(points_head, T_true)]
     errors = []
-    for points, believed, true, correction in zip(clouds_room, T_believed, T_true, corrections):
-        should = np.linalg.inv(anchor) @ true @ np.linalg.inv(believed)
-        delta = correction @ np.linalg.inv(should)
-        moved = points @ delta[:3, :3].T + delta[:3, 3]
-        errors.append(float(np.sqrt(np.mean(np.sum((moved - points) ** 2, axis=1)))))
+    for i in range(len(points_head)):
+        for j in range(i + 1, len(points_head)):
+            inside = np.all((true_room[i] >= true_room[j].min(axis=0)) & (true_room[i] <= true_room[j].max(axis=0)), axis=1)
+            if inside.mean() < 0.1 and np.all((true_room[j] >= true_room[i].min(axis=0)) & (true_room[j] <= true_room[i].max(axis=0)),
+                                              axis=1).mean() < 0.1:
+                continue
+            p = points_head[i][inside]
+            via_i = corrections[i] @ T_believed[i]
+            via_j = corrections[j] @ T_believed[j] @ np.linalg.inv(T_true[j]) @ T_true[i]
+            apart = p @ (via_i[:3, :3] - via_j[:3, :3]).T + (via_i[:3, 3] - via_j[:3, 3])
+            errors.append(float(np.sqrt(np.mean(np.sum(apart**2, axis=1)))))
     return errors
+
+
+def score_alignment(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
+    """The alignment report ``aligned`` (:func:`cell.align_job.align_day`) scored against the
+    heads' true poses (by measurement id): the RMS over overlapping pairs of
+    :func:`overlap_registration_errors_mm` before and after, its largest pair after, and the
+    number of pairs (2,000 points of each measurement, a seeded sample)."""
+    from cell.archive import POINTS, read_record
+    from headdriver.scan import Scan
+
+    entries = [m for station in aligned["stations"] for m in station["measurements"] if m["id"] in true_T_room_head]
+    points, believed, true, corrections = [], [], [], []
+    for entry in entries:
+        folder = Path(entry["folder"])
+        scan_points = Scan.load_ply(folder / POINTS).points.astype(np.float64)
+        points.append(scan_points[np.random.default_rng(0).choice(len(scan_points), min(len(scan_points), 2000), replace=False)])
+        believed.append(np.asarray(read_record(folder)["pose"]["T_room_head"]))
+        true.append(np.asarray(true_T_room_head[entry["id"]]))
+        corrections.append(np.asarray(entry["T_aligned_measured"]))
+    before = overlap_registration_errors_mm(points, believed, true, [np.eye(4)] * len(points))
+    after = overlap_registration_errors_mm(points, believed, true, corrections)
+
+    def rms(values: list[float]) -> float:
+        return round(float(np.sqrt(np.mean(np.square(values)))), 4) if values else float("nan")
+    return {"rms_before_mm": rms(before), "rms_after_mm": rms(after), "max_pair_after_mm": round(max(after, default=float("nan")), 4),
+            "pairs": len(after)}

@@ -23,7 +23,7 @@ def relief(x0: float, x1: float, *, step_mm: float = 0.3, noise_mm: float = 0.01
     normals = np.column_stack([-dzdx, -dzdy, np.ones_like(x)])
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     z = z + np.random.default_rng(seed).normal(0.0, noise_mm, len(z))
-    return Cloud(np.column_stack([x, y, z]), normals)
+    return Cloud(np.column_stack([x, y, z]), normals, spacing_mm=step_mm)
 
 
 def misalignment(seed: int, *, shift_mm: float = 1.2, angle_deg: float = 0.5) -> np.ndarray:

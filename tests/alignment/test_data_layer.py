@@ -1,5 +1,7 @@
 """A flat lacquered panel with strong colour texture and no relief: geometry alone cannot
-hold a slide along the surface, the data-layer ICP (saturation feature) registers it."""
+hold a slide along the surface (point-to-plane ICP leaves the panel 0.84 mm off, and held to
+its geometry it does not wander either), the data-layer ICP (saturation feature) registers
+it to 0.016 mm."""
 
 from __future__ import annotations
 
@@ -7,7 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from alignment.icp import Cloud, align, is_flat
+import open3d as o3d
+
+from alignment.icp import Cloud, align, is_flat, to_open3d
 from alignment.texture import hsl_saturation, texture_feature
 
 STEP_MM = 0.15
@@ -53,18 +57,42 @@ def panels() -> tuple[Cloud, Cloud, np.ndarray]:
     return _moved(_with_feature(*source), T_off), _with_feature(*target), T_off
 
 
+def _plain_point_to_plane(source: Cloud, target: Cloud) -> np.ndarray:
+    """Open3D's point-to-plane ICP as it is (not held to the geometry), at the detailed stage's radius."""
+    registration = o3d.pipelines.registration
+    fit = registration.registration_icp(to_open3d(source, None), to_open3d(target, None), 0.5, np.eye(4),
+                                        registration.TransformationEstimationPointToPlane(),
+                                        registration.ICPConvergenceCriteria(max_iteration=50))
+    return np.array(fit.transformation)
+
+
 def test_geometry_alone_slides_and_the_data_layer_registers(panels) -> None:
     source, target, T_off = panels
     overlap = (np.linalg.inv(T_off)[:3, :3] @ source.points.T).T + np.linalg.inv(T_off)[:3, 3]
     overlap = overlap[overlap[:, 0] >= 30.0]
+    start_mm = _in_plane_error_mm(np.eye(4), T_off, overlap)
+    plain_mm = _in_plane_error_mm(_plain_point_to_plane(source, target), T_off, overlap)
     geometric = align(source, target, data_layer=False)
     textured = align(source, target)
     geometric_mm = _in_plane_error_mm(geometric.T_target_source, T_off, overlap)
     textured_mm = _in_plane_error_mm(textured.T_target_source, T_off, overlap)
-    assert is_flat(target) and textured.stage == "data_layer"
-    assert geometric_mm > 0.3, geometric_mm  # nothing holds it along the plane (0.86 mm at the start)
-    assert "flat" in geometric.flagged and not textured.flagged  # the drift is flagged, never silently used
-    assert textured_mm <= 0.02, textured_mm
+    print(f"flat panel: start {start_mm:.3f} mm, plain geometric ICP {plain_mm:.3f} mm, held geometric {geometric_mm:.3f} mm, "
+          f"data layer {textured_mm:.4f} mm")
+    assert is_flat(target) and textured.stage == "data_layer" and textured.stages[-1].feature_agreement >= 0.9
+    assert plain_mm > 0.3, (start_mm, plain_mm)  # nothing holds it along the plane: 0.84 of the 0.86 mm stay
+    # held to its geometry, ICP leaves the plane's three free motions where they were: no drift, no gain
+    assert geometric.stages[-1].weak_directions == 3 and abs(geometric_mm - start_mm) < 0.05, (start_mm, geometric_mm)
+    assert textured_mm <= 0.02 and not textured.flagged, textured_mm
+
+
+def test_a_texture_that_disagrees_is_not_used(panels) -> None:
+    """Where the two measurements' features do not agree (here the target's shuffled, as
+    view-dependent gilt or noise would leave it), the data layer's result is not used."""
+    source, target, T_off = panels
+    shuffled = Cloud(target.points, target.normals, np.random.default_rng(2).permutation(target.feature), target.spacing_mm)
+    result = align(source, shuffled)
+    assert result.stage == "detailed" and any(s.name == "data_layer" and s.feature_agreement < 0.6 for s in result.stages)
+    assert np.allclose(result.T_target_source[:2, 3], 0.0, atol=0.05)  # left where the cell put it along the plane
 
 
 def test_saturation_ignores_shading() -> None:

@@ -38,8 +38,18 @@ def test_relief_registers_to_a_hundredth_of_a_millimetre(patches) -> None:
     after = _rms_error_mm(result.T_target_source, T_off, overlap)
     assert before > 1.0 and after <= 0.01, (before, after)
     assert result.converged and not result.flagged and result.stage == "detailed"
-    assert [s.name for s in result.stages][0] == "initial" and result.stages[-1].rmse_mm < 0.03
+    assert result.stages[0].name == "main" and result.stages[-1].rmse_mm < 0.03  # 1.2 mm off: the main stage reaches it
     assert 0.3 < result.fitness <= 1.0
+
+
+def test_a_measurement_far_off_starts_with_the_initial_stage(patches) -> None:
+    source, target = patches
+    T_off = _misalignment()
+    T_off[:3, 3] *= 5.0  # 6 mm off: beyond the main stage's 1.5 mm radius
+    result = align(_moved(source, T_off), target)
+    overlap = source.points[source.points[:, 0] >= 90.0]
+    assert result.stages[0].name == "initial" and not result.flagged
+    assert _rms_error_mm(result.T_target_source, T_off, overlap) <= 0.01
 
 
 def test_no_overlap_is_flagged_not_trusted(patches) -> None:

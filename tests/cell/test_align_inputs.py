@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from cell.align_inputs import measurement_cloud
 from cell.archive import ArchiveError, write_measurement
-from cell.sim.scoring import registration_errors_mm
+from cell.sim.scoring import overlap_registration_errors_mm
 from headdriver.scan import Scan
 
 WHEN = datetime(2026, 12, 18, 14, 5, 9, tzinfo=timezone.utc)
@@ -47,13 +47,16 @@ def test_a_measurement_is_read_into_the_believed_room_frame(tmp_path) -> None:
         measurement_cloud(failed)
 
 
-def test_registration_errors_leave_the_common_platform_error_out() -> None:
+def test_registration_errors_leave_the_common_errors_out() -> None:
     points = np.random.default_rng(1).uniform([-100, -100, 480], [100, 100, 520], (500, 3))
-    T_true = [_T([0, 0, 0], [0, 0, 0]), _T([0, 5, 0], [150, 0, 0])]
+    T_true = [_T([0, 0, 0], [0, 0, 0]), _T([0, 5, 0], [100, 0, 0]), _T([0, 0, 0], [2000, 0, 0])]
     platform, arm = _T([0, 0, 0.2], [30.0, -10.0, 5.0]), _T([0.01, 0, 0], [0.4, 0.2, 0])
-    T_believed = [platform @ T_true[0], platform @ arm @ T_true[1]]
-    clouds = [points @ T[:3, :3].T + T[:3, 3] for T in T_believed]
-    errors = registration_errors_mm(clouds, T_believed, T_true, [np.eye(4), np.eye(4)])
-    assert errors[0] < 1e-9 and 0.3 < errors[1] < 1.0  # the arm's error shows, the platform's does not
-    perfect = np.linalg.inv(T_true[0] @ np.linalg.inv(T_believed[0])) @ T_true[1] @ np.linalg.inv(T_believed[1])
-    assert registration_errors_mm(clouds, T_believed, T_true, [np.eye(4), perfect])[1] < 1e-9
+    T_believed = [platform @ T_true[0], platform @ arm @ T_true[1], platform @ T_true[2]]
+    identity = [np.eye(4)] * 3
+    errors = overlap_registration_errors_mm([points] * 3, T_believed, T_true, identity)
+    assert len(errors) == 1 and 0.3 < errors[0] < 1.0  # the pair that overlaps; the arm's error shows, the platform's does not
+    perfect = [np.eye(4), platform @ np.linalg.inv(platform @ arm), np.eye(4)]
+    assert overlap_registration_errors_mm([points] * 3, T_believed, T_true, perfect)[0] < 1e-9
+    common = _T([0.1, 0.2, 0], [3.0, 1.0, 0.0])  # a correction shared by all changes nothing
+    shared = overlap_registration_errors_mm([points] * 3, T_believed, T_true, [common @ T for T in perfect])
+    assert shared[0] < 1e-9

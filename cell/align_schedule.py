@@ -1,0 +1,113 @@
+"""Running the nightly alignment's tasks (:mod:`cell.align_tasks`) on Dask: a local cluster
+on this machine by default, an existing one by its scheduler's address. Every station's
+sequence starts at once; each station's pose-graph edges are spread over the workers as soon
+as its sequence is done; its refinement and manual measurements follow; the join waits for
+all stations. A finished station is kept in the work folder, so that a resumed job skips it.
+
+Workers read the archive by path: on a cluster of several machines the archive must be
+mounted at the same path on each, and scancell installed there.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+
+from alignment.station import StationAlignment
+from cell import align_tasks
+from cell.align_inputs import StationInputs
+
+logger = logging.getLogger("scancell.cell")
+CACHE_VERSION = 1
+
+
+class AlignmentCluster:
+    """A Dask client: ``scheduler`` (an address such as tcp://10.0.0.5:8786) or, when None,
+    a local cluster of ``workers`` processes, each with its share of the cores for Open3D.
+    Nothing starts until :meth:`connect` (or ``with``)."""
+
+    def __init__(self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0) -> None:
+        self.scheduler, self.timeout_s = scheduler, timeout_s
+        self.requested_workers = workers or min(2, os.cpu_count() or 1)
+        self.client, self._cluster = None, None
+
+    def connect(self) -> AlignmentCluster:
+        from distributed import Client, LocalCluster
+
+        logging.getLogger("distributed").setLevel(logging.WARNING)
+        try:
+            if self.scheduler:
+                self.client = Client(self.scheduler, timeout=self.timeout_s)
+            else:
+                threads = str(max(1, (os.cpu_count() or 1) // self.requested_workers))
+                self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None, silence_logs=logging.ERROR,
+                                             env={"OMP_NUM_THREADS": threads})
+                self.client = Client(self._cluster, timeout=self.timeout_s)
+        except (OSError, TimeoutError) as error:
+            raise ConnectionError(f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
+                                  f"({error}); start it (dask scheduler), check the address, or leave --scheduler out") from error
+        return self
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info()["workers"]) if self.client else 0
+
+    def close(self) -> None:
+        for part in (self.client, self._cluster):
+            if part is not None:
+                part.close()
+        self.client, self._cluster = None, None
+
+    def __enter__(self) -> AlignmentCluster:
+        return self.connect()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _cached(path: Path) -> StationAlignment | None:
+    if path.is_file():
+        with open(path, "rb") as handle:
+            saved = pickle.load(handle)
+        if saved.get("version") == CACHE_VERSION:
+            return saved["result"]
+    return None
+
+
+def _keep(path: Path, result: StationAlignment) -> None:
+    partial = path.with_name(path.name + ".partial")
+    with open(partial, "wb") as handle:
+        pickle.dump({"version": CACHE_VERSION, "result": result}, handle)
+    partial.replace(path)
+
+
+def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
+                   progress: Callable[[str, int, int, str], None] | None = None) -> tuple[list[StationAlignment], list[dict | None]]:
+    """Every station's alignment and the joins of stations into the model (see the module)."""
+    client, say = cluster.client, progress or (lambda *args: None)
+    work, cache = Path(work), Path(work) / "stations"
+    cache.mkdir(parents=True, exist_ok=True)
+    paths = {s.key: cache / f"{s.key.replace('/', '_')}.pickle" for s in stations}
+    results = {s.key: _cached(paths[s.key]) for s in stations}
+    todo = [s for s in stations if results[s.key] is None]
+    folders = {s.key: ([str(f) for f in s.auto], [str(f) for f in s.manual]) for s in stations}
+    prepared = client.map(align_tasks.prepare_task, [str(f) for s in todo for f in s.folders], work=str(work), pure=False)
+    for k, _ in enumerate(client.gather(prepared), start=1):
+        say("prepare", k, len(prepared), "texture features")
+    sequences = {s.key: client.submit(align_tasks.sequence_task, folders[s.key][0], str(work), pure=False) for s in todo}
+    for done, station in enumerate(todo, start=1):
+        auto, manual = folders[station.key]
+        sequence, pairs = sequences[station.key].result()
+        say("align", done - 1, len(todo), f"{station.key}: {len(pairs)} pose-graph edges")
+        edges = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), sequence.corrections[i], sequence.corrections[j], i, j,
+                               pure=False) for i, j in pairs]
+        result = client.submit(align_tasks.finish_task, auto, manual, str(work), sequence, edges, pure=False).result()
+        _keep(paths[station.key], result)
+        results[station.key] = result
+        say("align", done, len(todo), f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged")
+    joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations], pure=False).result()
+    return [results[s.key] for s in stations], joins

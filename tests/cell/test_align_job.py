@@ -1,0 +1,108 @@
+"""The nightly job (`cell align`) on a small archive of synthetic relief measurements with
+known misalignments, on a local Dask cluster of one worker: new aligned nodes whose poses
+put every measurement within 0.01 mm of where it belongs, the originals untouched, a second
+run that does nothing, a job interrupted after its alignment that resumes without aligning
+again, and a day that gained a measurement aligned into a second revision."""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from datetime import datetime, timedelta, timezone
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cell.align_job import align_day
+from cell.align_schedule import AlignmentCluster
+from cell.archive import read_record, verify_measurement, write_measurement
+from cell.export import read_ply_export
+from headdriver.scan import Scan
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "alignment"))
+from relief import misalignment, relief  # noqa: E402
+
+DAY = "20261218"
+START = datetime(2026, 12, 18, 9, 0, 0, tzinfo=timezone.utc)
+SPANS = ((0.0, 150.0), (90.0, 240.0), (180.0, 330.0))
+
+
+def _scan(x0: float, x1: float, seed: int) -> Scan:
+    """A relief patch on a 0.5 mm pixel grid (head frame = where it truly is in the room)."""
+    cloud = relief(x0, x1, step_mm=0.5, seed=seed)
+    n = len(cloud.points)
+    columns = round((x1 - x0) / 0.5)
+    pixel = np.column_stack([np.arange(n) % columns, np.arange(n) // columns]).astype(np.uint16)
+    return Scan(cloud.points.astype(np.float32), cloud.normals.astype(np.float32), np.ones(n, np.float32), np.full(n, 0.01, np.float32),
+                np.zeros(n, np.uint8), pixel)
+
+
+def _write(archive: Path, k: int, x0: float, x1: float, kind: str = "auto") -> tuple[Path, np.ndarray]:
+    off = np.eye(4) if k == 0 else misalignment(20 + k, shift_mm=0.6, angle_deg=0.2)
+    folder = write_measurement(archive, START + timedelta(seconds=10 * k), "P1", 700.0, kind, {"pose": {"T_room_head": off.tolist()}},
+                               _scan(x0, x1, k))
+    return folder, off
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with AlignmentCluster(workers=1) as running:
+        yield running
+
+
+def _checksums(archive: Path) -> dict[str, str]:
+    return {str(p.relative_to(archive)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted((archive / DAY).rglob("*")) if p.is_file()}
+
+
+def _error_mm(record: dict, off: np.ndarray, points: np.ndarray) -> float:
+    """RMS distance of the measurement's points (as aligned) from where they truly are."""
+    T = np.asarray(record["pose"]["T_room_head"])
+    return float(np.sqrt(np.mean(np.sum((points @ T[:3, :3].T + T[:3, 3] - points) ** 2, axis=1))))
+
+
+def test_a_day_is_aligned_into_new_nodes_once(tmp_path: Path, cluster) -> None:
+    archive = tmp_path / "archive"
+    written = [_write(archive, k, *span) for k, span in enumerate(SPANS)]
+    before = _checksums(archive)
+    report = align_day(archive, DAY, cluster=cluster)
+    out = archive / "aligned" / DAY
+    assert report["output"] == str(out) and (out / "alignment.json").is_file() and _checksums(archive) == before
+    errors = []
+    for (folder, off), span in zip(written, SPANS):
+        aligned = out / "P1" / "lift-0700mm" / "auto" / folder.name
+        record = verify_measurement(aligned)  # its points are the original's, checksum and all
+        assert record["alignment"]["original"] == str(folder.relative_to(archive))
+        assert np.allclose(record["pose"]["T_room_head_as_measured"], off)
+        errors.append(_error_mm(record, off, relief(*span, step_mm=0.5).points))
+    assert max(errors) <= 0.01 and not report["stations"][0]["flagged"], errors
+    table, poses = read_ply_export(Path(report["model"]["ply"]))
+    assert len(poses) == 3 and np.allclose(poses[1][1], read_record(out / "P1" / "lift-0700mm" / "auto" / written[1][0].name)["pose"]["T_room_head"])
+
+    again = align_day(archive, DAY, cluster=cluster)
+    assert again["already_aligned"] and again["aligned_utc"] == report["aligned_utc"]
+
+    _write(archive, 3, 270.0, 420.0, kind="manual")  # the day gained a measurement: a second revision, the first kept
+    revised = align_day(archive, DAY, cluster=cluster, export=False)
+    assert revised["output"] == str(archive / "aligned" / f"{DAY}-2") and (out / "alignment.json").is_file()
+    assert revised["stations"][0]["manual"] == 1 and not revised["stations"][0]["flagged"]
+
+
+def test_an_interrupted_job_resumes_from_its_last_finished_step(tmp_path: Path, cluster) -> None:
+    archive = tmp_path / "archive"
+    for k, span in enumerate(SPANS[:2]):
+        _write(archive, k, *span)
+    stages: list[str] = []
+
+    def stop_while_writing(stage: str, done: int, total: int, label: str) -> None:
+        stages.append(stage)
+        if stage == "write":
+            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        align_day(archive, DAY, cluster=cluster, progress=stop_while_writing)
+    assert not (archive / "aligned" / DAY).exists() and (archive / "aligned" / f".{DAY}.partial" / ".work").is_dir()
+    stages.clear()
+    report = align_day(archive, DAY, cluster=cluster, export=False, progress=lambda stage, *rest: stages.append(stage))
+    assert "align" not in stages and "write" in stages  # the finished station was not aligned again
+    assert (archive / "aligned" / DAY / "alignment.json").is_file() and not (archive / "aligned" / f".{DAY}.partial").exists()
+    assert len(report["stations"][0]["measurements"]) == 2
