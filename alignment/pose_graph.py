@@ -2,11 +2,16 @@
 sequence aligned one by one do not accumulate along it.
 
 Nodes are the measurements, each with its correction ``T_aligned_believed`` (4, 4) from the
-sequence (:mod:`alignment.sequence`); an edge is a detailed ICP between two measurements
-that overlap, with Open3D's information matrix from their correspondences. Open3D's global
-optimisation then spreads the residual disagreement over the graph, the first measurement
-held fixed. Millimetres throughout: Open3D's Levenberg-Marquardt silently does nothing at
-this scale (FACTS.md), so Gauss-Newton is used.
+sequence (:mod:`alignment.sequence`); an edge is a detailed ICP between two measurements that
+overlap, with what its matches say about the motion (point-to-plane information, nothing
+along the motions the overlap leaves free: :func:`alignment.constraint.held_information`);
+each measurement is also tied to its correction by the arm's accuracy, which settles what no
+edge holds. Corrections are tenths of a millimetre and thousandths of a degree, so the graph
+is solved as one linear least-squares problem in small motions about the station's centre,
+the first measurement held fixed. Open3D's global optimisation was tried first: in
+millimetres its Levenberg-Marquardt does nothing (FACTS.md), and its line process weighs
+loop closures by their information along z, which is nil on a wall (z runs along it) and
+pruned every one; with them the demo station ended 0.65 mm apart where the cell had it 0.09.
 """
 
 from __future__ import annotations
@@ -17,14 +22,13 @@ from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
-import open3d as o3d
+from scipy.spatial.transform import Rotation
 
 from alignment import tolerances as tol
 from alignment.icp import Cloud, ThinnedPair, run_stage
 from alignment.sequence import moved, overlap_of
 
 logger = logging.getLogger("scancell.alignment")
-REGISTRATION = o3d.pipelines.registration
 
 
 def overlapping_pairs(clouds: Sequence[Cloud], corrections: Sequence[np.ndarray], *, min_shared: float = 0.0) -> list[tuple[int, int]]:
@@ -83,32 +87,59 @@ def arm_prior(cloud: Cloud, correction: np.ndarray, *, sigma_mm: float = tol.ARM
     return information / (len(points) * sigma_mm**2)
 
 
+def _twist(T: np.ndarray, about: np.ndarray) -> np.ndarray:
+    """(6,) a small motion ``T`` (4, 4) as (rotation vector, translation of the point ``about``)."""
+    return np.concatenate([Rotation.from_matrix(T[:3, :3]).as_rotvec(), T[:3, :3] @ about + T[:3, 3] - about])
+
+
+def _motion(twist: np.ndarray, about: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(twist[:3]).as_matrix()
+    T[:3, 3] = twist[3:] + about - T[:3, :3] @ about
+    return T
+
+
+def _about(information: np.ndarray, about: np.ndarray) -> np.ndarray:
+    """``information`` (6, 6) about the frame's origin, re-expressed for twists about ``about``."""
+    x, y, z = about
+    to_origin = np.eye(6)
+    to_origin[3:, :3] = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return to_origin.T @ information @ to_origin
+
+
 def optimise(corrections: Sequence[np.ndarray], edges: Sequence[PairEdge], priors: Sequence[np.ndarray | None] = (), *,
-             distance_mm: float = tol.DETAILED_DISTANCE_MM) -> tuple[np.ndarray, ...]:
-    """Corrections (4, 4) refined by Open3D's global optimisation over ``edges`` and, per
-    measurement, an optional prior (6, 6) information tying it to its correction (an edge to
-    the first measurement, which is kept fixed). Neighbours in the sequence are trusted, other
-    edges (loop closures) may be pruned."""
-    graph = REGISTRATION.PoseGraph()
-    for T in corrections:
-        graph.nodes.append(REGISTRATION.PoseGraphNode(np.array(T)))
+             about: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+    """Corrections (4, 4) that best agree with ``edges`` (each: correction i = correction j
+    times ``T_j_i``, weighed by its information) and, per measurement, its prior (6, 6)
+    information tying it to its given correction; the first is kept as it is. Solved in small
+    motions about ``about`` (default: the origin of the frame; give the station's centre)."""
+    about = np.zeros(3) if about is None else np.asarray(about, dtype=float)
+    n = len(corrections)
+    start = np.array([_twist(T, about) for T in corrections])
+    normal, right = np.zeros((6 * n, 6 * n)), np.zeros(6 * n)
     for edge in edges:
-        graph.edges.append(REGISTRATION.PoseGraphEdge(edge.i, edge.j, np.array(edge.T_j_i), np.array(edge.information),
-                                                      uncertain=abs(edge.i - edge.j) > 1))
+        weight, measured = _about(edge.information, about), _twist(edge.T_j_i, about)
+        i, j = slice(6 * edge.i, 6 * edge.i + 6), slice(6 * edge.j, 6 * edge.j + 6)
+        normal[i, i] += weight
+        normal[j, j] += weight
+        normal[i, j] -= weight
+        normal[j, i] -= weight
+        right[i] += weight @ measured
+        right[j] -= weight @ measured
     for k, prior in enumerate(priors):
-        if k > 0 and prior is not None:
-            graph.edges.append(REGISTRATION.PoseGraphEdge(k, 0, np.linalg.inv(corrections[0]) @ corrections[k], np.array(prior),
-                                                          uncertain=False))
-    option = REGISTRATION.GlobalOptimizationOption(max_correspondence_distance=distance_mm, edge_prune_threshold=0.25, reference_node=0)
-    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-        REGISTRATION.global_optimization(graph, REGISTRATION.GlobalOptimizationGaussNewton(),
-                                         REGISTRATION.GlobalOptimizationConvergenceCriteria(), option)
-    refined = [np.array(node.pose) for node in graph.nodes]
-    anchor = corrections[0] @ np.linalg.inv(refined[0])  # keep the first where the sequence put it
-    return tuple(anchor @ T for T in refined)
+        if prior is not None:
+            weight = _about(prior, about)
+            normal[6 * k:6 * k + 6, 6 * k:6 * k + 6] += weight
+            right[6 * k:6 * k + 6] += weight @ start[k]
+    free = slice(6, 6 * n)  # the first measurement is held where it is
+    solved = start.ravel().copy()
+    if n > 1:
+        solved[free] = np.linalg.lstsq(normal[free, free], right[free] - normal[free, :6] @ start[0], rcond=None)[0]
+    return (np.array(corrections[0], dtype=float), *(_motion(solved[6 * k:6 * k + 6], about) for k in range(1, n)))
 
 
 def refine(clouds: Sequence[Cloud], corrections: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
     """Corrections (4, 4) refined over every overlapping pair; the first measurement's is kept."""
     edges = [pair_edge(clouds[i], clouds[j], corrections[i], corrections[j], i, j) for i, j in overlapping_pairs(clouds, corrections)]
-    return optimise(corrections, [e for e in edges if e is not None], [arm_prior(c, T) for c, T in zip(clouds, corrections)])
+    return optimise(corrections, [e for e in edges if e is not None], [arm_prior(c, T) for c, T in zip(clouds, corrections)],
+                    about=np.mean([c.points.mean(axis=0) for c in clouds], axis=0))

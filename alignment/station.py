@@ -66,7 +66,8 @@ def refined_corrections(auto: Sequence[Cloud], corrections: Sequence[np.ndarray]
     used = sorted({k for e in edges for k in (e.i, e.j)} | {0})
     index = {k: n for n, k in enumerate(used)}
     renumbered = [PairEdge(index[e.i], index[e.j], e.T_j_i, e.information, e.fitness) for e in edges]
-    refined = optimise([corrections[k] for k in used], renumbered, [arm_prior(auto[k], corrections[k]) for k in used])
+    refined = optimise([corrections[k] for k in used], renumbered, [arm_prior(auto[k], corrections[k]) for k in used],
+                       about=np.mean([auto[k].points.mean(axis=0) for k in used], axis=0))
     result = list(corrections)
     for k, T in zip(used, refined):
         result[k] = T
