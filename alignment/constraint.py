@@ -33,7 +33,6 @@ class Constraint:
     radius_mm: float
     strengths: np.ndarray
     directions: np.ndarray
-    count: int
 
     @property
     def weak(self) -> np.ndarray:
@@ -48,7 +47,7 @@ def constraint_of(points: np.ndarray, normals: np.ndarray) -> Constraint:
     radius = float(np.sqrt(np.mean(np.sum(offsets**2, axis=1)))) or 1.0
     jacobian = np.hstack([np.cross(offsets, normals) / radius, normals])
     strengths, directions = np.linalg.eigh(jacobian.T @ jacobian / len(points))
-    return Constraint(centre, radius, strengths, directions, len(points))
+    return Constraint(centre, radius, strengths, directions)
 
 
 def _twist(T: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
@@ -75,11 +74,13 @@ def held_to_geometry(T_start: np.ndarray, T_result: np.ndarray, constraint: Cons
     return _motion(kept, constraint.centre, constraint.radius_mm) @ T_start
 
 
-def held_information(constraint: Constraint, residual_mm: float) -> np.ndarray:
-    """(6, 6) what the overlap says about the motion, as Open3D's pose graph takes it (twist
-    (rx, ry, rz, tx, ty, tz) about the frame's origin, per mm² and rad²): the point-to-plane
-    normal matrix over the matched points, with nothing along the weak directions (a held
-    ICP did not estimate them), divided by the square of the matches' residual."""
+def held_information(constraint: Constraint, sigma_mm: float) -> np.ndarray:
+    """(6, 6) what the overlap says about the motion (twist (rx, ry, rz, tx, ty, tz) about
+    the frame's origin, per mm² and rad²): the point-to-plane normal matrix per matched
+    point, with nothing along the weak directions (a held ICP did not estimate them), as if
+    the overlap as a whole placed the two measurements to ``sigma_mm`` along a motion it holds
+    fully (a plane facing it). Its errors are those of the two measurements' shapes, common
+    to all the matched points, so their number does not make it any surer."""
     strong = ~constraint.weak
     about_centre = (constraint.directions[:, strong] * constraint.strengths[strong]) @ constraint.directions[:, strong].T
     to_centre = np.zeros((6, 6))
@@ -87,4 +88,4 @@ def held_information(constraint: Constraint, residual_mm: float) -> np.ndarray:
     to_centre[3:, 3:] = np.eye(3)
     cx, cy, cz = constraint.centre
     to_centre[3:, :3] = -np.array([[0.0, -cz, cy], [cz, 0.0, -cx], [-cy, cx, 0.0]])
-    return constraint.count * to_centre.T @ about_centre @ to_centre / max(residual_mm, tol.MIN_RESIDUAL_MM) ** 2
+    return to_centre.T @ about_centre @ to_centre / sigma_mm**2

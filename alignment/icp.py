@@ -167,7 +167,7 @@ def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | Non
     agreement = _feature_agreement(src, dst, matches) if data_layer else None
     rmse = float(np.sqrt(np.mean(along**2)))
     return StageResult(name, float(fit.fitness), rmse, T_result, int(constraint.weak.sum()), agreement,
-                       held_information(constraint, rmse))
+                       held_information(constraint, max(rmse, tol.PAIR_SIGMA_MM)))
 
 
 def _feature_agreement(source: o3d.geometry.PointCloud, target: o3d.geometry.PointCloud, matches: np.ndarray) -> float:
@@ -203,6 +203,8 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
             break
     has_feature = source.feature is not None and target.feature is not None
     use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
+    if use_data_layer and data_layer is None and _agreement_now(pair, stages[-1].T_target_source) < tol.MIN_FEATURE_AGREEMENT / 2:
+        use_data_layer = False  # the texture does not agree even roughly where the geometry left it: no use trying
     if use_data_layer:
         if not has_feature:
             raise ValueError("the data-layer ICP needs a texture feature on both clouds")
@@ -217,6 +219,14 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
     last = stages[-1]
     return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages),
                            _flag(last, T))
+
+
+def _agreement_now(pair: ThinnedPair, T: np.ndarray) -> float:
+    """The texture feature's correlation over the main stage's matches at ``T`` (a cheap look before the data layer)."""
+    src, dst = pair.at(tol.MAIN_VOXEL_MM)
+    fit = REGISTRATION.evaluate_registration(src, dst, search_radius_mm(tol.MAIN_DISTANCE_MM, pair.source, pair.target), T)
+    matches = np.asarray(fit.correspondence_set)
+    return _feature_agreement(src, dst, matches) if len(matches) >= 10 and src.has_colors() and dst.has_colors() else 0.0
 
 
 def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:

@@ -1,12 +1,11 @@
 """Global refinement over every overlapping pair (a pose graph), so that the errors of a
 sequence aligned one by one do not accumulate along it.
 
-Nodes are the measurements, each with its correction ``T_aligned_believed`` (4, 4) from the
-sequence (:mod:`alignment.sequence`); an edge is a detailed ICP between two measurements that
-overlap, with what its matches say about the motion (point-to-plane information, nothing
-along the motions the overlap leaves free: :func:`alignment.constraint.held_information`);
-each measurement is also tied to its correction by the arm's accuracy, which settles what no
-edge holds. Corrections are tenths of a millimetre and thousandths of a degree, so the graph
+Nodes are the measurements, each with its correction ``T_aligned_believed`` (4, 4); an edge
+is a detailed ICP between two measurements that overlap, with what its matches say about the
+motion (nothing along the motions the overlap leaves free, and no surer for having many
+points: :func:`alignment.constraint.held_information`); each measurement is also tied to
+where the cell put it by the arm's accuracy, which settles what no edge holds. Corrections are tenths of a millimetre and thousandths of a degree, so the graph
 is solved as one linear least-squares problem in small motions about the station's centre,
 the first measurement held fixed. Open3D's global optimisation was tried first: in
 millimetres its Levenberg-Marquardt does nothing (FACTS.md), and its line process weighs
@@ -107,39 +106,36 @@ def _about(information: np.ndarray, about: np.ndarray) -> np.ndarray:
     return to_origin.T @ information @ to_origin
 
 
+def _solve(n: int, fixed: np.ndarray, edges: list, priors: list) -> np.ndarray:
+    """(n, 6) small motions minimising the weighed edge and prior misfits, the first ``fixed``."""
+    normal, right = np.zeros((6 * n, 6 * n)), np.zeros(6 * n)
+    for i, j, weight, measured in edges:
+        a, b = slice(6 * i, 6 * i + 6), slice(6 * j, 6 * j + 6)
+        normal[a, a] += weight
+        normal[b, b] += weight
+        normal[a, b] -= weight
+        normal[b, a] -= weight
+        right[a] += weight @ measured
+        right[b] -= weight @ measured
+    for k, weight, target in priors:
+        normal[6 * k:6 * k + 6, 6 * k:6 * k + 6] += weight
+        right[6 * k:6 * k + 6] += weight @ target
+    solved = np.concatenate([fixed, np.zeros(6 * (n - 1))])
+    if n > 1:
+        solved[6:] = np.linalg.lstsq(normal[6:, 6:], right[6:] - normal[6:, :6] @ fixed, rcond=None)[0]
+    return solved.reshape(n, 6)
+
+
 def optimise(corrections: Sequence[np.ndarray], edges: Sequence[PairEdge], priors: Sequence[np.ndarray | None] = (), *,
              about: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """Corrections (4, 4) that best agree with ``edges`` (each: correction i = correction j
     times ``T_j_i``, weighed by its information) and, per measurement, its prior (6, 6)
-    information tying it to its given correction; the first is kept as it is. Solved in small
-    motions about ``about`` (default: the origin of the frame; give the station's centre)."""
+    information tying it to its given correction; the first is kept as it is. Solved in
+    small motions about ``about`` (default: the origin of the frame; give the station's
+    centre)."""
     about = np.zeros(3) if about is None else np.asarray(about, dtype=float)
-    n = len(corrections)
     start = np.array([_twist(T, about) for T in corrections])
-    normal, right = np.zeros((6 * n, 6 * n)), np.zeros(6 * n)
-    for edge in edges:
-        weight, measured = _about(edge.information, about), _twist(edge.T_j_i, about)
-        i, j = slice(6 * edge.i, 6 * edge.i + 6), slice(6 * edge.j, 6 * edge.j + 6)
-        normal[i, i] += weight
-        normal[j, j] += weight
-        normal[i, j] -= weight
-        normal[j, i] -= weight
-        right[i] += weight @ measured
-        right[j] -= weight @ measured
-    for k, prior in enumerate(priors):
-        if prior is not None:
-            weight = _about(prior, about)
-            normal[6 * k:6 * k + 6, 6 * k:6 * k + 6] += weight
-            right[6 * k:6 * k + 6] += weight @ start[k]
-    free = slice(6, 6 * n)  # the first measurement is held where it is
-    solved = start.ravel().copy()
-    if n > 1:
-        solved[free] = np.linalg.lstsq(normal[free, free], right[free] - normal[free, :6] @ start[0], rcond=None)[0]
-    return (np.array(corrections[0], dtype=float), *(_motion(solved[6 * k:6 * k + 6], about) for k in range(1, n)))
-
-
-def refine(clouds: Sequence[Cloud], corrections: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
-    """Corrections (4, 4) refined over every overlapping pair; the first measurement's is kept."""
-    edges = [pair_edge(clouds[i], clouds[j], corrections[i], corrections[j], i, j) for i, j in overlapping_pairs(clouds, corrections)]
-    return optimise(corrections, [e for e in edges if e is not None], [arm_prior(c, T) for c, T in zip(clouds, corrections)],
-                    about=np.mean([c.points.mean(axis=0) for c in clouds], axis=0))
+    edge_terms = [(e.i, e.j, _about(e.information, about), _twist(e.T_j_i, about)) for e in edges]
+    prior_terms = [(k, _about(p, about), start[k]) for k, p in enumerate(priors) if p is not None]
+    solved = _solve(len(corrections), start[0], edge_terms, prior_terms)
+    return (np.array(corrections[0], dtype=float), *(_motion(x, about) for x in solved[1:]))

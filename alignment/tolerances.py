@@ -24,9 +24,10 @@ MAIN_RMSE_MM = 0.05
 """Main ICP: 0.5 mm voxels, 1.5 mm radius, repeated (at most MAIN_ROUNDS) until the RMSE of
 its correspondences is under 0.05 mm or stops improving."""
 MAIN_ROUNDS = 4
-DETAILED_VOXEL_MM = 0.15
+DETAILED_VOXEL_MM = 0.3
 DETAILED_DISTANCE_MM = 0.3
-"""Detailed ICP: nearly every point (0.15 mm voxels), correspondences within 0.3 mm."""
+"""Detailed ICP: the target thinned to 0.3 mm voxels (a full-resolution measurement holds
+eleven points in each), correspondences within 0.3 mm (or two point spacings)."""
 SPACINGS_PER_RADIUS = 2.0
 """No correspondence radius is smaller than two point spacings and no voxel finer than
 one spacing: on measurements taken at a lower resolution (the demo's scale 0.25 spaces its
@@ -79,14 +80,20 @@ GLOBAL_ITERATIONS = 100_000
 centimetres off: both thinned to 3 mm voxels, features over 15 mm (five voxels), RANSAC up
 to 100,000 iterations; the ICP stages then refine from there."""
 
-MIN_RESIDUAL_MM = 0.005
-"""A pair's information is its point-to-plane matrix over the square of its residual, never
-taken smaller than 0.005 mm (a residual below the points' noise says nothing more)."""
+PAIR_SIGMA_MM = 0.03
+"""How well an overlap places two measurements along a motion it holds fully (a plane facing
+it), for the pose graph: 0.03 mm, or its residual if larger, whatever the number of points.
+On the virtual cell at scale 0.25 ICP started from the truth settled 0.01-0.027 mm off it:
+the two measurements' shapes disagree by that much, for all their points alike. Information
+summed over every point (as if their errors were independent) claims a thousandth of a
+millimetre, and the demo station's neighbours ended 0.67 mm apart (0.087 mm before); at
+0.01, 0.03, 0.1 and 0.3 mm they ended 0.086, 0.085, 0.078 and 0.080 mm apart. 0.03 mm is
+what the truth-started study measured, not the best of that one station."""
 ARM_PRIOR_MM = 0.3
-"""In the pose graph every measurement is also tied to where its sequence alignment left it,
-as if each of its points were known to 0.3 mm (the arm's accuracy): it settles the motions
-that no overlap holds (a slide along a straight moulding) and is a thousandth of what a
-good overlap says about the others."""
+"""In the pose graph every measurement is also tied to where the cell put it, as if each of
+its points were known to 0.3 mm (the arm's accuracy): it settles the motions no overlap
+holds (a slide along a straight moulding). Weaker (3 mm), the demo station's neighbours
+ended 0.20 mm apart."""
 GRAPH_MIN_SHARED = 0.1
 """The pose graph joins two measurements of a station when at least a tenth of one's points
 lie in the other's box: neighbours of a 25 % overlap grid, not the corners that barely touch."""

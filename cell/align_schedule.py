@@ -1,8 +1,8 @@
 """Running the nightly alignment's tasks (:mod:`cell.align_tasks`) on Dask: a local cluster
 on this machine by default, an existing one by its scheduler's address. Every station's
-sequence starts at once; each station's pose-graph edges are spread over the workers as soon
-as its sequence is done; its refinement and manual measurements follow; the join waits for
-all stations. A finished station is kept in the work folder, so that a resumed job skips it.
+sequence and every pose-graph edge (each from where the cell put its two measurements) start
+at once, spread over the workers; each station's graph and manual measurements follow; the
+join waits for all stations. A finished station is kept in the work folder, so that a resumed job skips it.
 
 Workers read the archive by path: on a cluster of several machines the archive must be
 mounted at the same path on each, and scancell installed there.
@@ -99,15 +99,21 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     for k, _ in enumerate(client.gather(prepared), start=1):
         say("prepare", k, len(prepared), "texture features")
     sequences = {s.key: client.submit(align_tasks.sequence_task, folders[s.key][0], str(work), pure=False) for s in todo}
+    edges = {}
+    for station in todo:  # each station's edges run beside the sequences: they start from where the cell put the measurements
+        auto = folders[station.key][0]
+        pairs = client.submit(align_tasks.pairs_task, auto, str(work), pure=False).result()
+        edges[station.key] = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False) for i, j in pairs]
     for done, station in enumerate(todo, start=1):
         auto, manual = folders[station.key]
-        sequence, pairs = sequences[station.key].result()
-        say("align", done - 1, len(todo), f"{station.key}: {len(pairs)} pose-graph edges")
-        edges = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), sequence.corrections[i], sequence.corrections[j], i, j,
-                               pure=False) for i, j in pairs]
-        result = client.submit(align_tasks.finish_task, auto, manual, str(work), sequence, edges, pure=False).result()
+        say("align", done - 1, len(todo), f"{station.key}: {len(edges[station.key])} pose-graph pairs")
+        result = client.submit(align_tasks.finish_task, auto, manual, str(work), sequences[station.key], edges[station.key],
+                               pure=False).result()
         _keep(paths[station.key], result)
         results[station.key] = result
         say("align", done, len(todo), f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged")
-    joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations], pure=False).result()
+    if len(stations) == 1:
+        return [results[stations[0].key]], [None]
+    joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations],
+                          [list(results[s.key].corrections) for s in stations], pure=False).result()
     return [results[s.key] for s in stations], joins

@@ -44,58 +44,43 @@ def prepare_task(folder: str, work: str) -> int:
     return len(cloud_of(folder, work)[0].points)
 
 
-def sequence_task(auto: list[str], work: str) -> tuple[SequenceResult, list[tuple[int, int]]]:
-    """A station's automatic measurements aligned one by one, and the pose graph's pairs."""
-    clouds = [cloud_of(f, work)[0] for f in auto]
-    sequence = align_sequence(clouds)
-    return sequence, graph_pairs(clouds, sequence)
+def pairs_task(auto: list[str], work: str) -> list[tuple[int, int]]:
+    """The pose graph's pairs of a station's automatic measurements."""
+    return graph_pairs([cloud_of(f, work)[0] for f in auto])
 
 
-def edge_task(folder_i: str, folder_j: str, work: str, correction_i: np.ndarray, correction_j: np.ndarray, i: int,
-              j: int) -> PairEdge | None:
-    """One edge of a station's pose graph."""
-    return pair_edge(cloud_of(folder_i, work)[0], cloud_of(folder_j, work)[0], correction_i, correction_j, i, j)
+def sequence_task(auto: list[str], work: str) -> SequenceResult:
+    """A station's automatic measurements aligned one by one."""
+    return align_sequence([cloud_of(f, work)[0] for f in auto])
+
+
+def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEdge | None:
+    """One edge of a station's pose graph, from where the cell put the two measurements."""
+    return pair_edge(cloud_of(folder_i, work)[0], cloud_of(folder_j, work)[0], np.eye(4), np.eye(4), i, j)
 
 
 def finish_task(auto: list[str], manual: list[str], work: str, sequence: SequenceResult,
                 edges: list[PairEdge | None]) -> StationAlignment:
-    """A station's alignment from its sequence and edges, manual measurements attached; its
-    aligned points, thinned for joining stations, are kept in the work folder."""
-    clouds = [cloud_of(f, work)[0] for f in auto]
-    result = finish_station(clouds, [cloud_of(f, work)[0] for f in manual], sequence, edges)
-    _save_station_cloud(Path(work) / "stations" / f"{_name(auto + manual)}.npz", [cloud_of(f, work)[0] for f in auto + manual],
-                        result.corrections)
-    return result
+    """A station's alignment from its sequence and edges, manual measurements attached."""
+    return finish_station([cloud_of(f, work)[0] for f in auto], [cloud_of(f, work)[0] for f in manual], sequence, edges)
 
 
-def _name(folders: list[str]) -> str:
-    return Path(folders[0]).name
-
-
-def _save_station_cloud(path: Path, clouds: list[Cloud], corrections: tuple[np.ndarray, ...]) -> None:
+def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
+    """A station's measurements as aligned, thinned to the main stage's voxels, as one cloud."""
     parts = []
-    for cloud, T in zip(clouds, corrections):
+    for folder, T in zip(folders, corrections):
+        cloud = cloud_of(folder, work)[0]
         thinned = to_open3d(moved(cloud, T), tol.MAIN_VOXEL_MM)
-        feature = np.asarray(thinned.colors)[:, 0] if cloud.feature is not None else np.full(len(thinned.points), 0.5)
-        parts.append(Cloud(np.asarray(thinned.points), np.asarray(thinned.normals), feature, max(cloud.spacing_mm or 0, tol.MAIN_VOXEL_MM)))
-    station = merged(parts)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial.npz")
-    np.savez(partial, points=station.points, normals=station.normals, feature=station.feature, spacing_mm=station.spacing_mm)
-    partial.replace(path)
+        normals = np.asarray(thinned.normals) / np.linalg.norm(np.asarray(thinned.normals), axis=1, keepdims=True)
+        feature = np.asarray(thinned.colors)[:, 0] if cloud.feature is not None else None
+        parts.append(Cloud(np.asarray(thinned.points), normals, feature, max(cloud.spacing_mm or 0.0, tol.MAIN_VOXEL_MM)))
+    return merged(parts)
 
 
-def station_cloud(work: str | Path, folders: list[str]) -> Cloud:
-    """The aligned, thinned points of the station whose measurements are ``folders``."""
-    with np.load(Path(work) / "stations" / f"{_name(folders)}.npz") as saved:
-        normals = saved["normals"] / np.linalg.norm(saved["normals"], axis=1, keepdims=True)
-        return Cloud(saved["points"], normals, saved["feature"], float(saved["spacing_mm"]))
-
-
-def join_task(work: str, stations: list[list[str]]) -> list[dict | None]:
+def join_task(work: str, stations: list[list[str]], corrections: list[list[np.ndarray]]) -> list[dict | None]:
     """Every station after the first joined onto those before it (:func:`alignment.join.join_stations`):
     per station None (the anchor) or {"T_model_station", "result"}; a flagged join is
     recorded with the identity, not applied."""
-    results = join_stations([station_cloud(work, folders) for folders in stations])
+    results = join_stations([station_cloud(folders, Ts, work) for folders, Ts in zip(stations, corrections)])
     return [None if r is None else {"T_model_station": (np.eye(4) if r.flagged else r.T_target_source).tolist(), "result": r.to_dict()}
             for r in results]

@@ -6,9 +6,9 @@ measurements are apart before ICP; calibrate colour from the ColorChecker; captu
 measurement of the demo section (its pose record built with the hand-eye calibration) and
 check it from its images; decode it with that calibration and colour every point; the colour
 check's figures; then a run of the demo section at its first station (25 automatic poses
-and manual ones for the holes their coverage left) into ``out/archive``. Alignment adds its
-stage when it arrives. Figures against the virtual truth are marked
-``virtual_cell_*``.
+and manual ones for the holes their coverage left) into ``out/archive``; last, the nightly
+alignment of that day (`cell align`). Figures against the virtual truth are marked
+``virtual_cell_*`` (the alignment's ``rms_before_mm`` and ``rms_after_mm`` too).
 """
 
 from __future__ import annotations
@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from cell.align_job import align_day
+from cell.align_schedule import AlignmentCluster
+from cell.cli_align import AlignProgress
 from cell.backends import open_cell
 from cell.capture_check import check_capture
 from cell.calibrate_job import calibrate_head_job
@@ -37,6 +40,7 @@ from cell.positioning import Station
 from cell.run_engine import RunHooks
 from cell.run_measurement import Processing
 from cell.run_session import RunSession
+from cell.sim.scoring import score_alignment
 from cell.point_colour import scan_colour
 from cell.site import load_site
 from headdriver.calibration import HeadCalibration
@@ -77,6 +81,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
         _run_section(devices, site, truth, Processing(calibration, colour_calibration, hand_eye, settings_for(site)), out, report)
     finally:
         devices.close()
+    _align_section(out / "archive", report)
     report["duration_s"] = round(time.monotonic() - started, 1)
     report["report"] = str(out / "report.json")
     (out / "report.json").write_text(json.dumps(report, indent=2))
@@ -172,6 +177,21 @@ def _run_section(devices, site, truth, processing: Processing, out: Path, report
                                        "duration_s": round(time.monotonic() - started, 1)}
 
 
+def _align_section(archive: Path, report: dict) -> None:
+    """The nightly job on the run's day (`cell align`, a local Dask cluster), scored against
+    the virtual truth: how far apart overlapping measurements put the same surface before
+    and after alignment (``rms_before_mm``, ``rms_after_mm``)."""
+    started = time.monotonic()
+    day = next(iter(report["stages"]["run_section"]["virtual_cell_T_room_head"]))[:8]
+    with AlignmentCluster() as cluster:
+        aligned = align_day(archive, day, cluster=cluster, progress=AlignProgress())
+    figures = score_alignment(aligned, report["stages"]["run_section"]["virtual_cell_T_room_head"])
+    report.update({"rms_before_mm": figures["rms_before_mm"], "rms_after_mm": figures["rms_after_mm"], "model": aligned["model"]})
+    report["stages"]["align"] = {"output": aligned["output"], "workers": aligned["workers"], "stations": [
+        {k: v for k, v in station.items() if k != "measurements"} for station in aligned["stations"]], **figures,
+        "duration_s": round(time.monotonic() - started, 1)}
+
+
 def summary_lines(report: dict) -> list[str]:
     """A few lines an operator reads at the end of the demo."""
     capture = report["stages"]["capture"]
@@ -204,7 +224,7 @@ def summary_lines(report: dict) -> list[str]:
     lines.append(f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
                  f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
                  f"hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a platform position)")
-    lines += _run_lines(report)
+    lines += _run_lines(report) + _align_lines(report)
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
     return lines
 
@@ -217,6 +237,16 @@ def _run_lines(report: dict) -> list[str]:
             f"after the automatic poses, {100 * report['coverage']:.1f} % after the manual ones",
             f"             {report['ik_failures']} IK failures, {report['clearance_violations']} clearance violations; the head's "
             f"true clearance at least {run['virtual_cell_min_clearance_mm']:.0f} mm ({run['clearance_required_mm']:.0f} mm required)"]
+
+
+def _align_lines(report: dict) -> list[str]:
+    """The alignment's lines of the summary."""
+    align = report["stages"]["align"]
+    flagged = sum(s["flagged"] for s in align["stations"])
+    return [f"alignment    {align['output']}: overlapping measurements {1000 * report['rms_before_mm']:.0f} um RMS apart before, "
+            f"{1000 * report['rms_after_mm']:.0f} um after ({align['pairs']} pairs, virtual truth); {flagged} flagged and left "
+            f"where the cell put them; in {align['duration_s']:.0f} s",
+            f"model        {report['model']['ply']}, {report['model']['e57']}"]
 
 
 def _hand_eye_lines(hand_eye: dict) -> list[str]:

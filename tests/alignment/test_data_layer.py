@@ -91,7 +91,7 @@ def test_a_texture_that_disagrees_is_not_used(panels) -> None:
     source, target, T_off = panels
     shuffled = Cloud(target.points, target.normals, np.random.default_rng(2).permutation(target.feature), target.spacing_mm)
     result = align(source, shuffled)
-    assert result.stage == "detailed" and any(s.name == "data_layer" and s.feature_agreement < 0.6 for s in result.stages)
+    assert result.stage == "detailed" and all(s.feature_agreement < 0.6 for s in result.stages if s.name == "data_layer")
     assert np.allclose(result.T_target_source[:2, 3], 0.0, atol=0.05)  # left where the cell put it along the plane
 
 

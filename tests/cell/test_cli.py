@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cell.archive import measurements
+from cell.archive import measurements, read_record
 from cell.cli import main
+from cell.export import read_ply_export
 from cell.hand_eye_file import HandEyeCalibration
 from cell.pose_chain import T_room_head_of
 from headdriver.capture_io import read_capture
@@ -92,6 +93,14 @@ def test_demo_writes_its_report(demo_output) -> None:
     assert run["virtual_cell_clearance_violations"] == 0 and run["virtual_cell_min_clearance_mm"] >= 150.0
     assert len(measurements(tmp_path / "archive")) == run["automatic_poses"] + run["manual_poses"]
     assert sorted(run["virtual_cell_T_room_head"]) == sorted(f.name for f in measurements(tmp_path / "archive"))
+    # the nightly alignment of the run's day: new nodes beside the originals, the model with the aligned poses
+    align = report["stages"]["align"]
+    aligned = {p.parent.name: read_record(p.parent) for p in Path(align["output"]).rglob("measurement.json")}
+    assert sorted(aligned) == sorted(run["virtual_cell_T_room_head"]) and align["pairs"] >= 20
+    assert 0.0 < report["rms_before_mm"] < 0.5 and 0.0 < report["rms_after_mm"] < 0.5
+    _, poses = read_ply_export(Path(report["model"]["ply"]))
+    assert {name: T.tolist() for name, T in poses.values()} == {name: r["pose"]["T_room_head"] for name, r in aligned.items()}
+    assert Path(report["model"]["e57"]).stat().st_size > 1_000_000 and "alignment" in result.stdout
 
 
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:

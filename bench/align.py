@@ -1,0 +1,109 @@
+"""Benchmark: the nightly alignment of one station's 25 measurements of about 1 M points each
+(issue 7: 60 s or less on 2 cores), with one and with two Dask workers in the same run.
+
+The measurements are taken first (not timed) on the virtual cell: the demo section's first
+station (P1, lift 700 mm) at ``--scale`` (0.3 gives about a million valid points a
+measurement), 25 automatic poses, through the virtual head's own calibration and its true
+hand-eye pose, so that the poses are off by the arm's own error only. Then `cell align`'s
+job (:func:`cell.align_job.align_day`, export included) runs on two hard-linked copies of
+that archive, once with a local cluster of one worker and once with two. ``align_s`` is the
+default (two workers); ``rms_after_mm`` is how far apart overlapping measurements put the
+same surface after alignment against the virtual truth (``rms_before_mm`` before). Prints
+one JSON line.
+
+    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cell.align_job import align_day
+from cell.align_schedule import AlignmentCluster
+from cell.capture_job import settings_for
+from cell.colour_calibration import calibrate_colour_job
+from cell.hand_eye_file import HandEyeCalibration
+from cell.run_engine import RunHooks
+from cell.run_measurement import Processing
+from cell.run_session import RunSession
+from cell.sim.scoring import score_alignment
+from cell.sim.virtual_cell import build_virtual_cell
+from cell.site import load_site
+from headdriver.calibration import HeadCalibration
+
+SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
+SECTION, STATION = "north-panel-A", ("P1", 700.0)
+
+
+def measure(archive: Path, scale: float, seed: int) -> dict[str, list]:
+    """Take the station's 25 automatic measurements into ``archive``; the heads' true poses by id."""
+    site = load_site(SITE)
+    devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
+    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
+                           camera_serials=tuple(truth.head.serials))
+    hand_eye = HandEyeCalibration.new(truth.head.T_flange_head, head.id, np.eye(4), {"source": "virtual truth"})
+    true_poses: dict[str, list] = {}
+    devices.connect()
+    try:
+        colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=truth.place_colour_chart, hand_eye=hand_eye)
+        truth.remove_artefact(colour.chart)
+        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=[STATION], fill_holes=0)
+        hooks = RunHooks(confirm_platform=lambda name, where: True,
+                         after_pose=lambda pose, folder, record: true_poses.__setitem__(folder.name, truth.rig_pose().T_room_head.tolist()))
+        session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
+    finally:
+        devices.close()
+    return true_poses
+
+
+def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dict]:
+    """Seconds for the whole job on a hard-linked copy of ``archive`` with ``workers`` workers (cluster start included)."""
+    subprocess.run(["cp", "-al", str(archive), str(copy)], check=True)
+    day = next(p.name for p in copy.iterdir() if p.name.isdigit())
+    started = time.perf_counter()
+    with AlignmentCluster(workers=workers) as cluster:
+        report = align_day(copy, day, cluster=cluster)
+    return time.perf_counter() - started, report
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scale", type=float, default=0.3)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--keep", type=Path, default=None, help="keep the archives in this new folder")
+    args = parser.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="bench-align-")) if args.keep is None else args.keep
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        true_poses = measure(folder / "archive", args.scale, args.seed)
+        (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
+        one_s, _ = timed_alignment(folder / "archive", folder / "one-worker", 1)
+        two_s, report = timed_alignment(folder / "archive", folder / "two-workers", 2)
+        figures = score_alignment(report, true_poses)
+        points = [m for s in report["stations"] for m in s["measurements"]]
+        print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": round(one_s, 1), "align_2_workers_s": round(two_s, 1),
+                          "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
+                          "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
+                          "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale}))
+    finally:
+        if args.keep is None:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def _mean_points(archive: Path) -> int:
+    from cell.archive import measurements, read_record
+
+    counts = [read_record(f)["points"] for f in measurements(archive)]
+    return int(np.mean(counts)) if counts else 0
+
+
+if __name__ == "__main__":
+    main()
