@@ -88,6 +88,8 @@ def _keep(path: Path, result: StationAlignment) -> None:
 def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
                    progress: Callable[[str, int, int, str], None] | None = None) -> tuple[list[StationAlignment], list[dict | None]]:
     """Every station's alignment and the joins of stations into the model (see the module)."""
+    from distributed import as_completed
+
     client, say = cluster.client, progress or (lambda *args: None)
     work, cache = Path(work), Path(work) / "stations"
     cache.mkdir(parents=True, exist_ok=True)
@@ -96,7 +98,8 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     todo = [s for s in stations if results[s.key] is None]
     folders = {s.key: ([str(f) for f in s.auto], [str(f) for f in s.manual]) for s in stations}
     prepared = client.map(align_tasks.prepare_task, [str(f) for s in todo for f in s.folders], work=str(work), pure=False)
-    for k, _ in enumerate(client.gather(prepared), start=1):
+    for k, future in enumerate(as_completed(prepared), start=1):
+        future.result()  # a measurement that cannot be read stops the job here, with its error
         say("prepare", k, len(prepared), "texture features")
     sequences = {s.key: client.submit(align_tasks.sequence_task, folders[s.key][0], str(work), pure=False) for s in todo}
     edges = {}
