@@ -83,12 +83,12 @@ to 100,000 iterations; the ICP stages then refine from there."""
 PAIR_SIGMA_MM = 0.03
 """How well an overlap places two measurements along a motion it holds fully (a plane facing
 it), for the pose graph: 0.03 mm, or its residual if larger, whatever the number of points.
-On the virtual cell at scale 0.25 ICP started from the truth settled 0.01-0.027 mm off it:
-the two measurements' shapes disagree by that much, for all their points alike. Information
-summed over every point (as if their errors were independent) claims a thousandth of a
-millimetre, and the demo station's neighbours ended 0.67 mm apart (0.087 mm before); at
+On the virtual cell at scale 0.25, ICP started from where the measurements really were
+settled 0.01-0.027 mm off it: the two measurements' shapes disagree by that much, for all
+their points alike. Information summed over every point (as if their errors were
+independent) claims a thousandth of a millimetre, and the demo station's neighbours ended 0.67 mm apart (0.087 mm before); at
 0.01, 0.03, 0.1 and 0.3 mm they ended 0.086, 0.085, 0.078 and 0.080 mm apart. 0.03 mm is
-what the truth-started study measured, not the best of that one station."""
+what that study measured, not the best of that one station."""
 ARM_PRIOR_MM = 0.3
 """In the pose graph every measurement is also tied to where the cell put it, as if each of
 its points were known to 0.3 mm (the arm's accuracy): it settles the motions no overlap

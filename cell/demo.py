@@ -40,7 +40,6 @@ from cell.positioning import Station
 from cell.run_engine import RunHooks
 from cell.run_measurement import Processing
 from cell.run_session import RunSession
-from cell.sim.scoring import score_alignment
 from cell.point_colour import scan_colour
 from cell.site import load_site
 from headdriver.calibration import HeadCalibration
@@ -81,7 +80,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
         _run_section(devices, site, truth, Processing(calibration, colour_calibration, hand_eye, settings_for(site)), out, report)
     finally:
         devices.close()
-    _align_section(out / "archive", report)
+    _align_section(out / "archive", truth, report)
     report["duration_s"] = round(time.monotonic() - started, 1)
     report["report"] = str(out / "report.json")
     (out / "report.json").write_text(json.dumps(report, indent=2))
@@ -177,7 +176,7 @@ def _run_section(devices, site, truth, processing: Processing, out: Path, report
                                        "duration_s": round(time.monotonic() - started, 1)}
 
 
-def _align_section(archive: Path, report: dict) -> None:
+def _align_section(archive: Path, truth, report: dict) -> None:  # type: ignore[no-untyped-def]
     """The nightly job on the run's day (`cell align`, a local Dask cluster), scored against
     the virtual truth: how far apart overlapping measurements put the same surface before
     and after alignment (``rms_before_mm``, ``rms_after_mm``)."""
@@ -185,7 +184,7 @@ def _align_section(archive: Path, report: dict) -> None:
     day = next(iter(report["stages"]["run_section"]["virtual_cell_T_room_head"]))[:8]
     with AlignmentCluster() as cluster:
         aligned = align_day(archive, day, cluster=cluster, progress=AlignProgress())
-    figures = score_alignment(aligned, report["stages"]["run_section"]["virtual_cell_T_room_head"])
+    figures = truth.alignment_scores(aligned, report["stages"]["run_section"]["virtual_cell_T_room_head"])
     report.update({"rms_before_mm": figures["rms_before_mm"], "rms_after_mm": figures["rms_after_mm"], "model": aligned["model"]})
     report["stages"]["align"] = {"output": aligned["output"], "workers": aligned["workers"], "stations": [
         {k: v for k, v in station.items() if k != "measurements"} for station in aligned["stations"]], **figures,

@@ -69,6 +69,13 @@ class SimTruth:
 
         return true_head_clearance_mm(self, site)
 
+    @staticmethod
+    def alignment_scores(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
+        """An alignment report scored against the heads' true poses (cell.sim.scoring.score_alignment)."""
+        from cell.sim.scoring import score_alignment
+
+        return score_alignment(aligned, true_T_room_head)
+
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection
