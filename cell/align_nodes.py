@@ -10,14 +10,13 @@ Writes are atomic (hidden partial folder, renamed); the originals are only read.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from cell.archive import POINTS, RECORD, fsync_folder, read_record
+from cell.archive import POINTS, commit_measurement, read_record
 
 FORMAT_VERSION = 1
 
@@ -45,11 +44,4 @@ def write_aligned_measurement(node: Path, original: Path, archive: Path, T_align
     record["alignment"] = {"version": FORMAT_VERSION, "T_aligned_measured": np.asarray(T_aligned_measured).tolist(),
                            "original": str(original.relative_to(archive)), "original_sha256": record["files"][POINTS]["sha256"],
                            **alignment}
-    with open(partial / RECORD, "w") as handle:
-        json.dump(record, handle, indent=1)
-        handle.flush()
-        os.fsync(handle.fileno())
-    fsync_folder(partial)
-    os.rename(partial, final)
-    fsync_folder(node)
-    return final
+    return commit_measurement(partial, final, record)

@@ -76,13 +76,19 @@ def write_measurement(root: Path, when: datetime, platform_position: str, lift_h
     document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "id": name, "taken_utc": when.astimezone(timezone.utc).isoformat(),
                 "platform_position": platform_position, "lift_height_mm": float(lift_height_mm), "kind": kind,
                 "status": "ok" if scan is not None else "failed", "points": len(scan) if scan is not None else 0, "files": files, **record}
+    return commit_measurement(partial, final, document)
+
+
+def commit_measurement(partial: Path, final: Path, document: dict) -> Path:
+    """Write ``document`` as the record into the ``partial`` folder (its files already there),
+    sync it, and rename the folder to ``final``: the measurement appears whole or not at all."""
     with open(partial / RECORD, "w") as handle:
         json.dump(document, handle, indent=1)
         handle.flush()
         os.fsync(handle.fileno())
     fsync_folder(partial)
     os.rename(partial, final)
-    fsync_folder(node)
+    fsync_folder(final.parent)
     return final
 
 
