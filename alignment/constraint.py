@@ -50,13 +50,21 @@ def constraint_of(points: np.ndarray, normals: np.ndarray) -> Constraint:
     return Constraint(centre, radius, strengths, directions)
 
 
-def _twist(T: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """(6,) the motion ``T`` (4, 4) about ``centre``: rotation vector times ``radius``, translation."""
+def cross_matrix(v: np.ndarray) -> np.ndarray:
+    """(3, 3) the matrix of the cross product ``v x ...`` (``v`` (3,))."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def twist_about(T: np.ndarray, centre: np.ndarray, radius: float = 1.0) -> np.ndarray:
+    """(6,) the motion ``T`` (4, 4) about ``centre``: rotation vector times ``radius``, then
+    the translation of ``centre``."""
     translation = T[:3, :3] @ centre + T[:3, 3] - centre
     return np.concatenate([Rotation.from_matrix(T[:3, :3]).as_rotvec() * radius, translation])
 
 
-def _motion(twist: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+def motion_about(twist: np.ndarray, centre: np.ndarray, radius: float = 1.0) -> np.ndarray:
+    """(4, 4) the motion of :func:`twist_about`'s ``twist`` (6,) about ``centre``."""
     T = np.eye(4)
     T[:3, :3] = Rotation.from_rotvec(twist[:3] / radius).as_matrix()
     T[:3, 3] = twist[3:] + centre - T[:3, :3] @ centre
@@ -70,8 +78,8 @@ def held_to_geometry(T_start: np.ndarray, T_result: np.ndarray, constraint: Cons
         return T_result
     step = T_result @ np.linalg.inv(T_start)
     strong = constraint.directions[:, ~constraint.weak]
-    kept = strong @ (strong.T @ _twist(step, constraint.centre, constraint.radius_mm))
-    return _motion(kept, constraint.centre, constraint.radius_mm) @ T_start
+    kept = strong @ (strong.T @ twist_about(step, constraint.centre, constraint.radius_mm))
+    return motion_about(kept, constraint.centre, constraint.radius_mm) @ T_start
 
 
 def held_information(constraint: Constraint, sigma_mm: float) -> np.ndarray:
@@ -86,6 +94,5 @@ def held_information(constraint: Constraint, sigma_mm: float) -> np.ndarray:
     to_centre = np.zeros((6, 6))
     to_centre[:3, :3] = constraint.radius_mm * np.eye(3)
     to_centre[3:, 3:] = np.eye(3)
-    cx, cy, cz = constraint.centre
-    to_centre[3:, :3] = -np.array([[0.0, -cz, cy], [cz, 0.0, -cx], [-cy, cx, 0.0]])
+    to_centre[3:, :3] = -cross_matrix(constraint.centre)
     return to_centre.T @ about_centre @ to_centre / sigma_mm**2

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from alignment import tolerances as tol
+from alignment.constraint import cross_matrix, motion_about, twist_about
 from alignment.icp import Cloud, ThinnedPair, run_stage
 from alignment.sequence import moved, overlap_of
 
@@ -86,23 +86,10 @@ def arm_prior(cloud: Cloud, correction: np.ndarray, *, sigma_mm: float = tol.ARM
     return information / (len(points) * sigma_mm**2)
 
 
-def _twist(T: np.ndarray, about: np.ndarray) -> np.ndarray:
-    """(6,) a small motion ``T`` (4, 4) as (rotation vector, translation of the point ``about``)."""
-    return np.concatenate([Rotation.from_matrix(T[:3, :3]).as_rotvec(), T[:3, :3] @ about + T[:3, 3] - about])
-
-
-def _motion(twist: np.ndarray, about: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(twist[:3]).as_matrix()
-    T[:3, 3] = twist[3:] + about - T[:3, :3] @ about
-    return T
-
-
 def _about(information: np.ndarray, about: np.ndarray) -> np.ndarray:
     """``information`` (6, 6) about the frame's origin, re-expressed for twists about ``about``."""
-    x, y, z = about
     to_origin = np.eye(6)
-    to_origin[3:, :3] = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    to_origin[3:, :3] = cross_matrix(about)
     return to_origin.T @ information @ to_origin
 
 
@@ -134,8 +121,8 @@ def optimise(corrections: Sequence[np.ndarray], edges: Sequence[PairEdge], prior
     small motions about ``about`` (default: the origin of the frame; give the station's
     centre)."""
     about = np.zeros(3) if about is None else np.asarray(about, dtype=float)
-    start = np.array([_twist(T, about) for T in corrections])
-    edge_terms = [(e.i, e.j, _about(e.information, about), _twist(e.T_j_i, about)) for e in edges]
+    start = np.array([twist_about(T, about) for T in corrections])
+    edge_terms = [(e.i, e.j, _about(e.information, about), twist_about(e.T_j_i, about)) for e in edges]
     prior_terms = [(k, _about(p, about), start[k]) for k, p in enumerate(priors) if p is not None]
     solved = _solve(len(corrections), start[0], edge_terms, prior_terms)
-    return (np.array(corrections[0], dtype=float), *(_motion(x, about) for x in solved[1:]))
+    return (np.array(corrections[0], dtype=float), *(motion_about(x, about) for x in solved[1:]))
