@@ -226,8 +226,11 @@ def test_the_compiled_cube_root_is_within_an_ulp() -> None:
     positive = np.concatenate([np.logspace(-300, 300, 1501), np.random.default_rng(2).uniform(0.0, 2.0, 1500), [5e-320]])
     roots = _cube_roots_as_in_the_kernel(positive)
     assert max(_ulps_from_cube_root(y, v) for y, v in zip(roots, positive)) < 0.7  # glibc's np.cbrt: up to ~2.6
-    special = np.array([0.0, -8.0, -3.3e-5, 1e301, np.inf, -np.inf, np.nan])
-    np.testing.assert_array_equal(_cube_roots_as_in_the_kernel(special), np.cbrt(special))
+    negative = -positive[positive > 0]
+    # not positive normal: libm's cbrt as compiled (it may differ from numpy's own by an ulp, machine to machine)
+    assert max(_ulps_from_cube_root(y, v) for y, v in zip(_cube_roots_as_in_the_kernel(negative), negative)) < 3.0
+    special = np.array([0.0, -8.0, 27.0, np.inf, -np.inf, np.nan])  # exact (not glibc's, which may differ by an ulp elsewhere)
+    np.testing.assert_array_equal(_cube_roots_as_in_the_kernel(special), [0.0, -2.0, 3.0, np.inf, -np.inf, np.nan])
 
 
 @numba.njit(fastmath=FASTMATH, error_model="numpy")
