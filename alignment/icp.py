@@ -218,7 +218,7 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
         stages.append(run_stage("detailed", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
     last = stages[-1]
     return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages),
-                           _flag(last, T))
+                           _flag(last, T, any(s.name == "data_layer" for s in stages)))
 
 
 def _agreement_now(pair: ThinnedPair, T: np.ndarray) -> float:
@@ -240,14 +240,14 @@ def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:
     return stages
 
 
-def _flag(last: StageResult, T_init: np.ndarray) -> str:
+def _flag(last: StageResult, T_init: np.ndarray, texture_tried: bool) -> str:
     """Why a result should not be used without a look ("" if it can)."""
     correction = float(np.linalg.norm(last.T_target_source[:3, 3] - T_init[:3, 3]))
     if last.fitness < tol.MIN_FITNESS:
         return f"only {100 * last.fitness:.0f} % of the points overlap (at least {100 * tol.MIN_FITNESS:.0f} % needed)"
     if last.name != "data_layer" and last.weak_directions > tol.MAX_WEAK_DIRECTIONS:
-        return (f"the overlap's geometry holds only {6 - last.weak_directions} of the 6 motions and its texture does not agree "
-                "between the two measurements")
+        return (f"the overlap's geometry holds only {6 - last.weak_directions} of the 6 motions"
+                + (" and its texture does not agree between the two measurements" if texture_tried else ""))
     if last.rmse_mm > tol.MAX_RMSE_MM:
         return f"residual {last.rmse_mm:.3f} mm RMS is above {tol.MAX_RMSE_MM} mm"
     if correction > tol.MAX_CORRECTION_MM:

@@ -24,7 +24,7 @@ import numpy as np
 
 from alignment import tolerances as tol
 from alignment.constraint import cross_matrix, motion_about, twist_about
-from alignment.icp import Cloud, ThinnedPair, run_stage
+from alignment.icp import AlignmentResult, Cloud, align
 from alignment.sequence import moved, overlap_of
 
 logger = logging.getLogger("scancell.alignment")
@@ -49,28 +49,37 @@ def overlapping_pairs(clouds: Sequence[Cloud], corrections: Sequence[np.ndarray]
 @dataclass(frozen=True)
 class PairEdge:
     """Measurement ``i`` registered onto measurement ``j`` (both as believed): ``T_j_i`` (4, 4),
-    Open3D's ``information`` (6, 6) from their correspondences, and the match's ``fitness``."""
+    the ``information`` (6, 6) its final matches give about the motion, the match's
+    ``fitness``, and the alignment's whole ``result`` (what the measurement's record keeps)."""
 
     i: int
     j: int
     T_j_i: np.ndarray
     information: np.ndarray
     fitness: float
+    result: AlignmentResult | None = None
+
+    @property
+    def usable(self) -> bool:
+        """Whether the graph may use this edge: its alignment was not flagged."""
+        return self.result is None or not self.result.flagged
 
 
 def pair_edge(cloud_i: Cloud, cloud_j: Cloud, correction_i: np.ndarray, correction_j: np.ndarray, i: int, j: int) -> PairEdge | None:
-    """The edge i -> j from the detailed ICP between two measurements, started from their
-    corrections (4, 4); None when they hardly overlap after all. Each edge is independent of
-    the others (the nightly job computes them in parallel)."""
+    """The edge i -> j: measurement i aligned onto measurement j (:func:`alignment.icp.align`,
+    every stage it needs), each cut to what overlaps the other, started from their corrections
+    (4, 4); None when they do not overlap after all. A flagged alignment makes an edge the
+    graph does not use (:attr:`PairEdge.usable`). Each edge is independent of the others
+    (the nightly job computes them in parallel)."""
     start = np.linalg.inv(correction_j) @ correction_i
     source, target = overlap_of(moved(cloud_i, start), [cloud_j])
     if source is None or target is None:
         return None
-    pair = ThinnedPair(moved(source, np.linalg.inv(start)), target)
-    fit = run_stage("pair", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM)
-    if fit.fitness < tol.MIN_FITNESS / 2 or fit.weak_directions > tol.MAX_WEAK_DIRECTIONS:
-        return None
-    return PairEdge(i, j, fit.T_target_source, fit.information, fit.fitness)
+    result = align(moved(source, np.linalg.inv(start)), target, T_init=start, data_layer=False)
+    last = result.stages[-1] if result.stages else None
+    if last is None or last.information is None:
+        return PairEdge(i, j, np.array(start, dtype=float), np.zeros((6, 6)), result.fitness, result)
+    return PairEdge(i, j, result.T_target_source, last.information, result.fitness, result)
 
 
 def arm_prior(cloud: Cloud, correction: np.ndarray, *, sigma_mm: float = tol.ARM_PRIOR_MM) -> np.ndarray:

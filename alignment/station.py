@@ -1,19 +1,22 @@
-"""Aligning one station's measurements (a platform position at one lift height): the
-automatic sequence one by one (each measurement's result, and the flags), a pose graph over
-every overlapping pair from where the cell put them (the corrections), then the manual
-measurements attached one by one to the aligned automatic ones.
+"""Aligning one station's measurements (a platform position at one lift height): every
+overlapping pair of automatic measurements aligned from where the cell put them (the edges,
+:func:`alignment.pose_graph.pair_edge`), the pose graph over them (the corrections), then the
+manual measurements attached one by one to the aligned automatic ones.
 
-The corrections come from the graph, not the sequence: on the virtual cell at scale 0.25 the
-sequence, each measurement aligned to the part already aligned, left neighbours 0.15 mm
-apart where the arm had left them 0.087 mm apart (an overlap that holds only some motions
-fits them to a neighbour that is itself off along the others, and errors pass on along the
+The automatic sequence is the edges taken in the order the measurements were made: each
+measurement's record keeps its alignment to the measurement before it that it overlaps best
+(docs/decisions/0017). The corrections come from the graph, not from aligning each one to
+those already aligned: on the virtual cell at scale 0.25 that left neighbours 0.15 mm apart
+where the arm had left them 0.087 mm apart (an overlap that holds only some motions fits
+them to a neighbour that is itself off along the others, and errors pass on along the
 sequence); the graph over the pairs from the cell's poses, each pair weighed as knowing the
-two to 0.1 mm and every measurement tied to its pose by the arm's 0.3 mm, left them
-0.078 mm apart (docs/decisions/0016).
+two to 0.03 mm and every measurement tied to its pose by the arm's 0.3 mm, left them
+0.085 mm apart (docs/decisions/0016).
 
 Corrections are room-frame transforms ``T_aligned_believed`` (4, 4), one per measurement,
 automatic ones first, then manual ones, in the order given. A flagged alignment is recorded
-and not applied (docs/decisions/0015); a flagged measurement takes no part in the pose graph.
+and not applied (docs/decisions/0015): a flagged edge takes no part in the graph, and a
+measurement with no usable edge stays where the cell put it.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import numpy as np
 from alignment import tolerances as tol
 from alignment.icp import AlignmentResult, Cloud
 from alignment.pose_graph import PairEdge, arm_prior, optimise, overlapping_pairs, pair_edge
-from alignment.sequence import SequenceResult, align_sequence, attach_each, moved
+from alignment.sequence import attach_each, moved
 
 logger = logging.getLogger("scancell.alignment")
 
@@ -64,12 +67,12 @@ def graph_pairs(auto: Sequence[Cloud]) -> list[tuple[int, int]]:
     return overlapping_pairs(auto, [np.eye(4)] * len(auto), min_shared=tol.GRAPH_MIN_SHARED)
 
 
-def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge], flagged: Sequence[int] = ()) -> tuple[np.ndarray, ...]:
-    """Corrections (4, 4) from the pose graph over ``edges`` (computed from where the cell put
-    the measurements), each measurement also tied there by the arm's accuracy
-    (:func:`alignment.pose_graph.arm_prior`); edges of ``flagged`` measurements are left out,
-    and measurements no edge reaches stay where the cell put them."""
-    edges = [e for e in edges if e.i not in flagged and e.j not in flagged]
+def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge]) -> tuple[np.ndarray, ...]:
+    """Corrections (4, 4) from the pose graph over the usable ``edges`` (computed from where
+    the cell put the measurements), each measurement also tied there by the arm's accuracy
+    (:func:`alignment.pose_graph.arm_prior`); measurements no usable edge reaches stay where
+    the cell put them."""
+    edges = [e for e in edges if e.usable]
     result = [np.eye(4)] * len(auto)
     if not edges:
         return tuple(result)
@@ -83,21 +86,34 @@ def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge], flagged:
     return tuple(result)
 
 
-def finish_station(auto: Sequence[Cloud], manual: Sequence[Cloud], sequence: SequenceResult, edges: Sequence[PairEdge | None], *,
+def sequence_results(count: int, edges: Sequence[PairEdge]) -> tuple[AlignmentResult | None, ...]:
+    """Per automatic measurement (``count``, in the order made), the alignment its record
+    keeps: the best-fitting usable edge to one made before it, else to any other, else its
+    best-fitting edge (flagged: no usable edge reaches it); None for the first (the anchor)."""
+    results: list[AlignmentResult | None] = [None]
+    for k in range(1, count):
+        touching = [e for e in edges if k in (e.i, e.j) and e.result is not None]
+        ranked = sorted(touching, key=lambda e: (e.usable, min(e.i, e.j) < k, e.fitness), reverse=True)
+        results.append(ranked[0].result if ranked else AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (),
+                                                                        "overlaps no other measurement of its station"))
+    return tuple(results)
+
+
+def finish_station(auto: Sequence[Cloud], manual: Sequence[Cloud], edges: Sequence[PairEdge | None], *,
                    progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
-    """The station's alignment: the pose graph's corrections (its ``edges``; None: a pair that
-    did not overlap after all), the sequence's flagged measurements left out of it, then
-    ``manual`` attached one by one; every measurement keeps its sequence result."""
-    used = [e for e in edges if e is not None]
-    corrections = graph_corrections(auto, used, sorted(sequence.flagged))
+    """The station's alignment: the pose graph's corrections over its ``edges`` (None: a pair
+    that did not overlap after all), then ``manual`` attached one by one; each automatic
+    measurement's result from its edges (:func:`sequence_results`)."""
+    found = [e for e in edges if e is not None]
+    corrections = graph_corrections(auto, found)
     attached = attach_each(manual, [moved(c, T) for c, T in zip(auto, corrections)], progress=progress)
-    return StationAlignment((*corrections, *attached.corrections), (*sequence.results, *attached.results), len(used))
+    return StationAlignment((*corrections, *attached.corrections), (*sequence_results(len(auto), found), *attached.results),
+                            sum(e.usable for e in found))
 
 
 def align_station(auto: Sequence[Cloud], manual: Sequence[Cloud] = (), *, edge_map: EdgeMap | None = None,
                   progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
     """Align a station here: ``auto`` (room frame as believed, in the order taken; the first
-    is the anchor) one by one, then over every overlapping pair, then ``manual`` attached."""
-    sequence = align_sequence(auto, progress=progress)
+    is the anchor) over every overlapping pair, then ``manual`` attached."""
     edges = (edge_map or in_process_edges(auto))(graph_pairs(auto), [np.eye(4)] * len(auto))
-    return finish_station(auto, manual, sequence, edges, progress=progress)
+    return finish_station(auto, manual, edges, progress=progress)

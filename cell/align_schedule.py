@@ -1,7 +1,7 @@
 """Running the nightly alignment's tasks (:mod:`cell.align_tasks`) on Dask: a local cluster
 on this machine by default, an existing one by its scheduler's address. Every station's
-sequence and every pose-graph edge (each from where the cell put its two measurements) start
-at once, spread over the workers; each station's graph and manual measurements follow; the
+pose-graph edges (each from where the cell put its two measurements) start at once, spread
+over the workers; each station's graph and manual measurements follow; the
 join waits for all stations. A finished station is kept in the work folder, so that a resumed job skips it.
 
 Workers read the archive by path: on a cluster of several machines the archive must be
@@ -21,7 +21,7 @@ from cell import align_tasks
 from cell.align_inputs import StationInputs
 
 logger = logging.getLogger("scancell.cell")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 class AlignmentCluster:
@@ -101,16 +101,15 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     for k, future in enumerate(as_completed(prepared), start=1):
         future.result()  # a measurement that cannot be read stops the job here, with its error
         say("prepare", k, len(prepared), "texture features")
-    sequences = {s.key: client.submit(align_tasks.sequence_task, folders[s.key][0], str(work), pure=False) for s in todo}
     edges = {}
-    for station in todo:  # each station's edges run beside the sequences: they start from where the cell put the measurements
+    for station in todo:  # every station's edges at once: each starts from where the cell put its two measurements
         auto = folders[station.key][0]
         pairs = client.submit(align_tasks.pairs_task, auto, str(work), pure=False).result()
         edges[station.key] = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False) for i, j in pairs]
     for done, station in enumerate(todo, start=1):
         auto, manual = folders[station.key]
         say("align", done - 1, len(todo), f"{station.key}: {len(edges[station.key])} pose-graph pairs")
-        result = client.submit(align_tasks.finish_task, auto, manual, str(work), sequences[station.key], edges[station.key],
+        result = client.submit(align_tasks.finish_task, auto, manual, str(work), edges[station.key],
                                pure=False).result()
         _keep(paths[station.key], result)
         results[station.key] = result

@@ -14,7 +14,7 @@ import numpy as np
 from alignment.icp import Cloud, to_open3d
 from alignment.join import join_stations
 from alignment.pose_graph import PairEdge, pair_edge
-from alignment.sequence import SequenceResult, align_sequence, merged, moved
+from alignment.sequence import merged, moved
 from alignment.station import StationAlignment, finish_station, graph_pairs
 from alignment import tolerances as tol
 from cell.align_inputs import measurement_cloud
@@ -49,20 +49,14 @@ def pairs_task(auto: list[str], work: str) -> list[tuple[int, int]]:
     return graph_pairs([cloud_of(f, work)[0] for f in auto])
 
 
-def sequence_task(auto: list[str], work: str) -> SequenceResult:
-    """A station's automatic measurements aligned one by one."""
-    return align_sequence([cloud_of(f, work)[0] for f in auto])
-
-
 def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEdge | None:
     """One edge of a station's pose graph, from where the cell put the two measurements."""
     return pair_edge(cloud_of(folder_i, work)[0], cloud_of(folder_j, work)[0], np.eye(4), np.eye(4), i, j)
 
 
-def finish_task(auto: list[str], manual: list[str], work: str, sequence: SequenceResult,
-                edges: list[PairEdge | None]) -> StationAlignment:
-    """A station's alignment from its sequence and edges, manual measurements attached."""
-    return finish_station([cloud_of(f, work)[0] for f in auto], [cloud_of(f, work)[0] for f in manual], sequence, edges)
+def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]) -> StationAlignment:
+    """A station's alignment from its edges, manual measurements attached."""
+    return finish_station([cloud_of(f, work)[0] for f in auto], [cloud_of(f, work)[0] for f in manual], edges)
 
 
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
