@@ -184,7 +184,7 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
         out = PointColour(np.empty((n, 3), np.float32), np.empty((n, 3), np.float32), np.empty(n, np.uint8), np.empty((n, k), np.float32) if keep_signals else None)
     _check_out(out, n, k, keep_signals)
     signal = out.image_signal if keep_signals else np.empty((0, k), np.float32)
-    colour_points_kernel(points, normals, pixels, *arrays.values(), np.asarray(camera_centre_mm, dtype=np.float64).reshape(3),
+    colour_points_kernel(points, normals, pixels, *arrays.values(), np.ascontiguousarray(camera_centre_mm, dtype=np.float64).reshape(3),
                          *_light_tables(lights, chart_irradiance), _settings_table(settings), *_model_tables(models, illuminant_xy),
                          white_xyz(illuminant_xy), out.xyz, out.lab, out.images, keep_signals, signal)
     return out if keep_signals or out.image_signal is None else PointColour(out.xyz, out.lab, out.images)
