@@ -203,16 +203,14 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
             break
     has_feature = source.feature is not None and target.feature is not None
     use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
-    if use_data_layer and data_layer is None and _agreement_now(pair, stages[-1].T_target_source) < tol.MIN_FEATURE_AGREEMENT / 2:
+    if use_data_layer and data_layer is None and _agreement_at(pair, stages[-1].T_target_source) < tol.MIN_FEATURE_AGREEMENT / 2:
         use_data_layer = False  # the texture does not agree even roughly where the geometry left it: no use trying
     if use_data_layer:
         if not has_feature:
             raise ValueError("the data-layer ICP needs a texture feature on both clouds")
         textured = _data_layer(pair, stages[-1].T_target_source)
         stages += textured
-        if textured[-1].feature_agreement is None or textured[-1].feature_agreement < tol.MIN_FEATURE_AGREEMENT:
-            logger.info("texture feature agrees only %.2f over the overlap: the geometric result is kept", textured[-1].feature_agreement or 0.0)
-            use_data_layer = False
+        use_data_layer = _texture_registered(pair, stages[-len(textured) - 1].T_target_source, textured[-1])
     if not use_data_layer:
         start = next(s for s in reversed(stages) if s.name != "data_layer").T_target_source
         stages.append(run_stage("detailed", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
@@ -221,12 +219,25 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
                            _flag(last, T, any(s.name == "data_layer" for s in stages)))
 
 
-def _agreement_now(pair: ThinnedPair, T: np.ndarray) -> float:
-    """The texture feature's correlation over the main stage's matches at ``T`` (a cheap look before the data layer)."""
-    src, dst = pair.at(tol.MAIN_VOXEL_MM)
-    fit = REGISTRATION.evaluate_registration(src, dst, search_radius_mm(tol.MAIN_DISTANCE_MM, pair.source, pair.target), T)
+def _agreement_at(pair: ThinnedPair, T: np.ndarray, voxel_mm: float = tol.MAIN_VOXEL_MM, distance_mm: float = tol.MAIN_DISTANCE_MM) -> float:
+    """The texture feature's correlation over the matches at ``T`` (by default the main
+    stage's: a cheap look before the data layer)."""
+    src, dst = pair.at(voxel_mm)
+    fit = REGISTRATION.evaluate_registration(src, dst, search_radius_mm(distance_mm, pair.source, pair.target), T)
     matches = np.asarray(fit.correspondence_set)
     return _feature_agreement(src, dst, matches) if len(matches) >= 10 and src.has_colors() and dst.has_colors() else 0.0
+
+
+def _texture_registered(pair: ThinnedPair, T_start: np.ndarray, last: StageResult) -> bool:
+    """Whether the data layer's ``last`` pass may be used: its texture agreement is at least
+    :data:`tol.MIN_FEATURE_AGREEMENT` and higher than where it started from ``T_start``
+    (over the same matches' radius), by :data:`tol.MIN_AGREEMENT_GAIN`."""
+    after = last.feature_agreement or 0.0
+    before = _agreement_at(pair, T_start, tol.DATA_LAYER_VOXEL_MM, tol.DATA_LAYER_DISTANCES_MM[-1])
+    if after < tol.MIN_FEATURE_AGREEMENT or after < before + tol.MIN_AGREEMENT_GAIN:
+        logger.info("texture feature agrees %.2f after the data layer, %.2f before it: the geometric result is kept", after, before)
+        return False
+    return True
 
 
 def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:

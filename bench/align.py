@@ -7,7 +7,7 @@ measurement), 25 automatic poses, through the virtual head's own calibration and
 hand-eye pose, so that the poses are off by the arm's own error only. Then `cell align`'s
 job (:func:`cell.align_job.align_day`, export included) runs on two hard-linked copies of
 that archive, once with a local cluster of one worker and once with two. ``align_s`` is the
-default (two workers); ``rms_after_mm`` is how far apart overlapping measurements put the
+default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57; ``rms_after_mm`` is how far apart overlapping measurements put the
 same surface after alignment against the virtual truth (``rms_before_mm`` before). Prints
 one JSON line.
 
@@ -64,14 +64,19 @@ def measure(archive: Path, scale: float, seed: int) -> dict[str, list]:
     return true_poses
 
 
-def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dict]:
-    """Seconds for the whole job on a hard-linked copy of ``archive`` with ``workers`` workers (cluster start included)."""
+def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dict, dict[str, float]]:
+    """Seconds for the whole job on a hard-linked copy of ``archive`` with ``workers`` workers
+    (cluster start included), its report, and the seconds from the start to where each of its
+    stages (prepare, align, write, export) began."""
     subprocess.run(["cp", "-al", str(archive), str(copy)], check=True)
     day = next(p.name for p in copy.iterdir() if p.name.isdigit())
-    started = time.perf_counter()
+    started, stage_starts = time.perf_counter(), {}
+
+    def note(stage: str, done: int, total: int, text: str) -> None:
+        stage_starts.setdefault(stage, time.perf_counter() - started)
     with AlignmentCluster(workers=workers) as cluster:
-        report = align_day(copy, day, cluster=cluster)
-    return time.perf_counter() - started, report
+        report = align_day(copy, day, cluster=cluster, progress=note)
+    return time.perf_counter() - started, report, stage_starts
 
 
 def main() -> None:
@@ -85,12 +90,13 @@ def main() -> None:
     try:
         true_poses = measure(folder / "archive", args.scale, args.seed)
         (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
-        one_s, _ = timed_alignment(folder / "archive", folder / "one-worker", 1)
-        two_s, report = timed_alignment(folder / "archive", folder / "two-workers", 2)
+        one_s, _, _ = timed_alignment(folder / "archive", folder / "one-worker", 1)
+        two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
         figures = score_alignment(report, true_poses)
         points = [m for s in report["stations"] for m in s["measurements"]]
         print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": round(one_s, 1), "align_2_workers_s": round(two_s, 1),
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
+                          "export_s": round(two_s - stage_starts.get("export", two_s), 1),
                           "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
                           "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale}))
     finally:
