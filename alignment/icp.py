@@ -91,11 +91,14 @@ class AlignmentResult:
     stage: str
     stages: tuple[StageResult, ...]
     flagged: str = ""
+    held_in_part: bool = False
+    """Flagged only because the overlap holds too few of the six motions: along those it holds
+    the result is sound (a pose graph may use them), along the others it stayed where it started."""
 
     def to_dict(self) -> dict:
         """JSON-ready, for a node's metadata."""
         return {"T_target_source": self.T_target_source.tolist(), "fitness": round(self.fitness, 4), "rmse_mm": round(self.rmse_mm, 5),
-                "converged": self.converged, "stage": self.stage, "flagged": self.flagged,
+                "converged": self.converged, "stage": self.stage, "flagged": self.flagged, "held_in_part": self.held_in_part,
                 "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5),
                             "weak_directions": s.weak_directions} for s in self.stages]}
 
@@ -214,9 +217,10 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
     if not use_data_layer:
         start = next(s for s in reversed(stages) if s.name != "data_layer").T_target_source
         stages.append(run_stage("detailed", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
-    last = stages[-1]
-    return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages),
-                           _flag(last, T, any(s.name == "data_layer" for s in stages)))
+    last, textured = stages[-1], any(s.name == "data_layer" for s in stages)
+    flagged = _flag(last, T, textured)
+    return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages), flagged,
+                           bool(flagged) and not _flag(last, T, textured, count_weak=False))
 
 
 def _agreement_at(pair: ThinnedPair, T: np.ndarray, voxel_mm: float = tol.MAIN_VOXEL_MM, distance_mm: float = tol.MAIN_DISTANCE_MM) -> float:
@@ -251,12 +255,13 @@ def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:
     return stages
 
 
-def _flag(last: StageResult, T_init: np.ndarray, texture_tried: bool) -> str:
-    """Why a result should not be used without a look ("" if it can)."""
+def _flag(last: StageResult, T_init: np.ndarray, texture_tried: bool, *, count_weak: bool = True) -> str:
+    """Why a result should not be used without a look ("" if it can); ``count_weak``: whether
+    too few held motions is a reason."""
     correction = float(np.linalg.norm(last.T_target_source[:3, 3] - T_init[:3, 3]))
     if last.fitness < tol.MIN_FITNESS:
         return f"only {100 * last.fitness:.0f} % of the points overlap (at least {100 * tol.MIN_FITNESS:.0f} % needed)"
-    if last.name != "data_layer" and last.weak_directions > tol.MAX_WEAK_DIRECTIONS:
+    if count_weak and last.name != "data_layer" and last.weak_directions > tol.MAX_WEAK_DIRECTIONS:
         return (f"the overlap's geometry holds only {6 - last.weak_directions} of the 6 motions"
                 + (" and its texture does not agree between the two measurements" if texture_tried else ""))
     if last.rmse_mm > tol.MAX_RMSE_MM:

@@ -30,20 +30,28 @@ from alignment.sequence import moved, overlap_of
 logger = logging.getLogger("scancell.alignment")
 
 
+def overlap_summary(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(box low (3,), box high (3,), a seeded sample of up to 2,000 of ``points`` (n, 3)):
+    what :func:`pairs_of_summaries` needs of a measurement."""
+    sample = points[np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)]
+    return points.min(axis=0), points.max(axis=0), sample
+
+
+def pairs_of_summaries(summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], *, min_shared: float = 0.0) -> list[tuple[int, int]]:
+    """Index pairs (i < j) of measurements (each its :func:`overlap_summary`) whose bounding
+    boxes overlap, and where at least ``min_shared`` of one's sample lies in the other's box."""
+    def shared(i: int, j: int) -> float:
+        return float(np.mean(np.all((summaries[i][2] >= summaries[j][0]) & (summaries[i][2] <= summaries[j][1]), axis=1)))
+    return [(i, j) for i, j in combinations(range(len(summaries)), 2)
+            if np.all(np.minimum(summaries[i][1], summaries[j][1]) > np.maximum(summaries[i][0], summaries[j][0]))
+            and max(shared(i, j), shared(j, i)) >= max(min_shared, 1e-9)]
+
+
 def overlapping_pairs(clouds: Sequence[Cloud], corrections: Sequence[np.ndarray], *, min_shared: float = 0.0) -> list[tuple[int, int]]:
     """Index pairs (i < j) whose aligned bounding boxes overlap, and where at least
     ``min_shared`` of one's points (a seeded sample of 2,000) lie in the other's box."""
-    samples, boxes = [], []
-    for cloud, T in zip(clouds, corrections):
-        points = cloud.points @ T[:3, :3].T + T[:3, 3]
-        boxes.append((points.min(axis=0), points.max(axis=0)))
-        samples.append(points[np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)])
-
-    def shared(i: int, j: int) -> float:
-        return float(np.mean(np.all((samples[i] >= boxes[j][0]) & (samples[i] <= boxes[j][1]), axis=1)))
-    return [(i, j) for i, j in combinations(range(len(clouds)), 2)
-            if np.all(np.minimum(boxes[i][1], boxes[j][1]) > np.maximum(boxes[i][0], boxes[j][0]))
-            and max(shared(i, j), shared(j, i)) >= max(min_shared, 1e-9)]
+    return pairs_of_summaries([overlap_summary(c.points @ T[:3, :3].T + T[:3, 3]) for c, T in zip(clouds, corrections)],
+                              min_shared=min_shared)
 
 
 @dataclass(frozen=True)
@@ -61,15 +69,16 @@ class PairEdge:
 
     @property
     def usable(self) -> bool:
-        """Whether the graph may use this edge: its alignment was not flagged."""
-        return self.result is None or not self.result.flagged
+        """Whether the graph may use this edge: its alignment was not flagged, or flagged only
+        for holding too few motions (its information is nil along those it does not hold)."""
+        return self.result is None or not self.result.flagged or self.result.held_in_part
 
 
 def pair_edge(cloud_i: Cloud, cloud_j: Cloud, correction_i: np.ndarray, correction_j: np.ndarray, i: int, j: int) -> PairEdge | None:
     """The edge i -> j: measurement i aligned onto measurement j (:func:`alignment.icp.align`,
     every stage it needs), each cut to what overlaps the other, started from their corrections
     (4, 4); None when they do not overlap after all. A flagged alignment makes an edge the
-    graph does not use (:attr:`PairEdge.usable`). Each edge is independent of the others
+    graph does not use, unless it holds some motions soundly (:attr:`PairEdge.usable`). Each edge is independent of the others
     (the nightly job computes them in parallel)."""
     start = np.linalg.inv(correction_j) @ correction_i
     source, target = overlap_of(moved(cloud_i, start), [cloud_j])

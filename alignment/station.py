@@ -15,8 +15,11 @@ two to 0.03 mm and every measurement tied to its pose by the arm's 0.3 mm, left 
 
 Corrections are room-frame transforms ``T_aligned_believed`` (4, 4), one per measurement,
 automatic ones first, then manual ones, in the order given. A flagged alignment is recorded
-and not applied (docs/decisions/0015): a flagged edge takes no part in the graph, and a
-measurement with no usable edge stays where the cell put it.
+and not applied (docs/decisions/0015): a flagged edge takes no part in the graph (unless it
+was flagged only for holding too few motions: the graph then uses those it holds, nothing
+along the rest), and a measurement with no usable edge stays where the cell put it. On the
+demo day 38 of the 69 pairs hold only the three motions off the wall; with them the graph
+left neighbours 0.0821 mm apart, without them 0.0849 mm.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 
 from alignment import tolerances as tol
 from alignment.icp import AlignmentResult, Cloud
-from alignment.pose_graph import PairEdge, arm_prior, optimise, overlapping_pairs, pair_edge
+from alignment.pose_graph import PairEdge, arm_prior, optimise, overlapping_pairs, pair_edge, pairs_of_summaries
 from alignment.sequence import attach_each, moved
 
 logger = logging.getLogger("scancell.alignment")
@@ -67,6 +70,12 @@ def graph_pairs(auto: Sequence[Cloud]) -> list[tuple[int, int]]:
     return overlapping_pairs(auto, [np.eye(4)] * len(auto), min_shared=tol.GRAPH_MIN_SHARED)
 
 
+def graph_pairs_of(summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[tuple[int, int]]:
+    """:func:`graph_pairs` from each measurement's :func:`alignment.pose_graph.overlap_summary`
+    (where the cell put it), without its points."""
+    return pairs_of_summaries(summaries, min_shared=tol.GRAPH_MIN_SHARED)
+
+
 def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge]) -> tuple[np.ndarray, ...]:
     """Corrections (4, 4) from the pose graph over the usable ``edges`` (computed from where
     the cell put the measurements), each measurement also tied there by the arm's accuracy
@@ -88,12 +97,13 @@ def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge]) -> tuple
 
 def sequence_results(count: int, edges: Sequence[PairEdge]) -> tuple[AlignmentResult | None, ...]:
     """Per automatic measurement (``count``, in the order made), the alignment its record
-    keeps: the best-fitting usable edge to one made before it, else to any other, else its
-    best-fitting edge (flagged: no usable edge reaches it); None for the first (the anchor)."""
+    keeps: the best-fitting unflagged edge to one made before it, else to any other, else its
+    best edge that holds some motions, else its best-fitting edge (flagged: no usable edge
+    reaches it); None for the first (the anchor)."""
     results: list[AlignmentResult | None] = [None]
     for k in range(1, count):
         touching = [e for e in edges if k in (e.i, e.j) and e.result is not None]
-        ranked = sorted(touching, key=lambda e: (e.usable, min(e.i, e.j) < k, e.fitness), reverse=True)
+        ranked = sorted(touching, key=lambda e: (e.usable, not e.result.flagged, min(e.i, e.j) < k, e.fitness), reverse=True)
         results.append(ranked[0].result if ranked else AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (),
                                                                         "overlaps no other measurement of its station"))
     return tuple(results)

@@ -18,16 +18,19 @@ FAR_OFF_RMSE_MM = 0.2
 cell's pose matches under a fifth of the points or leaves more than 0.2 mm RMS. From the
 arm's tenths of a millimetre the coarse stage only moves measurements along what 2 mm
 voxels cannot resolve, and the fine stages, held to their geometry, would not move them back."""
-MAIN_VOXEL_MM = 0.5
+MAIN_VOXEL_MM = 1.0
 MAIN_DISTANCE_MM = 1.5
 MAIN_RMSE_MM = 0.05
-"""Main ICP: 0.5 mm voxels, 1.5 mm radius, repeated (at most MAIN_ROUNDS) until the RMSE of
+"""Main ICP: 1 mm voxels, 1.5 mm radius, repeated (at most MAIN_ROUNDS) until the RMSE of
 its correspondences is under 0.05 mm or stops improving."""
 MAIN_ROUNDS = 4
-DETAILED_VOXEL_MM = 0.3
+DETAILED_VOXEL_MM = 0.6
 DETAILED_DISTANCE_MM = 0.3
-"""Detailed ICP: the target thinned to 0.3 mm voxels (a full-resolution measurement holds
-eleven points in each), correspondences within 0.3 mm (or two point spacings)."""
+"""Detailed ICP: both thinned to 0.6 mm voxels (a full-resolution measurement holds about 40
+points in each), correspondences within 0.3 mm (or two point spacings). On the demo day
+(scale 0.25, 69 pairs, one thread) main and detailed voxels of 0.5 and 0.3 mm took 107 s and
+left neighbours 0.0846 mm apart; 1.0 and 0.6 mm took 43 s and left them 0.0849 mm apart;
+1.0 and 1.0 mm 29 s and 0.0854 mm."""
 SPACINGS_PER_RADIUS = 2.0
 """No correspondence radius is smaller than two point spacings and no voxel finer than
 one spacing: on measurements taken at a lower resolution (the demo's scale 0.25 spaces its
@@ -46,8 +49,9 @@ MAX_WEAK_DIRECTIONS = 1
 """A geometric result leaving more motions than this unheld is flagged, not applied: on the
 virtual cell at scale 0.25 most overlaps of the painted panels hold only the three off the
 wall (the slides along it and the turn about its normal are free), and the fit of the three
-it holds then absorbs the error of the three it cannot see: applied, such corrections put
-neighbours 0.15 mm apart where the cell had left them 0.09 mm apart."""
+it holds then absorbs the error of the three it cannot see: applied one by one, such
+corrections put neighbours 0.15 mm apart where the cell had left them 0.09 mm apart. The
+pose graph still uses the motions such a pair holds (``AlignmentResult.held_in_part``)."""
 WEAK_DIRECTION_STRENGTH = 0.05**2
 """A motion is held by the overlap's geometry when the normals' root mean square component
 along it (rotations scaled by the points' radius) is at least 0.05: a plane holds nothing

@@ -98,6 +98,7 @@ def main() -> None:
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
                           "export_s": round(two_s - stage_starts.get("export", two_s), 1),
                           "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
+                          "left_in_place": sum(m["left_in_place"] for m in points),
                           "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale}))
     finally:
         if args.keep is None:

@@ -19,8 +19,10 @@ MODEL_PLY, MODEL_E57 = "model.ply", "model.e57"
 
 
 def _entry(folder: Path, kind: str, T_station: np.ndarray, correction: np.ndarray, result) -> dict:  # type: ignore[no-untyped-def]
+    flagged = "" if result is None else result.flagged
     return {"id": folder.name, "kind": kind, "folder": str(folder), "T_aligned_measured": (T_station @ correction).tolist(),
-            "result": None if result is None else result.to_dict(), "flagged": "" if result is None else result.flagged}
+            "result": None if result is None else result.to_dict(), "flagged": flagged,
+            "left_in_place": bool(flagged) and np.allclose(correction, np.eye(4))}
 
 
 def station_records(stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None]) -> list[dict]:
@@ -32,7 +34,8 @@ def station_records(stations: list[StationInputs], results: list[StationAlignmen
         kinds = ["auto"] * len(station.auto) + ["manual"] * len(station.manual)
         entries = [_entry(f, kind, T_station, T, r) for f, kind, T, r in zip(station.folders, kinds, result.corrections, result.results)]
         records.append({"node": station.key, "automatic": len(station.auto), "manual": len(station.manual), "pose_graph_edges": result.edges,
-                        "join": join, "flagged": sum(bool(e["flagged"]) for e in entries), "measurements": entries})
+                        "join": join, "flagged": sum(bool(e["flagged"]) for e in entries),
+                        "left_in_place": sum(e["left_in_place"] for e in entries), "measurements": entries})
     return records
 
 

@@ -16,7 +16,7 @@ import pickle
 from collections.abc import Callable
 from pathlib import Path
 
-from alignment.station import StationAlignment
+from alignment.station import StationAlignment, graph_pairs_of
 from cell import align_tasks
 from cell.align_inputs import StationInputs
 
@@ -97,14 +97,14 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     results = {s.key: _cached(paths[s.key]) for s in stations}
     todo = [s for s in stations if results[s.key] is None]
     folders = {s.key: ([str(f) for f in s.auto], [str(f) for f in s.manual]) for s in stations}
-    prepared = client.map(align_tasks.prepare_task, [str(f) for s in todo for f in s.folders], work=str(work), pure=False)
-    for k, future in enumerate(as_completed(prepared), start=1):
+    prepared = {str(f): client.submit(align_tasks.prepare_task, str(f), str(work), pure=False) for s in todo for f in s.folders}
+    for k, future in enumerate(as_completed(list(prepared.values())), start=1):
         future.result()  # a measurement that cannot be read stops the job here, with its error
         say("prepare", k, len(prepared), "texture features")
     edges = {}
     for station in todo:  # every station's edges at once: each starts from where the cell put its two measurements
         auto = folders[station.key][0]
-        pairs = client.submit(align_tasks.pairs_task, auto, str(work), pure=False).result()
+        pairs = graph_pairs_of([prepared[f].result() for f in auto])
         edges[station.key] = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False) for i, j in pairs]
     for done, station in enumerate(todo, start=1):
         auto, manual = folders[station.key]

@@ -13,9 +13,9 @@ import numpy as np
 
 from alignment.icp import Cloud, to_open3d
 from alignment.join import join_stations
-from alignment.pose_graph import PairEdge, pair_edge
+from alignment.pose_graph import PairEdge, overlap_summary, pair_edge
 from alignment.sequence import merged, moved
-from alignment.station import StationAlignment, finish_station, graph_pairs
+from alignment.station import StationAlignment, finish_station
 from alignment import tolerances as tol
 from cell.align_inputs import measurement_cloud
 
@@ -39,14 +39,11 @@ def cloud_of(folder: str | Path, work: str | Path) -> tuple[Cloud, np.ndarray]:
     return _clouds[key]
 
 
-def prepare_task(folder: str, work: str) -> int:
-    """Read one measurement and keep its texture feature; its number of points."""
-    return len(cloud_of(folder, work)[0].points)
-
-
-def pairs_task(auto: list[str], work: str) -> list[tuple[int, int]]:
-    """The pose graph's pairs of a station's automatic measurements."""
-    return graph_pairs([cloud_of(f, work)[0] for f in auto])
+def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read one measurement and keep its texture feature; its overlap summary
+    (:func:`alignment.pose_graph.overlap_summary`, where the cell put it), from which the
+    station's pairs are found without reading its points again."""
+    return overlap_summary(cloud_of(folder, work)[0].points)
 
 
 def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEdge | None:

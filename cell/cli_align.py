@@ -50,7 +50,8 @@ def summary(report: dict) -> list[str]:
         join = "" if station["join"] is None else f", joined ({station['join']['result']['rmse_mm'] * 1000:.0f} um)"
         lines.append(f"  {station['node']}: {station['automatic']} automatic + {station['manual']} manual, "
                      f"{station['pose_graph_edges']} pose-graph edges{worst}{join}")
-        lines += [f"    flagged {m['id']}: {m['flagged']}; left where the cell put it" for m in station["measurements"] if m["flagged"]]
+        lines += [f"    flagged {m['id']}: {m['flagged']}; " + ("left where the cell put it" if m["left_in_place"] else
+                  "aligned only along what its overlaps hold") for m in station["measurements"] if m["flagged"]]
     if report.get("model"):
         lines.append(f"model        {report['model']['ply']}, {report['model']['e57']}")
     return lines

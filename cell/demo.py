@@ -241,10 +241,10 @@ def _run_lines(report: dict) -> list[str]:
 def _align_lines(report: dict) -> list[str]:
     """The alignment's lines of the summary."""
     align = report["stages"]["align"]
-    flagged = sum(s["flagged"] for s in align["stations"])
+    flagged, left = (sum(s[key] for s in align["stations"]) for key in ("flagged", "left_in_place"))
     return [f"alignment    {align['output']}: overlapping measurements {1000 * report['rms_before_mm']:.0f} um RMS apart before, "
-            f"{1000 * report['rms_after_mm']:.0f} um after ({align['pairs']} pairs, virtual truth); {flagged} flagged and left "
-            f"where the cell put them; in {align['duration_s']:.0f} s",
+            f"{1000 * report['rms_after_mm']:.0f} um after ({align['pairs']} pairs, virtual truth); {flagged} flagged, "
+            f"{left} of them left where the cell put them; in {align['duration_s']:.0f} s",
             f"model        {report['model']['ply']}, {report['model']['e57']}"]
 
 
