@@ -73,11 +73,11 @@ colour changes with the view (gilt), and the geometric result is kept. On the vi
 at scale 0.25 (0.4 mm spacing, colour pooled over 2.2 mm) it correlated 0.24-0.30 and the
 coloured ICP slid 1.6-12 mm; on the synthetic painted panel it is above 0.9."""
 MIN_AGREEMENT_GAIN = 0.0
-"""...and only where the data layer raised the texture's agreement, measured over the same
-radius, above where the geometry had left it: coloured ICP on the virtual cell's flat
-overlaps (feature at (1, 3) mm) moved 0.7-10 mm away even when started from where the
-measurements really were, to where the feature agreed less than there (0.56-0.62
-where it agreed about 0.78 at the truth)."""
+"""...and only where the data layer raised the texture's agreement (over the same radius)
+above where the geometry had left it. On the virtual cell's flat overlaps at scale 0.25
+(feature at (1, 3) mm) coloured ICP moved 0.7-10 mm away even when started from where the
+measurements really were, with an agreement of 0.56-0.59 at the end; in three of the four
+pairs that slid so, the agreement had been higher at the start, and this rule refuses them."""
 FEATURE_RADII_MM = (0.3, 1.0)
 """The difference of Gaussians of the saturation feature: inner and outer radius on the
 surface. Measured on that panel: (0.5, 2.0) 0.039 mm, (0.3, 1.0) 0.016 mm, (0.2, 0.8)
