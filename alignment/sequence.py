@@ -87,9 +87,11 @@ def merged(clouds: Sequence[Cloud]) -> Cloud:
 
 def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """The points' bounding box less ``margin_mm`` along every axis it spans widely (more
-    than four margins); along the surface's normal (the relief's depth) it is kept whole."""
+    than four margins); along the surface's normal (the relief's depth) it grows by
+    ``margin_mm`` instead, so that a flat measurement left off the wall by the arm still
+    finds its overlap."""
     low, high = points.min(axis=0), points.max(axis=0)
-    shrink = np.where(high - low > 4 * margin_mm, margin_mm, 0.0)
+    shrink = np.where(high - low > 4 * margin_mm, margin_mm, -margin_mm)
     return low + shrink, high - shrink
 
 
