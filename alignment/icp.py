@@ -237,8 +237,11 @@ def _texture_registered(pair: ThinnedPair, T_start: np.ndarray, last: StageResul
     :data:`tol.MIN_FEATURE_AGREEMENT` and higher than where it started from ``T_start``
     (over the same matches' radius), by :data:`tol.MIN_AGREEMENT_GAIN`."""
     after = last.feature_agreement or 0.0
+    if after < tol.MIN_FEATURE_AGREEMENT:  # no need to look where it started
+        logger.info("texture feature agrees only %.2f after the data layer: the geometric result is kept", after)
+        return False
     before = _agreement_at(pair, T_start, tol.DATA_LAYER_VOXEL_MM, tol.DATA_LAYER_DISTANCES_MM[-1])
-    if after < tol.MIN_FEATURE_AGREEMENT or after < before + tol.MIN_AGREEMENT_GAIN:
+    if after < before + tol.MIN_AGREEMENT_GAIN:
         logger.info("texture feature agrees %.2f after the data layer, %.2f before it: the geometric result is kept", after, before)
         return False
     return True
