@@ -10,6 +10,7 @@ that does not deserve trust is flagged, never silently used.
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,7 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 from alignment import tolerances as tol
-from alignment.constraint import constraint_of, held_information, held_to_geometry
+from alignment.constraint import Constraint, constraint_of, held_information, held_to_geometry
 
 logger = logging.getLogger("scancell.alignment")
 REGISTRATION = o3d.pipelines.registration
@@ -75,7 +76,10 @@ class StageResult:
     """Data layer: the correlation of the texture feature over the final matches (1: the two
     measurements see the same texture there; near 0: the feature is noise)."""
     information: np.ndarray | None = field(default=None, repr=False)
-    """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`)."""
+    """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`;
+    the data layer adds what the texture says along the plane)."""
+    constraint: Constraint | None = field(default=None, repr=False)
+    """What the final matches' geometry holds (:func:`alignment.constraint.constraint_of`)."""
 
 
 @dataclass(frozen=True)
@@ -119,6 +123,15 @@ def to_open3d(cloud: Cloud, voxel_mm: float | None, max_points: int | None = Non
     return result
 
 
+def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
+    """``cloud`` thinned to ``voxel_mm`` voxels (or its spacing, if coarser): points, unit
+    normals and feature averaged per voxel; the spacing stays the cloud's."""
+    made = to_open3d(cloud, voxel_mm)
+    normals = np.asarray(made.normals)
+    feature = np.asarray(made.colors)[:, 0] if cloud.feature is not None else None
+    return Cloud(np.asarray(made.points), normals / np.linalg.norm(normals, axis=1, keepdims=True), feature, cloud.spacing_mm)
+
+
 def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
     """``distance_mm``, widened to :data:`tol.SPACINGS_PER_RADIUS` point spacings of the sparser cloud."""
     return max(distance_mm, tol.SPACINGS_PER_RADIUS * max(source.spacing_mm or 0.0, target.spacing_mm or 0.0))
@@ -131,31 +144,35 @@ def _criteria() -> REGISTRATION.ICPConvergenceCriteria:
 
 class ThinnedPair:
     """A source and a target as Open3D clouds, thinned once per voxel size and reused by
-    every stage that asks for that size (the source also cut to :data:`tol.SOURCE_POINTS`)."""
+    every stage that asks for that size (the source also cut to :data:`tol.SOURCE_POINTS`).
+    ``levels``: (source, target) already thinned to a voxel size (mm), used as they are for
+    that size (:mod:`alignment.levels`)."""
 
-    def __init__(self, source: Cloud, target: Cloud) -> None:
-        self.source, self.target = source, target
+    def __init__(self, source: Cloud, target: Cloud, levels: Mapping[float, tuple[Cloud, Cloud]] | None = None) -> None:
+        self.source, self.target, self.levels = source, target, dict(levels or {})
         self._made: dict[float | None, tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]] = {}
 
     def at(self, voxel_mm: float | None) -> tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]:
         if voxel_mm not in self._made:
-            self._made[voxel_mm] = (to_open3d(self.source, voxel_mm, tol.SOURCE_POINTS), to_open3d(self.target, voxel_mm))
+            source, target, thin = *self.levels.get(voxel_mm, (self.source, self.target)), voxel_mm not in self.levels
+            self._made[voxel_mm] = (to_open3d(source, voxel_mm if thin else None, tol.SOURCE_POINTS),
+                                    to_open3d(target, voxel_mm if thin else None))
         return self._made[voxel_mm]
 
+    def clouds_at(self, voxel_mm: float) -> tuple[Cloud, Cloud]:
+        """(source, target) as :class:`Cloud` thinned to ``voxel_mm`` (:func:`thinned`), or the given level of that size."""
+        if voxel_mm not in self.levels:
+            self.levels[voxel_mm] = (thinned(self.source, voxel_mm), thinned(self.target, voxel_mm))
+        return self.levels[voxel_mm]
 
-def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
-              data_layer: bool = False) -> StageResult:
+
+def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float) -> StageResult:
     """One ICP stage of ``pair`` from the correction ``T``: point-to-plane, held to what the
-    overlap's geometry constrains (:func:`alignment.constraint.held_to_geometry`), or coloured
-    ICP over the texture feature (free in every direction); ``distance_mm`` is widened to the
-    points' spacing."""
+    overlap's geometry constrains (:func:`alignment.constraint.held_to_geometry`);
+    ``distance_mm`` is widened to the points' spacing."""
     src, dst = pair.at(voxel_mm)
     distance = search_radius_mm(distance_mm, pair.source, pair.target)
-    if data_layer:
-        fit = REGISTRATION.registration_colored_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationForColoredICP(
-            lambda_geometric=tol.DATA_LAYER_WEIGHT), _criteria())
-    else:
-        fit = REGISTRATION.registration_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationPointToPlane(), _criteria())
+    fit = REGISTRATION.registration_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationPointToPlane(), _criteria())
     matches = np.asarray(fit.correspondence_set)
     if len(matches) < 10:
         return StageResult(name, float(fit.fitness), float("inf"), np.array(T, dtype=float))
@@ -163,21 +180,40 @@ def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | Non
     points = np.asarray(src.points)[matches[:, 0]] @ T_result[:3, :3].T + T_result[:3, 3]
     target_points, target_normals = np.asarray(dst.points)[matches[:, 1]], np.asarray(dst.normals)[matches[:, 1]]
     constraint = constraint_of(points, target_normals)
-    if not data_layer:
-        T_result = held_to_geometry(T, T_result, constraint)
-        points = np.asarray(src.points)[matches[:, 0]] @ T_result[:3, :3].T + T_result[:3, 3]
+    T_result = held_to_geometry(T, T_result, constraint)
+    points = np.asarray(src.points)[matches[:, 0]] @ T_result[:3, :3].T + T_result[:3, 3]
     along = np.einsum("ij,ij->i", points - target_points, target_normals)
-    agreement = _feature_agreement(src, dst, matches) if data_layer else None
     rmse = float(np.sqrt(np.mean(along**2)))
-    return StageResult(name, float(fit.fitness), rmse, T_result, int(constraint.weak.sum()), agreement,
-                       held_information(constraint, max(rmse, tol.PAIR_SIGMA_MM)))
+    return StageResult(name, float(fit.fitness), rmse, T_result, int(constraint.weak.sum()), None,
+                       held_information(constraint, max(rmse, tol.PAIR_SIGMA_MM)), constraint)
 
 
-def _feature_agreement(source: o3d.geometry.PointCloud, target: o3d.geometry.PointCloud, matches: np.ndarray) -> float:
-    a, b = np.asarray(source.colors)[matches[:, 0], 0], np.asarray(target.colors)[matches[:, 1], 0]
-    if a.std() < 1e-9 or b.std() < 1e-9:
-        return 0.0
-    return float(np.corrcoef(a, b)[0, 1])
+def _apart_mm(T_a: np.ndarray, T_b: np.ndarray, points: np.ndarray) -> float:
+    """RMS distance (mm) between ``points`` (n, 3) moved by ``T_a`` and by ``T_b`` (a seeded sample of 2,000)."""
+    sample = points[np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)]
+    apart = sample @ (T_a[:3, :3] - T_b[:3, :3]).T + (T_a[:3, 3] - T_b[:3, 3])
+    return float(np.sqrt(np.mean(np.sum(apart**2, axis=1))))
+
+
+def data_layer_stage(pair: ThinnedPair, last: StageResult, max_move_mm: float | None = None) -> StageResult | None:
+    """The data layer from the geometric stage ``last``: the texture feature settles the
+    motions ``last``'s geometry left weak (:func:`alignment.texture_fit.fit_texture`, on the
+    pair at :data:`tol.DATA_LAYER_VOXEL_MM`); None when the texture does not agree well
+    enough to be used (:data:`tol.MIN_FEATURE_AGREEMENT`, :data:`tol.MIN_AGREEMENT_GAIN`) or
+    moved the source over the overlap by more than ``max_move_mm`` (None: any distance)."""
+    from alignment.texture_fit import fit_texture
+
+    source, target = pair.clouds_at(tol.DATA_LAYER_VOXEL_MM)
+    pixel = max(tol.TEXTURE_PIXEL_MM, tol.TEXTURE_PIXEL_SPACINGS * max(pair.source.spacing_mm or 0.0, pair.target.spacing_mm or 0.0))
+    fit = fit_texture(source, target, last.T_target_source, last.constraint, pixel_mm=pixel)
+    moved_mm = _apart_mm(fit.T_target_source, last.T_target_source, source.points)
+    if fit.agreement < tol.MIN_FEATURE_AGREEMENT or fit.agreement < fit.agreement_start + tol.MIN_AGREEMENT_GAIN \
+            or moved_mm > (max_move_mm or float("inf")):
+        logger.info("texture feature agrees %.2f after the data layer (%.2f before it), which moved it %.3f mm: "
+                    "the geometric result is kept", fit.agreement, fit.agreement_start, moved_mm)
+        return None
+    return StageResult("data_layer", last.fitness, last.rmse_mm, fit.T_target_source, last.weak_directions, fit.agreement,
+                       last.information + fit.information, last.constraint)
 
 
 def is_flat(cloud: Cloud) -> bool:
@@ -187,13 +223,19 @@ def is_flat(cloud: Cloud) -> bool:
     return bool(constraint_of(cloud.points[usable], cloud.normals[usable]).weak.any())
 
 
-def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, data_layer: bool | None = None) -> AlignmentResult:
+def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, data_layer: bool | None = None,
+          levels: Mapping[float, tuple[Cloud, Cloud]] | None = None, texture_max_move_mm: float | None = None) -> AlignmentResult:
     """Align ``source`` to ``target`` (same frame) from ``T_init`` (default identity): the
-    initial, main (repeated until under its RMSE threshold), then the data-layer stage (when
-    ``data_layer``; default: where the source is flat and both carry a feature) or else the
-    detailed stage. A flat source aligned without the feature is flagged."""
+    initial, main (repeated until under its RMSE threshold) and detailed stages, then the
+    data layer (when ``data_layer``; default: where the geometry leaves some motion free and
+    both carry a feature), used where the texture agrees. A flat source aligned without the
+    feature is flagged. ``levels``: the
+    two already thinned to some stages' voxel sizes (:class:`ThinnedPair`).
+    ``texture_max_move_mm``: the most the data layer may move the source from where the
+    geometry left it (None: any distance; :data:`tol.TEXTURE_MAX_MOVE_MM` where ``T_init``
+    is the arm's own pose)."""
     T = np.eye(4) if T_init is None else np.asarray(T_init, dtype=float)
-    pair = ThinnedPair(source, target)
+    pair = ThinnedPair(source, target, levels)
     stages = [run_stage("main", pair, T, tol.MAIN_VOXEL_MM, tol.MAIN_DISTANCE_MM)]
     if stages[0].fitness < tol.MIN_FITNESS or stages[0].rmse_mm > tol.FAR_OFF_RMSE_MM:  # far off: the large radius first
         stages = [run_stage("initial", pair, T, tol.INITIAL_VOXEL_MM, tol.INITIAL_DISTANCE_MM)]
@@ -205,57 +247,16 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
         if stages[-1].rmse_mm >= stages[-2].rmse_mm * 0.999:
             break
     has_feature = source.feature is not None and target.feature is not None
+    stages.append(run_stage("detailed", pair, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
     use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
-    if use_data_layer and data_layer is None and _agreement_at(pair, stages[-1].T_target_source) < tol.MIN_FEATURE_AGREEMENT / 2:
-        use_data_layer = False  # the texture does not agree even roughly where the geometry left it: no use trying
-    if use_data_layer:
-        if not has_feature:
-            raise ValueError("the data-layer ICP needs a texture feature on both clouds")
-        textured = _data_layer(pair, stages[-1].T_target_source)
-        stages += textured
-        use_data_layer = _texture_registered(pair, stages[-len(textured) - 1].T_target_source, textured[-1])
-    if not use_data_layer:
-        start = next(s for s in reversed(stages) if s.name != "data_layer").T_target_source
-        stages.append(run_stage("detailed", pair, start, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
-    last, textured = stages[-1], any(s.name == "data_layer" for s in stages)
-    flagged = _flag(last, T, textured)
+    if use_data_layer and not has_feature:
+        raise ValueError("the data layer needs a texture feature on both clouds")
+    textured = data_layer_stage(pair, stages[-1], texture_max_move_mm) if use_data_layer and stages[-1].constraint is not None else None
+    stages += [textured] if textured is not None else []
+    last = stages[-1]
+    flagged = _flag(last, T, bool(use_data_layer))
     return AlignmentResult(last.T_target_source, last.fitness, last.rmse_mm, converged, last.name, tuple(stages), flagged,
-                           bool(flagged) and not _flag(last, T, textured, count_weak=False))
-
-
-def _agreement_at(pair: ThinnedPair, T: np.ndarray, voxel_mm: float = tol.MAIN_VOXEL_MM, distance_mm: float = tol.MAIN_DISTANCE_MM) -> float:
-    """The texture feature's correlation over the matches at ``T`` (by default the main
-    stage's: a cheap look before the data layer)."""
-    src, dst = pair.at(voxel_mm)
-    fit = REGISTRATION.evaluate_registration(src, dst, search_radius_mm(distance_mm, pair.source, pair.target), T)
-    matches = np.asarray(fit.correspondence_set)
-    return _feature_agreement(src, dst, matches) if len(matches) >= 10 and src.has_colors() and dst.has_colors() else 0.0
-
-
-def _texture_registered(pair: ThinnedPair, T_start: np.ndarray, last: StageResult) -> bool:
-    """Whether the data layer's ``last`` pass may be used: its texture agreement is at least
-    :data:`tol.MIN_FEATURE_AGREEMENT` and higher than where it started from ``T_start``
-    (over the same matches' radius), by :data:`tol.MIN_AGREEMENT_GAIN`."""
-    after = last.feature_agreement or 0.0
-    if after < tol.MIN_FEATURE_AGREEMENT:  # no need to look where it started
-        logger.info("texture feature agrees only %.2f after the data layer: the geometric result is kept", after)
-        return False
-    before = _agreement_at(pair, T_start, tol.DATA_LAYER_VOXEL_MM, tol.DATA_LAYER_DISTANCES_MM[-1])
-    if after < before + tol.MIN_AGREEMENT_GAIN:
-        logger.info("texture feature agrees %.2f after the data layer, %.2f before it: the geometric result is kept", after, before)
-        return False
-    return True
-
-
-def _data_layer(pair: ThinnedPair, T: np.ndarray) -> list[StageResult]:
-    """The data layer's passes (:data:`tol.DATA_LAYER_DISTANCES_MM`) from ``T``, stopped after
-    the first where the texture does not agree (the result will not be used)."""
-    stages: list[StageResult] = []
-    for distance in tol.DATA_LAYER_DISTANCES_MM:
-        stages.append(run_stage("data_layer", pair, stages[-1].T_target_source if stages else T, tol.DATA_LAYER_VOXEL_MM, distance, True))
-        if (stages[-1].feature_agreement or 0.0) < tol.MIN_FEATURE_AGREEMENT:
-            break
-    return stages
+                           bool(flagged) and not _flag(last, T, bool(use_data_layer), count_weak=False))
 
 
 def _flag(last: StageResult, T_init: np.ndarray, texture_tried: bool, *, count_weak: bool = True) -> str:

@@ -25,7 +25,8 @@ import numpy as np
 from alignment import tolerances as tol
 from alignment.constraint import cross_matrix, motion_about, twist_about
 from alignment.icp import AlignmentResult, Cloud, align
-from alignment.sequence import moved, overlap_of
+from alignment.levels import ThinnedCloud
+from alignment.sequence import source_box, target_box
 
 logger = logging.getLogger("scancell.alignment")
 
@@ -74,17 +75,26 @@ class PairEdge:
         return self.result is None or not self.result.flagged or self.result.held_in_part
 
 
-def pair_edge(cloud_i: Cloud, cloud_j: Cloud, correction_i: np.ndarray, correction_j: np.ndarray, i: int, j: int) -> PairEdge | None:
+def pair_edge(cloud_i: Cloud | ThinnedCloud, cloud_j: Cloud | ThinnedCloud, correction_i: np.ndarray, correction_j: np.ndarray,
+              i: int, j: int) -> PairEdge | None:
     """The edge i -> j: measurement i aligned onto measurement j (:func:`alignment.icp.align`,
     every stage it needs), each cut to what overlaps the other, started from their corrections
-    (4, 4); None when they do not overlap after all. A flagged alignment makes an edge the
-    graph does not use, unless it holds some motions soundly (:attr:`PairEdge.usable`). Each edge is independent of the others
+    (4, 4); None when they do not overlap after all. Either cloud may come thinned already
+    (:class:`alignment.levels.ThinnedCloud`, both or neither), the overlap then found on its
+    finest level. From the cell's poses the data layer may move a pair no farther than the
+    arm's errors can be (:data:`tol.TEXTURE_MAX_MOVE_MM`). A flagged alignment makes an edge the graph does not use, unless it holds
+    some motions soundly (:attr:`PairEdge.usable`). Each edge is independent of the others
     (the nightly job computes them in parallel)."""
     start = np.linalg.inv(correction_j) @ correction_i
-    source, target = overlap_of(moved(cloud_i, start), [cloud_j])
+    levels_i, levels_j = (c if isinstance(c, ThinnedCloud) else ThinnedCloud({0.0: c}) for c in (cloud_i, cloud_j))
+    source = levels_i.moved(start)
+    target = levels_j.cropped(*target_box(source.finest))
+    source = None if target is None else source.cropped(*source_box(target.finest))
     if source is None or target is None:
         return None
-    result = align(moved(source, np.linalg.inv(start)), target, T_init=start, data_layer=False)
+    source = source.moved(np.linalg.inv(start))
+    levels = {v: (source.levels[v], target.levels[v]) for v in source.levels if v > 0.0}
+    result = align(source.finest, target.finest, T_init=start, levels=levels, texture_max_move_mm=tol.TEXTURE_MAX_MOVE_MM)
     last = result.stages[-1] if result.stages else None
     if last is None or last.information is None:
         return PairEdge(i, j, np.array(start, dtype=float), np.zeros((6, 6)), result.fitness, result)

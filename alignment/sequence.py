@@ -40,7 +40,7 @@ def moved(cloud: Cloud, T: np.ndarray) -> Cloud:
     return Cloud(cloud.points @ T[:3, :3].T + T[:3, 3], cloud.normals @ T[:3, :3].T, cloud.feature, cloud.spacing_mm)
 
 
-def _cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
+def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
     """The points of ``clouds`` inside the box [low, high] (mm), as one cloud (None if none)."""
     parts = [(c, np.all((c.points >= low) & (c.points <= high), axis=1)) for c in clouds]
     parts = [(c, inside) for c, inside in parts if inside.any()]
@@ -95,12 +95,24 @@ def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.nda
     return low + shrink, high - shrink
 
 
+def target_box(cloud: Cloud) -> tuple[np.ndarray, np.ndarray]:
+    """The box (low (3,), high (3,), mm) around ``cloud`` where a target's points may match it:
+    its bounding box grown by the initial stage's radius."""
+    margin = tol.INITIAL_DISTANCE_MM
+    return cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin
+
+
+def source_box(target: Cloud) -> tuple[np.ndarray, np.ndarray]:
+    """The box (low (3,), high (3,), mm) a source's points must lie in to take part against
+    ``target`` (already cut to the source's :func:`target_box`): inside it by the main stage's radius."""
+    return _inner_box(target.points, tol.MAIN_DISTANCE_MM)
+
+
 def overlap_of(cloud: Cloud, aligned: Sequence[Cloud]) -> tuple[Cloud | None, Cloud | None]:
     """(``cloud``'s points inside the target by the main stage's radius, the target: the
     points of ``aligned`` near ``cloud``); None where there are none."""
-    margin = tol.INITIAL_DISTANCE_MM
-    target = _cropped(aligned, cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin)
-    source = None if target is None else _cropped([cloud], *_inner_box(target.points, tol.MAIN_DISTANCE_MM))
+    target = cropped(aligned, *target_box(cloud))
+    source = None if target is None else cropped([cloud], *source_box(target))
     return source, target
 
 

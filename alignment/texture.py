@@ -6,7 +6,8 @@ stay), then a difference of Gaussians over two fixed radii on the surface
 drops both point noise and slow changes. A measurement is an organised pixel grid, so the
 Gaussians run on each camera's image grid (σ in pixels = radius / the point spacing there),
 weighted by which pixels hold a point: far cheaper than searching neighbours in 3D.
-The feature is mapped to [0, 1] (0.5 where nothing changes) for Open3D's coloured ICP.
+The feature is mapped to [0, 1] (0.5 where nothing changes); the data layer's texture stage
+(:mod:`alignment.texture_fit`) registers neighbours by it.
 """
 
 from __future__ import annotations

@@ -58,30 +58,62 @@ along it (rotations scaled by the points' radius) is at least 0.05: a plane hold
 along itself, a straight moulding nothing along its length (:mod:`alignment.constraint`).
 Geometric stages leave the weak motions where they started; the data layer's texture feature
 joins where there are any."""
-DATA_LAYER_WEIGHT = 0.3
-"""Open3D coloured ICP's lambda: the share of geometry in the joint objective (on a flat
-panel the result hardly depends on it: geometry holds only the normal direction)."""
 DATA_LAYER_VOXEL_MM = 0.15
-DATA_LAYER_DISTANCES_MM = (1.5, 0.3, 0.3)
-"""Data-layer ICP: nearly every point, three passes with these correspondence radii. On the
-synthetic painted panel of tests/alignment/test_data_layer.py, passes at 0.5 mm voxels
-stopped at 0.04 mm; at 0.15 mm they reach 0.016 mm."""
+"""The data layer works on both clouds thinned to 0.15 mm voxels (or their spacing, if
+coarser): a full-resolution measurement's colour pools over about 0.55 mm."""
+TEXTURE_PIXEL_MM = 0.25
+TEXTURE_PIXEL_SPACINGS = 1.0
+"""The data layer lays the target's feature on a raster of 0.25 mm pixels in the overlap's
+plane, or one point spacing where the points are sparser. On six flat pairs of the virtual
+cell at scale 0.3 (0.3 mm spacing), pixels of 1.0, 1.5 and 2.5 spacings left them 0.013-0.038,
+0.019-0.053 and 0.035-0.098 mm off along the plane."""
+TEXTURE_MAX_MOVE_MM = 0.3
+"""...and, for a pose-graph edge (from where the cell put the two measurements), only where it
+moved the source over the overlap by no more than the arm's own accuracy (ARM_PRIOR_MM): a
+larger move is a slide to where the texture merely resembles itself. (Elsewhere, as for a
+measurement started from a nominal hand-eye pose millimetres off, the move is not limited.) On the bench's day the texture stage moved the pairs it placed well by 0.02-0.14 mm
+and slid seven others 0.27-0.96 mm; with both rules the pose graph left neighbours
+0.021 mm apart, with the agreement rule alone 0.146 mm, and with the geometry alone 0.069 mm.
+(Refusing also the pairs agreeing under 0.7 gave 0.017 mm, under 0.75 0.035 mm: one pair
+agreeing 0.74 is the only texture between some measurements; the figure rests on few pairs.)"""
+TEXTURE_OUTLIER_SIGMAS = 3.0
+"""A texture step leaves out the points whose feature misfits by more than three standard
+deviations (a paint edge not yet in place). On the synthetic painted panel it is the
+difference between 0.004 and 0.0135 mm; on the virtual cell's flat pairs it changes nothing
+that matters (0.026 against 0.024 mm on average over six pairs)."""
+TEXTURE_POINTS = 60_000
+"""The texture stage moves a seeded random subset of this many of the source's points over
+the target's raster. On the bench's day (scale 0.3) 20,000 left neighbours 0.0259 mm apart
+and 60,000 0.0193 mm, for about 10 s more."""
+TEXTURE_COARSE_POINTS = 10_000
+TEXTURE_COARSE_STEP_MM = 1e-3
+"""The texture stage's first steps take only this many of its points, until a step moves
+the overlap by less than 0.001 mm; the last steps take them all."""
+TEXTURE_ITERATIONS = 30
+TEXTURE_STEP_MM = 1e-4
+"""At most this many Gauss-Newton steps of the texture stage; it stops when a step moves the
+overlap by less than 0.0001 mm (each step is about 0.4 of the one before: what is left is
+under 0.0001 mm)."""
+TEXTURE_SIGMA_MM = 0.02
+"""How well the texture places two measurements along the plane, for the pose graph: on the
+virtual cell at scale 0.3 the data layer left neighbours on flat overlaps 0.011-0.034 mm from
+where they truly were along it (the geometry had left them 0.05-0.11 mm)."""
 MIN_FEATURE_AGREEMENT = 0.6
 """The data layer's result is used only where the texture feature correlates at least this
-well between the two measurements over its matches; elsewhere the feature is noise or the
-colour changes with the view (gilt), and the geometric result is kept. On the virtual cell
-at scale 0.25 (0.4 mm spacing, colour pooled over 2.2 mm) it correlated 0.24-0.30 and the
-coloured ICP slid 1.6-12 mm; on the synthetic painted panel it is above 0.9."""
+well between the two measurements over the overlap; elsewhere the feature is noise or the
+colour changes with the view (gilt), and the geometric result is kept. On the bench's day
+(virtual cell, scale 0.3, true head calibration) the flat pairs whose texture placed them
+within 0.005-0.06 mm mostly agreed 0.75-0.94 where the geometry had left them; those along
+mouldings agreed 0.25-0.66 there, and the texture slid some of them 0.3-0.96 mm. Open3D's
+coloured ICP, the data layer's first form, slid 0.7-12 mm at scale 0.25 where its feature
+agreed under 0.6 (docs/decisions/0018)."""
 MIN_AGREEMENT_GAIN = 0.0
-"""...and only where the data layer raised the texture's agreement (over the same radius)
-above where the geometry had left it. On the virtual cell's flat overlaps at scale 0.25
-(feature at (1, 3) mm) coloured ICP moved 0.7-10 mm away even when started from where the
-measurements really were, with an agreement of 0.56-0.59 at the end; in three of the four
-pairs that slid so, the agreement had been higher at the start, and this rule refuses them."""
+"""...and only where the texture stage raised the agreement above where the geometry had
+left it (a stage that made it worse has found another place the texture merely resembles)."""
 FEATURE_RADII_MM = (0.3, 1.0)
 """The difference of Gaussians of the saturation feature: inner and outer radius on the
-surface. Measured on that panel: (0.5, 2.0) 0.039 mm, (0.3, 1.0) 0.016 mm, (0.2, 0.8)
-0.012 mm; the smaller radii follow camera noise on real colour, so (0.3, 1.0)."""
+surface. Measured on that panel with Open3D's coloured ICP: (0.5, 2.0) 0.039 mm, (0.3, 1.0)
+0.016 mm, (0.2, 0.8) 0.012 mm (the texture stage now reaches 0.0055 mm at (0.3, 1.0)); the smaller radii follow camera noise on real colour, so (0.3, 1.0)."""
 
 GLOBAL_VOXEL_MM = 3.0
 GLOBAL_FEATURE_RADIUS_MM = 15.0

@@ -1,7 +1,15 @@
 """The nightly alignment's tasks, as Dask runs them on its workers: each takes folder paths
 and small results (corrections, alignment results) and returns small results, so that no
-point cloud travels between processes (FACTS.md). A worker keeps the clouds it has read (up
-to :data:`CACHED_CLOUDS`), since a station's tasks read the same measurements again.
+point cloud travels between processes (FACTS.md).
+
+Preparing a measurement reads it once, keeps its texture feature and its thinned levels
+(:mod:`alignment.levels`) in the job's work folder, and returns its overlap summary; the
+pose graph's edges, the graph and the join then read only the thinned levels (a few per
+cent of the points), and only manual measurements read whole clouds again. A worker keeps
+what it has read (up to :data:`CACHED_CLOUDS` whole clouds and :data:`CACHED_THINNED`
+thinned ones), since a station's tasks read the same measurements again. The thinned
+levels are always read back from their file, so that every worker computes with the same
+numbers whichever prepared the measurement.
 """
 
 from __future__ import annotations
@@ -11,16 +19,19 @@ from pathlib import Path
 
 import numpy as np
 
-from alignment.icp import Cloud, to_open3d
+from alignment import tolerances as tol
+from alignment.icp import Cloud
 from alignment.join import join_stations
+from alignment.levels import ThinnedCloud, thin
 from alignment.pose_graph import PairEdge, overlap_summary, pair_edge
 from alignment.sequence import merged, moved
 from alignment.station import StationAlignment, finish_station
-from alignment import tolerances as tol
 from cell.align_inputs import measurement_cloud
 
-CACHED_CLOUDS = 40
-_clouds: OrderedDict[str, tuple[Cloud, np.ndarray]] = OrderedDict()
+CACHED_CLOUDS = 8
+CACHED_THINNED = 64
+_clouds: OrderedDict[str, Cloud] = OrderedDict()
+_thinned: OrderedDict[str, ThinnedCloud] = OrderedDict()
 
 
 def feature_path(work: Path, folder: Path) -> Path:
@@ -28,44 +39,76 @@ def feature_path(work: Path, folder: Path) -> Path:
     return Path(work) / "features" / f"{Path(folder).name}.npy"
 
 
-def cloud_of(folder: str | Path, work: str | Path) -> tuple[Cloud, np.ndarray]:
-    """A measurement's cloud and believed ``T_room_head`` (:func:`cell.align_inputs.measurement_cloud`), cached in this process."""
-    key = str(folder)
-    if key not in _clouds:
-        _clouds[key] = measurement_cloud(Path(folder), feature_path(Path(work), Path(folder)))
-        while len(_clouds) > CACHED_CLOUDS:
-            _clouds.popitem(last=False)
-    _clouds.move_to_end(key)
-    return _clouds[key]
+def thinned_path(work: Path, folder: Path) -> Path:
+    """Where the job keeps a measurement's thinned levels."""
+    return Path(work) / "thinned" / f"{Path(folder).name}.npz"
+
+
+def _kept(cache: OrderedDict, key: str, size: int, read) -> object:  # type: ignore[no-untyped-def]
+    if key not in cache:
+        cache[key] = read()
+        while len(cache) > size:
+            cache.popitem(last=False)
+    cache.move_to_end(key)
+    return cache[key]
+
+
+def cloud_of(folder: str | Path, work: str | Path) -> Cloud:
+    """A measurement's whole cloud in the room frame as believed (:func:`cell.align_inputs.measurement_cloud`), cached in this process."""
+    return _kept(_clouds, str(folder), CACHED_CLOUDS, lambda: measurement_cloud(Path(folder), feature_path(Path(work), Path(folder)))[0])
+
+
+def _save_thinned(path: Path, thinned: ThinnedCloud) -> None:
+    arrays = {}
+    for voxel, cloud in thinned.levels.items():
+        arrays[f"points_{voxel}"], arrays[f"normals_{voxel}"] = cloud.points, cloud.normals.astype(np.float32)
+        arrays[f"spacing_{voxel}"] = np.array(cloud.spacing_mm or 0.0)
+        if cloud.feature is not None:
+            arrays[f"feature_{voxel}"] = cloud.feature.astype(np.float32)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial.npz")
+    np.savez(partial, **arrays)
+    partial.replace(path)
+
+
+def _read_thinned(path: Path) -> ThinnedCloud:
+    with np.load(path) as saved:
+        voxels = sorted(float(key.split("_", 1)[1]) for key in saved.files if key.startswith("points_"))
+        return ThinnedCloud({v: Cloud(saved[f"points_{v}"], saved[f"normals_{v}"], saved[f"feature_{v}"] if f"feature_{v}" in saved.files else None,
+                                      float(saved[f"spacing_{v}"]) or None) for v in voxels})
+
+
+def thinned_of(folder: str | Path, work: str | Path) -> ThinnedCloud:
+    """A prepared measurement's thinned levels (as :func:`prepare_task` kept them), cached in this process."""
+    return _kept(_thinned, str(folder), CACHED_THINNED, lambda: _read_thinned(thinned_path(Path(work), Path(folder))))
 
 
 def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Read one measurement and keep its texture feature; its overlap summary
-    (:func:`alignment.pose_graph.overlap_summary`, where the cell put it), from which the
-    station's pairs are found without reading its points again."""
-    return overlap_summary(cloud_of(folder, work)[0].points)
+    """Read one measurement, keep its texture feature and its thinned levels; its overlap
+    summary (:func:`alignment.pose_graph.overlap_summary`, where the cell put it), from which
+    the station's pairs are found without reading its points again."""
+    cloud, path = cloud_of(folder, work), thinned_path(Path(work), Path(folder))
+    if not path.is_file():
+        _save_thinned(path, thin(cloud))
+    return overlap_summary(cloud.points)
 
 
 def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEdge | None:
     """One edge of a station's pose graph, from where the cell put the two measurements."""
-    return pair_edge(cloud_of(folder_i, work)[0], cloud_of(folder_j, work)[0], np.eye(4), np.eye(4), i, j)
+    return pair_edge(thinned_of(folder_i, work), thinned_of(folder_j, work), np.eye(4), np.eye(4), i, j)
 
 
 def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]) -> StationAlignment:
-    """A station's alignment from its edges, manual measurements attached."""
-    return finish_station([cloud_of(f, work)[0] for f in auto], [cloud_of(f, work)[0] for f in manual], edges)
+    """A station's alignment from its edges (the graph over the automatic measurements'
+    thinned points), manual measurements attached to the whole automatic ones."""
+    whole = [cloud_of(f, work) for f in auto] if manual else None
+    return finish_station([thinned_of(f, work).finest for f in auto], [cloud_of(f, work) for f in manual], edges, attach_to=whole)
 
 
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
     """A station's measurements as aligned, thinned to the main stage's voxels, as one cloud."""
-    parts = []
-    for folder, T in zip(folders, corrections):
-        cloud = cloud_of(folder, work)[0]
-        thinned = to_open3d(moved(cloud, T), tol.MAIN_VOXEL_MM)
-        normals = np.asarray(thinned.normals) / np.linalg.norm(np.asarray(thinned.normals), axis=1, keepdims=True)
-        feature = np.asarray(thinned.colors)[:, 0] if cloud.feature is not None else None
-        parts.append(Cloud(np.asarray(thinned.points), normals, feature, max(cloud.spacing_mm or 0.0, tol.MAIN_VOXEL_MM)))
-    return merged(parts)
+    station = merged([moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T) for f, T in zip(folders, corrections)])
+    return Cloud(station.points, station.normals, station.feature, max(station.spacing_mm or 0.0, tol.MAIN_VOXEL_MM))
 
 
 def join_task(work: str, stations: list[list[str]], corrections: list[list[np.ndarray]]) -> list[dict | None]:

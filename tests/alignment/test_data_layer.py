@@ -1,7 +1,7 @@
 """A flat lacquered panel with strong colour texture and no relief: geometry alone cannot
 hold a slide along the surface (point-to-plane ICP leaves the panel 0.84 mm off, and held to
-its geometry it does not wander either), the data-layer ICP (saturation feature) registers
-it to 0.016 mm."""
+its geometry it does not wander either), the data layer (saturation feature, its texture
+stage) registers it to 0.0055 mm."""
 
 from __future__ import annotations
 

@@ -1,0 +1,179 @@
+"""The data layer's texture stage: where the overlap's geometry leaves motions free (a plane:
+the two slides along it and the turn about its normal), the texture feature settles them.
+
+The target's feature is laid on a raster in the overlap's plane (each point shared among its
+four nearest pixel centres, so that the raster is not biased by where in its pixel a point
+falls, then a normalised Gaussian of one pixel); the source's points, moved by the current
+correction, are projected into it, and Gauss-Newton finds the slides and the turn in the
+plane that best put each source point's feature on the target's there (a gain and an
+offset between the two measurements' features solved alongside), as direct image alignment
+does (points whose feature misfits by more than three standard deviations left out of each
+step). Only the motions the geometry leaves free are taken; the rest stay the geometric
+stages'. On six flat pairs of the virtual cell at scale 0.3 it left neighbours 0.011-0.038 mm
+from where they truly are along the wall (the geometry had left them 0.05-0.11 mm); Open3D's
+coloured ICP, the data layer's first form, took 6-9 s a pair on measurements of a million
+points and ended 0.013-0.024 mm off there, and slid millimetres on the noisier feature of
+scale 0.25 (docs/decisions/0018).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from alignment import tolerances as tol
+from alignment.constraint import Constraint, motion_about, twist_about
+from alignment.icp import Cloud
+
+
+@dataclass(frozen=True)
+class TextureFit:
+    """The correction ``T_target_source`` (4, 4) after the texture stage, the feature's
+    correlation over the source points that fall on the target's raster ``agreement`` (and
+    ``agreement_start`` where the stage began), ``coverage`` the fraction of source points
+    that did, and ``information`` (6, 6) what the texture says about the in-plane motions."""
+
+    T_target_source: np.ndarray
+    agreement: float
+    agreement_start: float
+    coverage: float
+    information: np.ndarray
+
+
+class _Raster:
+    """A cloud's ``feature`` (n,) on a raster of pixels of ``pixel_mm`` in the plane through
+    ``centre`` (3,) with axes ``u``, ``v`` (u x v = normal): the plane of its ``points`` (n, 3),
+    or that of the raster ``like``."""
+
+    def __init__(self, points: np.ndarray, feature: np.ndarray, pixel_mm: float, like: _Raster | None = None) -> None:
+        if like is None:
+            self.centre = points.mean(axis=0)
+            _, _, axes = np.linalg.svd(points[:: max(1, len(points) // 20000)] - self.centre, full_matrices=False)
+            self.u, self.v = axes[0], np.cross(np.cross(axes[0], axes[1]), axes[0])
+        else:
+            self.centre, self.u, self.v = like.centre, like.u, like.v
+        self.pixel_mm = pixel_mm
+        uv = self.project(points)
+        self.low = uv.min(axis=0) - 3 * pixel_mm
+        at = (uv - self.low) / pixel_mm - 0.5  # pixel k's centre at k
+        corner = np.floor(at).astype(np.int64)
+        shape = tuple(corner.max(axis=0)[::-1] + 4)
+        total, count = np.zeros(shape[0] * shape[1]), np.zeros(shape[0] * shape[1])
+        for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):  # each point shared among its four nearest pixel centres
+            share = np.abs(1 - dx - (at[:, 0] - corner[:, 0])) * np.abs(1 - dy - (at[:, 1] - corner[:, 1]))
+            index = (corner[:, 1] + dy) * shape[1] + corner[:, 0] + dx
+            total += np.bincount(index, share * feature, len(total))
+            count += np.bincount(index, share, len(count))
+        total, count = total.reshape(shape), count.reshape(shape)
+        weight = ndimage.gaussian_filter(count, 1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.image = np.nan_to_num(ndimage.gaussian_filter(total, 1.0) / weight)
+        held = ndimage.gaussian_filter((count > 0.05).astype(float), 1.0) > 0.5
+        valid = ndimage.binary_erosion(held, iterations=2)  # the derivatives next to the edge would look across it
+        gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
+        self.layers = np.dstack([self.image, gradient_u, gradient_v, valid.astype(float)])
+        """(rows, columns, 4): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the target."""
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """(n, 2) mm: ``points`` (n, 3) in the plane's axes."""
+        offsets = points - self.centre
+        return np.column_stack([offsets @ self.u, offsets @ self.v])
+
+    def sample(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(inside (n,) bool, feature, d/du, d/dv) at ``uv`` (n, 2) mm, bilinear between pixel centres."""
+        at = (uv - self.low) / self.pixel_mm - 0.5  # pixel k's centre at k
+        corner = np.floor(at).astype(np.int64)
+        rows, columns = self.layers.shape[:2]
+        inside = (corner[:, 0] >= 0) & (corner[:, 1] >= 0) & (corner[:, 0] < columns - 1) & (corner[:, 1] < rows - 1)
+        corner, fraction = corner[inside], at[inside] - corner[inside]
+        flat = self.layers.reshape(-1, 4)
+        start = corner[:, 1] * columns + corner[:, 0]
+        wx, wy = fraction[:, :1], fraction[:, 1:]
+        values = ((flat[start] * (1 - wx) + flat[start + 1] * wx) * (1 - wy)
+                  + (flat[start + columns] * (1 - wx) + flat[start + columns + 1] * wx) * wy)
+        result = np.zeros((len(uv), 4))
+        result[inside] = values
+        return result[:, 3] > 0.5, result[:, 0], result[:, 1], result[:, 2]
+
+
+def _gain_offset(feature: np.ndarray, value: np.ndarray) -> tuple[float, float]:
+    """(gain, offset) of the least-squares line ``value`` = gain ``feature`` + offset."""
+    spread = float(np.var(feature)) if len(feature) > 10 else 0.0
+    gain = float(np.mean((feature - feature.mean()) * (value - value.mean())) / spread) if spread > 1e-12 else 1.0
+    return gain, float(value.mean() - gain * feature.mean()) if len(feature) else 0.0
+
+
+def _agreement(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
+
+
+def _in_plane_information(points: np.ndarray, raster: _Raster, sigma_mm: float) -> np.ndarray:
+    """(6, 6) about the frame's origin: every point of ``points`` (n, 3) placed to ``sigma_mm`` along the plane."""
+    information = np.zeros((6, 6))
+    for axis in (raster.u, raster.v):
+        jacobian = np.hstack([np.cross(points, axis), np.broadcast_to(axis, points.shape)])
+        information += jacobian.T @ jacobian
+    return information / (len(points) * sigma_mm**2)
+
+
+def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
+    """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
+    inside, value, du, dv = raster.sample(uv)
+    gain, offset = _gain_offset(feature[inside], value[inside])
+    residual = value - gain * feature - offset
+    used = inside & (np.abs(residual) <= tol.TEXTURE_OUTLIER_SIGMAS * max(float(np.std(residual[inside])) if inside.any() else 0.0, 1e-12))
+    arm = uv[used] - pivot
+    jacobian = np.column_stack([du[used], dv[used], du[used] * -arm[:, 1] + dv[used] * arm[:, 0]])
+    return np.linalg.lstsq(jacobian, -residual[used], rcond=None)[0] if used.sum() > 10 else np.zeros(3)
+
+
+def _moved(uv: np.ndarray, pivot: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """``uv`` (n, 2) turned by ``motion[2]`` rad about ``pivot`` (2,), then slid by ``motion[:2]`` mm."""
+    c, s = np.cos(motion[2]), np.sin(motion[2])
+    return (uv - pivot) @ np.array([[c, -s], [s, c]]).T + pivot + motion[:2]
+
+
+def _settle(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray, motion: np.ndarray,
+            step_mm: float) -> np.ndarray:
+    """Gauss-Newton from ``motion`` until a step moves the points less than ``step_mm``."""
+    extent = float(np.ptp(uv, axis=0).max())
+    for _ in range(tol.TEXTURE_ITERATIONS):
+        step = _step(_moved(uv, pivot, motion), feature, raster, pivot + motion[:2])
+        motion = motion + step
+        if np.hypot(*step[:2]) < step_mm and abs(step[2]) * extent < step_mm:
+            break
+    return motion
+
+
+def _agreement_at(uv: np.ndarray, feature: np.ndarray, raster: _Raster) -> tuple[float, float]:
+    """(the feature's correlation with the raster's at ``uv`` (n, 2) mm, the fraction of points on the raster)."""
+    inside, value, _, _ = raster.sample(uv)
+    return _agreement(feature[inside], value[inside]), float(inside.mean())
+
+
+def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float,
+                sigma_mm: float = tol.TEXTURE_SIGMA_MM) -> TextureFit:
+    """The texture stage from the correction ``T`` (4, 4): ``source`` and ``target`` (same
+    frame, both with a feature) registered along the plane, kept only along the motions the
+    geometry (``constraint``, at ``T``, in the target's frame) leaves weak. The first steps
+    take :data:`tol.TEXTURE_COARSE_POINTS` of the points, the last all
+    :data:`tol.TEXTURE_POINTS`."""
+    raster = _Raster(target.points, target.feature, pixel_mm)
+    sample = np.random.default_rng(0).choice(len(source.points), min(len(source.points), tol.TEXTURE_POINTS), replace=False)
+    points = source.points[sample] @ T[:3, :3].T + T[:3, 3]
+    uv, normal = raster.project(points), np.cross(raster.u, raster.v)
+    own = _Raster(source.points @ T[:3, :3].T + T[:3, 3], source.feature, pixel_mm, like=raster)
+    kept, feature = own.sample(uv)[:2]  # the source's feature blurred as the target's is
+    points, uv, feature = points[kept], uv[kept], feature[kept]
+    pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the sample is in random order
+    motion = _settle(uv[coarse], feature[coarse], raster, pivot, np.zeros(3), tol.TEXTURE_COARSE_STEP_MM)
+    motion = _settle(uv, feature, raster, pivot, motion, tol.TEXTURE_STEP_MM)
+    pivot_room = raster.centre + pivot[0] * raster.u + pivot[1] * raster.v
+    in_plane = motion_about(np.concatenate([motion[2] * normal, motion[0] * raster.u + motion[1] * raster.v]), pivot_room)
+    weak = constraint.directions[:, constraint.weak]
+    kept = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
+    agreement, coverage = _agreement_at(_moved(uv, pivot, motion), feature, raster)
+    return TextureFit(motion_about(kept, constraint.centre, constraint.radius_mm) @ T, agreement, _agreement_at(uv, feature, raster)[0],
+                      coverage, _in_plane_information(points, raster, sigma_mm))
