@@ -78,7 +78,7 @@ def align_day(archive: Path, day: str, *, cluster: AlignmentCluster, export: boo
     records = station_records(stations, results, joins)
     report = {"scancell": "alignment", "day": day, "archive": str(archive), "output": str(final), "inputs": inputs,
               "aligned_utc": datetime.now(timezone.utc).isoformat(), "workers": cluster.workers, "stations": records}
-    report = finish_output(archive, partial, final, report, export=export, progress=progress)
+    report = finish_output(archive, partial, final, report, export=export, executor=cluster.executor(), progress=progress)
     report["duration_s"] = round(time.monotonic() - started, 1)
     write_json_atomic(partial / REPORT, report)
     shutil.rmtree(partial / ".work")

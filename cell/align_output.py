@@ -5,7 +5,7 @@ exported model."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -52,10 +52,11 @@ def _write_nodes(archive: Path, partial: Path, report: dict, progress: Callable[
         write_json_atomic(partial / station["node"] / "node.json", {key: value for key, value in station.items() if key != "measurements"})
 
 
-def finish_output(archive: Path, partial: Path, final: Path, report: dict, *, export: bool,
+def finish_output(archive: Path, partial: Path, final: Path, report: dict, *, export: bool, executor: Executor | None = None,
                   progress: Callable[[str, int, int, str], None] | None = None) -> dict:
     """Write the aligned nodes into ``partial`` and, with ``export``, the model (paths as they
-    will be once ``partial`` is renamed to ``final``); the report with the model's paths."""
+    will be once ``partial`` is renamed to ``final``), both files at once on ``executor`` (the
+    job's Dask workers; default two threads here); the report with the model's paths."""
     say = progress or (lambda *args: None)
     _write_nodes(archive, partial, report, say)
     if not export:
@@ -63,7 +64,8 @@ def finish_output(archive: Path, partial: Path, final: Path, report: dict, *, ex
     for name in (MODEL_PLY, MODEL_E57):
         (partial / name).unlink(missing_ok=True)  # a resumed job exports afresh
     say("export", 0, 2, f"{MODEL_PLY} and {MODEL_E57}")
-    with ThreadPoolExecutor(max_workers=2) as pool:  # both mostly write and convert arrays: together 23 s, one after the other 37 s
+    with ThreadPoolExecutor(max_workers=2) as threads:
+        pool = executor or threads  # on the bench's 25 measurements: 16 s each alone, 25 s in two threads, 18 s in two workers
         writing = {pool.submit(export_ply, partial, partial / MODEL_PLY): MODEL_PLY, pool.submit(export_e57, partial, partial / MODEL_E57): MODEL_E57}
         for k, future in enumerate(as_completed(writing), start=1):
             future.result()

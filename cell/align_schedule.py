@@ -14,6 +14,7 @@ import logging
 import os
 import pickle
 from collections.abc import Callable
+from concurrent.futures import Executor
 from pathlib import Path
 
 from alignment.station import StationAlignment, graph_pairs_of
@@ -21,12 +22,19 @@ from cell import align_tasks
 from cell.align_inputs import StationInputs
 
 logger = logging.getLogger("scancell.cell")
-CACHE_VERSION = 2
+CACHE_VERSION = 3
+KEEP_FREED_MEMORY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+"""Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which hands freed memory back to
+the system at once; glibc then also stops raising its threshold for serving large arrays
+from fresh pages, and every array of a task is faulted in anew. The local cluster leaves it
+unset: a pose-graph edge took 0.89 s with it and 0.65 s without (one process, the bench's
+measurements). A cluster started elsewhere keeps its own setting."""
 
 
 class AlignmentCluster:
     """A Dask client: ``scheduler`` (an address such as tcp://10.0.0.5:8786) or, when None,
-    a local cluster of ``workers`` processes, each with its share of the cores for Open3D.
+    a local cluster of ``workers`` processes, each with its share of the cores for Open3D
+    (and glibc's own handling of freed memory: :data:`KEEP_FREED_MEMORY`).
     Nothing starts until :meth:`connect` (or ``with``)."""
 
     def __init__(self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0) -> None:
@@ -35,6 +43,7 @@ class AlignmentCluster:
         self.client, self._cluster = None, None
 
     def connect(self) -> AlignmentCluster:
+        import dask
         from distributed import Client, LocalCluster
 
         logging.getLogger("distributed").setLevel(logging.WARNING)
@@ -43,9 +52,10 @@ class AlignmentCluster:
                 self.client = Client(self.scheduler, timeout=self.timeout_s)
             else:
                 threads = str(max(1, (os.cpu_count() or 1) // self.requested_workers))
-                self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=None, silence_logs=logging.ERROR,
-                                             env={"OMP_NUM_THREADS": threads})
+                with dask.config.set({KEEP_FREED_MEMORY: None}):
+                    self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
+                                                 dashboard_address=None, silence_logs=logging.ERROR,
+                                                 env={"OMP_NUM_THREADS": threads})
                 self.client = Client(self._cluster, timeout=self.timeout_s)
         except (OSError, TimeoutError) as error:
             raise ConnectionError(f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
@@ -55,6 +65,10 @@ class AlignmentCluster:
     @property
     def workers(self) -> int:
         return len(self.client.scheduler_info()["workers"]) if self.client else 0
+
+    def executor(self) -> Executor | None:
+        """The workers as a :class:`concurrent.futures.Executor` (None before :meth:`connect`)."""
+        return self.client.get_executor(pure=False) if self.client else None
 
     def close(self) -> None:
         for part in (self.client, self._cluster):
