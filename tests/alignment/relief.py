@@ -1,5 +1,6 @@
 """Synthetic carved relief for the alignment tests: Gaussian bosses on a plane, measured on
-a 0.3 mm grid with 0.01 mm noise, and rigid misalignments of the arm's size."""
+a 0.3 mm grid with 0.01 mm noise; a flat lacquered panel painted with discs; and rigid
+misalignments of the arm's size."""
 
 from __future__ import annotations
 
@@ -24,6 +25,30 @@ def relief(x0: float, x1: float, *, step_mm: float = 0.3, noise_mm: float = 0.01
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     z = z + np.random.default_rng(seed).normal(0.0, noise_mm, len(z))
     return Cloud(np.column_stack([x, y, z]), normals, spacing_mm=step_mm)
+
+
+PAINTED_DISCS = np.random.default_rng(11).uniform([0, 0, 1.5, 0], [90, 40, 5.0, 3], (60, 4))
+"""(x, y, radius, paint) of painted discs on the black lacquer of :func:`painted_panel`."""
+PAINTS = np.array([[45.0, 60.0, 40.0], [60.0, -20.0, 60.0], [50.0, 50.0, -45.0]])
+"""CIELab of vermilion, a green, a blue, on lacquer of L* 25."""
+
+
+def painted_panel(x0: float, x1: float, *, step_mm: float = 0.15, seed: int = 0,
+                  normal_scatter_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A flat lacquered panel z = 0 (0.01 mm noise) over [x0, x1] x [0, 40] mm painted with
+    :data:`PAINTED_DISCS`, measured on a pixel grid of ``step_mm``: (points (n, 3), normals
+    (n, 3), CIELab (n, 3), pixel (n, 2) (x, y)). ``normal_scatter_rad``: the normals' scatter,
+    as measured normals have (exact normals make Open3D's point-to-plane system singular)."""
+    gx, gy = np.meshgrid(np.arange(round((x1 - x0) / step_mm)), np.arange(round(40.0 / step_mm)))
+    x, y = x0 + gx.ravel() * step_mm, gy.ravel() * step_mm
+    lab = np.tile([25.0, 2.0, 1.0], (len(x), 1))
+    for cx, cy, radius, paint in PAINTED_DISCS:
+        lab[(x - cx) ** 2 + (y - cy) ** 2 < radius**2] = PAINTS[int(paint)]
+    rng = np.random.default_rng(seed)
+    normals = np.column_stack([rng.normal(0.0, normal_scatter_rad, (len(x), 2)), np.ones(len(x))])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    pixel = np.column_stack([gx.ravel(), gy.ravel()]).astype(np.uint16)
+    return np.column_stack([x, y, rng.normal(0.0, 0.01, len(x))]), normals, lab, pixel
 
 
 def misalignment(seed: int, *, shift_mm: float = 1.2, angle_deg: float = 0.5) -> np.ndarray:

@@ -13,26 +13,12 @@ import open3d as o3d
 
 from alignment.icp import Cloud, align, is_flat, to_open3d
 from alignment.texture import hsl_saturation, texture_feature
-
-STEP_MM = 0.15
-DISCS = np.random.default_rng(11).uniform([0, 0, 1.5, 0], [90, 40, 5.0, 3], (60, 4))
-"""(x, y, radius, paint) of painted discs on the black lacquer."""
-PAINTS = np.array([[45.0, 60.0, 40.0], [60.0, -20.0, 60.0], [50.0, 50.0, -45.0]])
-"""CIELab of vermilion, a green, a blue, on lacquer of L* 25."""
-
+from relief import painted_panel
 
 def _panel(x0: float, x1: float, seed: int) -> tuple[Cloud, np.ndarray, np.ndarray, np.ndarray]:
-    """Points on the plane z = 0 (0.01 mm noise) over [x0, x1] x [0, 40] mm, measured on a
-    pixel grid; their CIELab, camera and pixel."""
-    gx, gy = np.meshgrid(np.arange(round((x1 - x0) / STEP_MM)), np.arange(round(40.0 / STEP_MM)))
-    x, y = x0 + gx.ravel() * STEP_MM, gy.ravel() * STEP_MM
-    lab = np.tile([25.0, 2.0, 1.0], (len(x), 1))
-    for cx, cy, radius, paint in DISCS:
-        lab[(x - cx) ** 2 + (y - cy) ** 2 < radius**2] = PAINTS[int(paint)]
-    z = np.random.default_rng(seed).normal(0.0, 0.01, len(x))
-    points, normals = np.column_stack([x, y, z]), np.tile([0.0, 0.0, 1.0], (len(x), 1))
-    pixel = np.column_stack([gx.ravel(), gy.ravel()]).astype(np.uint16)
-    return Cloud(points, normals), lab, np.zeros(len(x), np.uint8), pixel
+    """The painted panel (relief.painted_panel) over [x0, x1] mm: its cloud, CIELab, camera and pixel."""
+    points, normals, lab, pixel = painted_panel(x0, x1, seed=seed)
+    return Cloud(points, normals), lab, np.zeros(len(points), np.uint8), pixel
 
 
 def _with_feature(cloud: Cloud, lab: np.ndarray, camera: np.ndarray, pixel: np.ndarray) -> Cloud:

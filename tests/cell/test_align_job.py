@@ -23,7 +23,7 @@ from cell.export import read_ply_export
 from headdriver.scan import Scan
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "alignment"))
-from relief import misalignment, relief  # noqa: E402
+from relief import misalignment, painted_panel, relief  # noqa: E402
 
 DAY = "20261218"
 START = datetime(2026, 12, 18, 9, 0, 0, tzinfo=timezone.utc)
@@ -94,6 +94,51 @@ def test_a_day_is_aligned_into_new_nodes_once(tmp_path: Path, cluster) -> None:
     revised = align_day(archive, DAY, cluster=cluster, export=False)
     assert revised["output"] == str(archive / "aligned" / f"{DAY}-2") and (out / "alignment.json").is_file()
     assert revised["stations"][0]["manual"] == 1 and not revised["stations"][0]["flagged"]
+
+
+PANELS = ((0.0, 50.0), (30.0, 80.0), (55.0, 90.0))
+
+
+def _panel_scan(x0: float, x1: float, seed: int) -> Scan:
+    """A flat painted panel (relief.painted_panel) on a 0.15 mm pixel grid, with its colour."""
+    points, normals, lab, pixel = painted_panel(x0, x1, step_mm=0.15, seed=seed, normal_scatter_rad=0.01)
+    n = len(points)
+    return Scan(points.astype(np.float32), normals.astype(np.float32), np.ones(n, np.float32), np.full(n, 0.01, np.float32),
+                np.zeros(n, np.uint8), pixel, lab=lab.astype(np.float32))
+
+
+SLIDES = ((0.12, 0.08, 0.02), (-0.05, 0.13, -0.01))
+"""(x, y mm, degrees about the panel's normal) each panel after the first is off along it:
+the arm's size, the two apart by 0.18 mm and 0.03°."""
+
+
+def _slid(k: int) -> np.ndarray:
+    """Panel ``k``'s misalignment: :data:`SLIDES` along the panel and 0.04 mm off it."""
+    x, y, degrees = SLIDES[k - 1]
+    angle = np.radians(degrees)
+    T = np.eye(4)
+    T[:2, :2] = [[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]
+    T[:3, 3] = [x, y, 0.04]
+    return T
+
+
+def test_a_flat_painted_panel_is_registered_along_it_by_its_texture(tmp_path: Path, cluster) -> None:
+    """Flat lacquer: geometry alone cannot hold the slides along it; through the nightly job
+    the data layer's texture stage puts the panels where they truly are."""
+    archive = tmp_path / "archive"
+    offs = [np.eye(4)] + [_slid(k) for k in (1, 2)]
+    folders = [write_measurement(archive, START + timedelta(seconds=10 * k), "P1", 700.0, "auto", {"pose": {"T_room_head": off.tolist()}},
+                                 _panel_scan(*span, seed=k)) for k, (span, off) in enumerate(zip(PANELS, offs))]
+    report = align_day(archive, DAY, cluster=cluster, export=False)
+    out = archive / "aligned" / DAY / "P1" / "lift-0700mm" / "auto"
+    starts, errors = [], []
+    for folder, off, span in zip(folders, offs, PANELS):
+        points = painted_panel(*span)[0]
+        starts.append(_error_mm({"pose": {"T_room_head": off}}, off, points))
+        errors.append(_error_mm(read_record(out / folder.name), off, points))
+    stages = [m["result"]["stage"] for m in report["stations"][0]["measurements"][1:]]
+    print("job on a flat painted panel: start", np.round(starts, 4), "aligned", np.round(errors, 4), stages)
+    assert min(starts[1:]) > 0.1 and max(errors) <= 0.02 and stages == ["data_layer", "data_layer"], (starts, errors, stages)
 
 
 def test_an_interrupted_job_resumes_from_its_last_finished_step(tmp_path: Path, cluster) -> None:
