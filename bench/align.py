@@ -8,7 +8,9 @@ hand-eye pose, so that the poses are off by the arm's own error only. Then `cell
 job (:func:`cell.align_job.align_day`, export included) runs on two hard-linked copies of
 that archive, once with a local cluster of one worker and once with two. ``align_s`` is the
 default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57; ``rms_after_mm`` is how far apart overlapping measurements put the
-same surface after alignment against the virtual truth (``rms_before_mm`` before). Prints
+same surface after alignment against the virtual truth (``rms_before_mm`` before), split
+into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
+``rms_after_along_surface_mm``). Prints
 one JSON line.
 
     .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR]
@@ -96,6 +98,8 @@ def main() -> None:
         points = [m for s in report["stations"] for m in s["measurements"]]
         print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": round(one_s, 1), "align_2_workers_s": round(two_s, 1),
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
+                          "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
+                          "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
                           "export_s": round(two_s - stage_starts.get("export", two_s), 1),
                           "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
                           "left_in_place": sum(m["left_in_place"] for m in points),

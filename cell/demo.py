@@ -243,7 +243,8 @@ def _align_lines(report: dict) -> list[str]:
     align = report["stages"]["align"]
     flagged, left = (sum(s[key] for s in align["stations"]) for key in ("flagged", "left_in_place"))
     return [f"alignment    {align['output']}: overlapping measurements {1000 * report['rms_before_mm']:.0f} um RMS apart before, "
-            f"{1000 * report['rms_after_mm']:.0f} um after ({align['pairs']} pairs, virtual truth); {flagged} flagged, "
+            f"{1000 * report['rms_after_mm']:.0f} um after ({1000 * align['rms_after_off_surface_mm']:.0f} off the surface, "
+            f"{1000 * align['rms_after_along_surface_mm']:.0f} along it; {align['pairs']} pairs, virtual truth); {flagged} flagged, "
             f"{left} of them left where the cell put them; in {align['duration_s']:.0f} s",
             f"model        {report['model']['ply']}, {report['model']['e57']}"]
 

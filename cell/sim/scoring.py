@@ -93,6 +93,23 @@ def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-u
     return min(float(w.distance_mm(corners).min() - w.relief_envelope_mm) for w in walls_in_base(site, np.eye(4)))
 
 
+def _overlap_apart(points_head: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
+                   corrections: list[np.ndarray]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Per overlapping pair (i < j): (i, which of i's points lie in j's true box, (m, 3) how far apart the two put them)."""
+    true_room = [p @ T[:3, :3].T + T[:3, 3] for p, T in zip(points_head, T_true)]
+    pairs = []
+    for i in range(len(points_head)):
+        for j in range(i + 1, len(points_head)):
+            inside = np.all((true_room[i] >= true_room[j].min(axis=0)) & (true_room[i] <= true_room[j].max(axis=0)), axis=1)
+            if inside.mean() < 0.1 and np.all((true_room[j] >= true_room[i].min(axis=0)) & (true_room[j] <= true_room[i].max(axis=0)),
+                                              axis=1).mean() < 0.1:
+                continue
+            via_i = corrections[i] @ T_believed[i]
+            via_j = corrections[j] @ T_believed[j] @ np.linalg.inv(T_true[j]) @ T_true[i]
+            pairs.append((i, inside, points_head[i][inside] @ (via_i[:3, :3] - via_j[:3, :3]).T + (via_i[:3, 3] - via_j[:3, 3])))
+    return pairs
+
+
 def overlap_registration_errors_mm(points_head: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
                                    corrections: list[np.ndarray]) -> list[float]:
     """Per overlapping pair of measurements, the RMS distance (mm) between where the two put
@@ -102,43 +119,48 @@ def overlap_registration_errors_mm(points_head: list[np.ndarray], T_believed: li
     ``T_room_head`` as recorded and as it really was; ``corrections`` alignment's
     ``T_aligned_measured`` (identity: before alignment). Pairs overlap where at least a tenth
     of one's points fall in the other's true bounding box."""
-    true_room = [p @ T[:3, :3].T + T[:3, 3] for p, T in zip(points_head, T_true)]
-    errors = []
-    for i in range(len(points_head)):
-        for j in range(i + 1, len(points_head)):
-            inside = np.all((true_room[i] >= true_room[j].min(axis=0)) & (true_room[i] <= true_room[j].max(axis=0)), axis=1)
-            if inside.mean() < 0.1 and np.all((true_room[j] >= true_room[i].min(axis=0)) & (true_room[j] <= true_room[i].max(axis=0)),
-                                              axis=1).mean() < 0.1:
-                continue
-            p = points_head[i][inside]
-            via_i = corrections[i] @ T_believed[i]
-            via_j = corrections[j] @ T_believed[j] @ np.linalg.inv(T_true[j]) @ T_true[i]
-            apart = p @ (via_i[:3, :3] - via_j[:3, :3]).T + (via_i[:3, 3] - via_j[:3, 3])
-            errors.append(float(np.sqrt(np.mean(np.sum(apart**2, axis=1)))))
-    return errors
+    return [float(np.sqrt(np.mean(np.sum(apart**2, axis=1)))) for _, _, apart in _overlap_apart(points_head, T_believed, T_true, corrections)]
+
+
+def overlap_errors_by_direction_mm(points_head: list[np.ndarray], normals_head: list[np.ndarray], T_believed: list[np.ndarray],
+                                   T_true: list[np.ndarray], corrections: list[np.ndarray]) -> tuple[list[float], list[float]]:
+    """:func:`overlap_registration_errors_mm` split per pair into (RMS along the surface's
+    normal, RMS along the surface), by each point's normal ``normals_head`` (n_k, 3, head frame)."""
+    off, along = [], []
+    for i, inside, apart in _overlap_apart(points_head, T_believed, T_true, corrections):
+        normal = normals_head[i][inside] @ T_true[i][:3, :3].T
+        component = np.sum(apart * normal, axis=1)
+        off.append(float(np.sqrt(np.mean(component**2))))
+        along.append(float(np.sqrt(np.mean(np.sum((apart - component[:, None] * normal) ** 2, axis=1)))))
+    return off, along
 
 
 def score_alignment(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
     """The alignment report ``aligned`` (:func:`cell.align_job.align_day`) scored against the
     heads' true poses (by measurement id): the RMS over overlapping pairs of
-    :func:`overlap_registration_errors_mm` before and after, its largest pair after, and the
-    number of pairs (2,000 points of each measurement, a seeded sample)."""
+    :func:`overlap_registration_errors_mm` before and after, its largest pair after, the
+    RMS after split off and along the surface (:func:`overlap_errors_by_direction_mm`), and the
+    number of pairs (2,000 points with a normal of each measurement, a seeded sample)."""
     from cell.archive import POINTS, read_record
     from headdriver.scan import Scan
 
     entries = [m for station in aligned["stations"] for m in station["measurements"] if m["id"] in true_T_room_head]
-    points, believed, true, corrections = [], [], [], []
+    points, normals, believed, true, corrections = [], [], [], [], []
     for entry in entries:
         folder = Path(entry["folder"])
-        scan_points = Scan.load_ply(folder / POINTS).points.astype(np.float64)
-        points.append(scan_points[np.random.default_rng(0).choice(len(scan_points), min(len(scan_points), 2000), replace=False)])
+        scan = Scan.load_ply(folder / POINTS)
+        usable = np.flatnonzero(np.isfinite(scan.normals).all(axis=1))
+        sample = usable[np.random.default_rng(0).choice(len(usable), min(len(usable), 2000), replace=False)]
+        points.append(scan.points[sample].astype(np.float64))
+        normals.append(scan.normals[sample].astype(np.float64))
         believed.append(np.asarray(read_record(folder)["pose"]["T_room_head"]))
         true.append(np.asarray(true_T_room_head[entry["id"]]))
         corrections.append(np.asarray(entry["T_aligned_measured"]))
     before = overlap_registration_errors_mm(points, believed, true, [np.eye(4)] * len(points))
     after = overlap_registration_errors_mm(points, believed, true, corrections)
+    off_wall, along_wall = overlap_errors_by_direction_mm(points, normals, believed, true, corrections)
 
     def rms(values: list[float]) -> float:
         return round(float(np.sqrt(np.mean(np.square(values)))), 4) if values else float("nan")
     return {"rms_before_mm": rms(before), "rms_after_mm": rms(after), "max_pair_after_mm": round(max(after, default=float("nan")), 4),
-            "pairs": len(after)}
+            "rms_after_off_surface_mm": rms(off_wall), "rms_after_along_surface_mm": rms(along_wall), "pairs": len(after)}

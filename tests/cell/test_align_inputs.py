@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from cell.align_inputs import measurement_cloud
 from cell.archive import ArchiveError, write_measurement
-from cell.sim.scoring import overlap_registration_errors_mm
+from cell.sim.scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm
 from headdriver.scan import Scan
 
 WHEN = datetime(2026, 12, 18, 14, 5, 9, tzinfo=timezone.utc)
@@ -60,3 +60,15 @@ def test_registration_errors_leave_the_common_errors_out() -> None:
     common = _T([0.1, 0.2, 0], [3.0, 1.0, 0.0])  # a correction shared by all changes nothing
     shared = overlap_registration_errors_mm([points] * 3, T_believed, T_true, [common @ T for T in perfect])
     assert shared[0] < 1e-9
+
+
+def test_registration_errors_split_off_and_along_the_surface() -> None:
+    """A wall facing the head (normals along the head's z): a pair put 0.3 mm apart along the
+    wall and 0.04 mm off it is scored 0.3 along and 0.04 off."""
+    points = np.column_stack([np.random.default_rng(2).uniform(-100, 100, (500, 2)), np.full(500, 500.0)])
+    normals = np.tile([0.0, 0.0, -1.0], (500, 1))
+    T_true = [np.eye(4), np.eye(4)]
+    slid = _T([0, 0, 0], [0.3, 0.0, 0.04])
+    off, along = overlap_errors_by_direction_mm([points] * 2, [normals] * 2, [np.eye(4), slid], T_true, [np.eye(4)] * 2)
+    assert off[0] == pytest.approx(0.04) and along[0] == pytest.approx(0.3)
+    assert np.hypot(off[0], along[0]) == pytest.approx(overlap_registration_errors_mm([points] * 2, [np.eye(4), slid], T_true, [np.eye(4)] * 2)[0])
