@@ -1,5 +1,6 @@
 """Aligning one measurement to what is already aligned: the ICP stages (Open3D, legacy
-point-to-plane; millimetres throughout, every tolerance in :mod:`alignment.tolerances`).
+point-to-plane) and the data layer's texture stage (:mod:`alignment.texture_fit`);
+millimetres throughout, every tolerance in :mod:`alignment.tolerances`.
 
 ``align(source, target)`` returns the correction ``T_target_source`` (4, 4) that moves the
 source's points (in the frame they were given, e.g. the room frame as the arm believed it)
@@ -73,8 +74,8 @@ class StageResult:
     """How many of the six motions the overlap's geometry could not hold (:mod:`alignment.constraint`);
     a geometric stage leaves them where it started."""
     feature_agreement: float | None = None
-    """Data layer: the correlation of the texture feature over the final matches (1: the two
-    measurements see the same texture there; near 0: the feature is noise)."""
+    """Data layer: the correlation of the two measurements' texture features over the overlap
+    once registered (1: they see the same texture there; near 0: the feature is noise)."""
     information: np.ndarray | None = field(default=None, repr=False)
     """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`;
     the data layer adds what the texture says along the plane)."""
@@ -208,7 +209,7 @@ def data_layer_stage(pair: ThinnedPair, last: StageResult, max_move_mm: float | 
     fit = fit_texture(source, target, last.T_target_source, last.constraint, pixel_mm=pixel)
     moved_mm = _apart_mm(fit.T_target_source, last.T_target_source, source.points)
     if fit.agreement < tol.MIN_FEATURE_AGREEMENT or fit.agreement < fit.agreement_start + tol.MIN_AGREEMENT_GAIN \
-            or moved_mm > (max_move_mm or float("inf")):
+            or moved_mm > (float("inf") if max_move_mm is None else max_move_mm):
         logger.info("texture feature agrees %.2f after the data layer (%.2f before it), which moved it %.3f mm: "
                     "the geometric result is kept", fit.agreement, fit.agreement_start, moved_mm)
         return None
