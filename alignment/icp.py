@@ -109,28 +109,36 @@ class AlignmentResult:
 
 
 def to_open3d(cloud: Cloud, voxel_mm: float | None, max_points: int | None = None) -> o3d.geometry.PointCloud:
-    """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point) and
-    then to at most ``max_points`` (a seeded random subset); the feature rides in all three
-    colour channels (FACTS.md)."""
-    result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points)))  # Open3D takes writable buffers only
-    result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals))
+    """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point;
+    :func:`thinned`) and then to at most ``max_points`` (a seeded random subset); the feature
+    rides in all three colour channels (FACTS.md)."""
+    cloud = thinned(cloud, voxel_mm) if voxel_mm else cloud
+    keep = slice(None)
+    if max_points is not None and len(cloud.points) > max_points:
+        keep = np.sort(np.random.default_rng(0).choice(len(cloud.points), max_points, replace=False))
+    result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points[keep])))  # Open3D takes writable buffers only
+    result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals[keep]))
     if cloud.feature is not None:
-        result.colors = o3d.utility.Vector3dVector(np.repeat(cloud.feature[:, None], 3, axis=1))
-    if voxel_mm:
-        result = result.voxel_down_sample(max(voxel_mm, cloud.spacing_mm or 0.0))
-    if max_points is not None and len(result.points) > max_points:
-        keep = np.sort(np.random.default_rng(0).choice(len(result.points), max_points, replace=False))
-        result = result.select_by_index(keep.tolist())
+        result.colors = o3d.utility.Vector3dVector(np.repeat(cloud.feature[keep][:, None], 3, axis=1))
     return result
 
 
 def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
-    """``cloud`` thinned to ``voxel_mm`` voxels (or its spacing, if coarser): points, unit
-    normals and feature averaged per voxel; the spacing stays the cloud's."""
-    made = to_open3d(cloud, voxel_mm)
-    normals = np.asarray(made.normals)
-    feature = np.asarray(made.colors)[:, 0] if cloud.feature is not None else None
-    return Cloud(np.asarray(made.points), normals / np.linalg.norm(normals, axis=1, keepdims=True), feature, cloud.spacing_mm)
+    """``cloud`` thinned to ``voxel_mm`` voxels (or its spacing, if coarser; the grid starts at
+    its lowest corner): points, unit normals and feature averaged per voxel; the spacing stays
+    the cloud's. (numpy: 0.34 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
+    voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
+    cells = np.floor((cloud.points - cloud.points.min(axis=0)) / voxel).astype(np.int64)
+    size = cells.max(axis=0) + 1
+    _, which, count = np.unique((cells[:, 0] * size[1] + cells[:, 1]) * size[2] + cells[:, 2], return_inverse=True, return_counts=True)
+
+    def mean(values: np.ndarray) -> np.ndarray:
+        return np.bincount(which, values, len(count)) / count
+    points = np.column_stack([mean(cloud.points[:, k]) for k in range(3)])
+    normals = np.column_stack([mean(cloud.normals[:, k]) for k in range(3)])
+    feature = mean(cloud.feature) if cloud.feature is not None else None
+    length = np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # opposite normals in one voxel cancel: no direction
+    return Cloud(points, normals / length, feature, cloud.spacing_mm)
 
 
 def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
