@@ -28,7 +28,7 @@ thins the finest of them further."""
 @dataclass(frozen=True)
 class ThinnedCloud:
     """One measurement as the pair stages see it: ``levels`` maps a voxel size (mm) to the
-    measurement thinned to it (:func:`thinned`)."""
+    measurement thinned to it (:func:`alignment.icp.thinned`); 0.0 stands for every point."""
 
     levels: Mapping[float, Cloud]
 
@@ -48,8 +48,7 @@ class ThinnedCloud:
 
 
 def thin(cloud: Cloud, voxels_mm: tuple[float, ...] = PAIR_VOXELS_MM) -> ThinnedCloud:
-    """``cloud`` (n points) thinned to each of ``voxels_mm``, each level from the next finer
-    one (a third of the time of thinning the whole measurement each time)."""
+    """``cloud`` (n points) thinned to each of ``voxels_mm``, each level from the next finer one."""
     levels, finer = {}, cloud
     for voxel in sorted(voxels_mm):
         levels[float(voxel)] = finer = thinned(finer, voxel)

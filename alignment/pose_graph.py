@@ -82,9 +82,9 @@ def pair_edge(cloud_i: Cloud | ThinnedCloud, cloud_j: Cloud | ThinnedCloud, corr
     (4, 4); None when they do not overlap after all. Either cloud may come thinned already
     (:class:`alignment.levels.ThinnedCloud`, both or neither), the overlap then found on its
     finest level. From the cell's poses the data layer may move a pair no farther than the
-    arm's errors can be (:data:`tol.TEXTURE_MAX_MOVE_MM`). A flagged alignment makes an edge the graph does not use, unless it holds
-    some motions soundly (:attr:`PairEdge.usable`). Each edge is independent of the others
-    (the nightly job computes them in parallel)."""
+    arm's errors can be (:data:`tol.TEXTURE_MAX_MOVE_MM`). A flagged alignment makes an edge
+    the graph does not use, unless it holds some motions soundly (:attr:`PairEdge.usable`).
+    Each edge is independent of the others (the nightly job computes them in parallel)."""
     start = np.linalg.inv(correction_j) @ correction_i
     levels_i, levels_j = (c if isinstance(c, ThinnedCloud) else ThinnedCloud({0.0: c}) for c in (cloud_i, cloud_j))
     source = levels_i.moved(start)

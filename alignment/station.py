@@ -110,16 +110,14 @@ def sequence_results(count: int, edges: Sequence[PairEdge]) -> tuple[AlignmentRe
 
 
 def finish_station(auto: Sequence[Cloud], manual: Sequence[Cloud], edges: Sequence[PairEdge | None], *,
-                   attach_to: Sequence[Cloud] | None = None, progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
+                   progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
     """The station's alignment: the pose graph's corrections over its ``edges`` (None: a pair
     that did not overlap after all), then ``manual`` attached one by one to the automatic
-    measurements as corrected (``attach_to``: the same measurements as ``auto``, where
-    ``auto`` is thinned for the graph); each automatic measurement's result from its edges
+    measurements as corrected; each automatic measurement's result from its edges
     (:func:`sequence_results`)."""
     found = [e for e in edges if e is not None]
     corrections = graph_corrections(auto, found)
-    aligned = [moved(c, T) for c, T in zip(auto if attach_to is None else attach_to, corrections)] if manual else []
-    attached = attach_each(manual, aligned, progress=progress)
+    attached = attach_each(manual, [moved(c, T) for c, T in zip(auto, corrections)] if manual else [], progress=progress)
     return StationAlignment((*corrections, *attached.corrections), (*sequence_results(len(auto), found), *attached.results),
                             sum(e.usable for e in found))
 

@@ -73,8 +73,8 @@ class _Raster:
         held = ndimage.gaussian_filter((count > 0.05).astype(float), 1.0) > 0.5
         valid = ndimage.binary_erosion(held, iterations=2)  # the derivatives next to the edge would look across it
         gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
+        # (rows, columns, 4): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
         self.layers = np.dstack([self.image, gradient_u, gradient_v, valid.astype(float)])
-        """(rows, columns, 4): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the target."""
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """(n, 2) mm: ``points`` (n, 3) in the plane's axes."""
@@ -165,15 +165,17 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     points = source.points[sample] @ T[:3, :3].T + T[:3, 3]
     uv, normal = raster.project(points), np.cross(raster.u, raster.v)
     own = _Raster(source.points @ T[:3, :3].T + T[:3, 3], source.feature, pixel_mm, like=raster)
-    kept, feature = own.sample(uv)[:2]  # the source's feature blurred as the target's is
-    points, uv, feature = points[kept], uv[kept], feature[kept]
+    on_own, feature = own.sample(uv)[:2]  # the source's feature blurred as the target's is
+    points, uv, feature = points[on_own], uv[on_own], feature[on_own]
+    if len(uv) <= 10:
+        return TextureFit(np.array(T, dtype=float), 0.0, 0.0, 0.0, np.zeros((6, 6)))
     pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the sample is in random order
     motion = _settle(uv[coarse], feature[coarse], raster, pivot, np.zeros(3), tol.TEXTURE_COARSE_STEP_MM)
     motion = _settle(uv, feature, raster, pivot, motion, tol.TEXTURE_STEP_MM)
     pivot_room = raster.centre + pivot[0] * raster.u + pivot[1] * raster.v
     in_plane = motion_about(np.concatenate([motion[2] * normal, motion[0] * raster.u + motion[1] * raster.v]), pivot_room)
     weak = constraint.directions[:, constraint.weak]
-    kept = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
+    along_weak = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
     agreement, coverage = _agreement_at(_moved(uv, pivot, motion), feature, raster)
-    return TextureFit(motion_about(kept, constraint.centre, constraint.radius_mm) @ T, agreement, _agreement_at(uv, feature, raster)[0],
-                      coverage, _in_plane_information(points, raster, sigma_mm))
+    return TextureFit(motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T, agreement,
+                      _agreement_at(uv, feature, raster)[0], coverage, _in_plane_information(points, raster, sigma_mm))

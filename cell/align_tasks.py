@@ -4,8 +4,8 @@ point cloud travels between processes (FACTS.md).
 
 Preparing a measurement reads it once, keeps its texture feature and its thinned levels
 (:mod:`alignment.levels`) in the job's work folder, and returns its overlap summary; the
-pose graph's edges, the graph and the join then read only the thinned levels (a few per
-cent of the points), and only manual measurements read whole clouds again. A worker keeps
+pose graph's edges, the graph and the join then read only the thinned levels, and only
+manual measurements are read whole again. A worker keeps
 what it has read (up to :data:`CACHED_CLOUDS` whole clouds and :data:`CACHED_THINNED`
 thinned ones), since a station's tasks read the same measurements again. The thinned
 levels are always read back from their file, so that every worker computes with the same
@@ -15,7 +15,9 @@ numbers whichever prepared the measurement.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -28,6 +30,7 @@ from alignment.sequence import merged, moved
 from alignment.station import StationAlignment, finish_station
 from cell.align_inputs import measurement_cloud
 
+Kept = TypeVar("Kept")
 CACHED_CLOUDS = 8
 CACHED_THINNED = 64
 _clouds: OrderedDict[str, Cloud] = OrderedDict()
@@ -44,7 +47,7 @@ def thinned_path(work: Path, folder: Path) -> Path:
     return Path(work) / "thinned" / f"{Path(folder).name}.npz"
 
 
-def _kept(cache: OrderedDict, key: str, size: int, read) -> object:  # type: ignore[no-untyped-def]
+def _kept(cache: OrderedDict[str, Kept], key: str, size: int, read: Callable[[], Kept]) -> Kept:
     if key not in cache:
         cache[key] = read()
         while len(cache) > size:
@@ -99,10 +102,9 @@ def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEd
 
 
 def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]) -> StationAlignment:
-    """A station's alignment from its edges (the graph over the automatic measurements'
-    thinned points), manual measurements attached to the whole automatic ones."""
-    whole = [cloud_of(f, work) for f in auto] if manual else None
-    return finish_station([thinned_of(f, work).finest for f in auto], [cloud_of(f, work) for f in manual], edges, attach_to=whole)
+    """A station's alignment from its edges, over the automatic measurements' finest thinned
+    level (the data layer's voxels: no stage looks finer), manual measurements attached to it."""
+    return finish_station([thinned_of(f, work).finest for f in auto], [cloud_of(f, work) for f in manual], edges)
 
 
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
