@@ -107,6 +107,14 @@ within 0.005-0.06 mm mostly agreed 0.75-0.94 where the geometry had left them; t
 mouldings agreed 0.25-0.66 there, and the texture slid some of them 0.3-0.96 mm. Open3D's
 coloured ICP, the data layer's first form, slid 0.7-12 mm at scale 0.25 where its feature
 agreed under 0.6 (docs/decisions/0018)."""
+FULL_FEATURE_AGREEMENT = 0.9
+"""An edge passes the texture's whole hold along the plane (TEXTURE_SIGMA_MM) to the pose
+graph where the feature agreed at least this well where the geometry left the pair; between
+MIN_FEATURE_AGREEMENT and this, the hold is weighed by the square of where the agreement
+lies (alignment.icp.texture_weight). Hard limits flip pairs in and out of the graph: over
+the same 69 edges of the bench's day, refusing pairs under 0.6, 0.7 and 0.75 left neighbours
+0.021, 0.017 and 0.035 mm apart. Weighed from 0.6 to 0.9 linearly, as the square and as the
+fourth power: 0.019, 0.0175 and 0.016 mm; from 0.5 or 0.55 instead of 0.6, 0.017-0.021 mm."""
 MIN_AGREEMENT_GAIN = 0.0
 """...and only where the texture stage raised the agreement above where the geometry had
 left it (a stage that made it worse has found another place the texture merely resembles)."""
