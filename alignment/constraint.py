@@ -96,3 +96,14 @@ def held_information(constraint: Constraint, sigma_mm: float) -> np.ndarray:
     to_centre[3:, 3:] = np.eye(3)
     to_centre[3:, :3] = -cross_matrix(constraint.centre)
     return to_centre.T @ about_centre @ to_centre / sigma_mm**2
+
+
+def placement_information(points: np.ndarray, axes: np.ndarray, sigma_mm: float) -> np.ndarray:
+    """(6, 6) about the frame's origin (twist (rx, ry, rz, tx, ty, tz)): every one of
+    ``points`` (n, 3) mm placed to ``sigma_mm`` along each of ``axes`` (k, 3) unit, as one
+    overlap (the mean over the points, not their sum)."""
+    information = np.zeros((6, 6))
+    for axis in axes:
+        jacobian = np.hstack([np.cross(points, axis), np.broadcast_to(axis, points.shape)])
+        information += jacobian.T @ jacobian
+    return information / (len(points) * sigma_mm**2)

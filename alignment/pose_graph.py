@@ -23,7 +23,7 @@ from itertools import combinations
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.constraint import cross_matrix, motion_about, twist_about
+from alignment.constraint import cross_matrix, motion_about, placement_information, twist_about
 from alignment.icp import AlignmentResult, Cloud, align
 from alignment.levels import ThinnedCloud
 from alignment.sequence import source_box, target_box
@@ -106,12 +106,7 @@ def arm_prior(cloud: Cloud, correction: np.ndarray, *, sigma_mm: float = tol.ARM
     ``correction`` (4, 4) put it, every one of its points in every direction (a seeded sample
     of 2,000 of them): what the arm's own accuracy says, for the motions no overlap holds."""
     sample = cloud.points[np.random.default_rng(0).choice(len(cloud.points), min(len(cloud.points), 2000), replace=False)]
-    points = sample @ correction[:3, :3].T + correction[:3, 3]
-    information = np.zeros((6, 6))
-    for axis in np.eye(3):
-        jacobian = np.hstack([np.cross(points, axis), np.broadcast_to(axis, points.shape)])
-        information += jacobian.T @ jacobian
-    return information / (len(points) * sigma_mm**2)
+    return placement_information(sample @ correction[:3, :3].T + correction[:3, 3], np.eye(3), sigma_mm)
 
 
 def _about(information: np.ndarray, about: np.ndarray) -> np.ndarray:

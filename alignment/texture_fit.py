@@ -24,7 +24,7 @@ import numpy as np
 from scipy import ndimage
 
 from alignment import tolerances as tol
-from alignment.constraint import Constraint, motion_about, twist_about
+from alignment.constraint import Constraint, motion_about, placement_information, twist_about
 from alignment.icp import Cloud
 
 
@@ -109,15 +109,6 @@ def _agreement(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
 
 
-def _in_plane_information(points: np.ndarray, raster: _Raster, sigma_mm: float) -> np.ndarray:
-    """(6, 6) about the frame's origin: every point of ``points`` (n, 3) placed to ``sigma_mm`` along the plane."""
-    information = np.zeros((6, 6))
-    for axis in (raster.u, raster.v):
-        jacobian = np.hstack([np.cross(points, axis), np.broadcast_to(axis, points.shape)])
-        information += jacobian.T @ jacobian
-    return information / (len(points) * sigma_mm**2)
-
-
 def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
     """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
     inside, value, du, dv = raster.sample(uv)
@@ -178,4 +169,4 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     along_weak = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
     agreement, coverage = _agreement_at(_moved(uv, pivot, motion), feature, raster)
     return TextureFit(motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T, agreement,
-                      _agreement_at(uv, feature, raster)[0], coverage, _in_plane_information(points, raster, sigma_mm))
+                      _agreement_at(uv, feature, raster)[0], coverage, placement_information(points, np.array([raster.u, raster.v]), sigma_mm))
