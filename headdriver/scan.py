@@ -67,15 +67,19 @@ class Scan:
 
     @classmethod
     def load_ply(cls, path: Path | str) -> Scan:
+        """The scan :meth:`save_ply` wrote to ``path``."""
         data = Path(path).read_bytes()
         end = data.index(b"end_header\n") + len(b"end_header\n")
         header = data[:end].decode().splitlines()
         count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
         coloured = any(line.endswith(" cielab_l") for line in header)
-        fields = PLY_FIELDS + (COLOUR_FIELDS if coloured else ())
-        table = np.frombuffer(data[end:], dtype=[(name, "<" + kind) for name, kind in fields], count=count)
-        points = np.stack([table[c] for c in "xyz"], axis=1)
-        normals = np.stack([table["n" + c] for c in "xyz"], axis=1)
-        pixel = np.stack([table["px"], table["py"]], axis=1)
-        lab = np.stack([table[name] for name, _ in COLOUR_FIELDS], axis=1) if coloured else None
-        return cls(points, normals, table["modulation"].copy(), table["sigma_mm"].copy(), table["camera"].copy(), pixel, lab=lab)
+        layout = np.dtype([(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())])
+        rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(count, layout.itemsize)
+
+        def column(*names: str) -> np.ndarray:  # consecutive fields of one type, copied out as bytes: the packed rows are unaligned
+            kind, offset = layout.fields[names[0]]
+            block = np.ascontiguousarray(rows[:, offset:offset + len(names) * kind.itemsize]).view(kind)
+            return block.reshape(count, len(names)) if len(names) > 1 else block.reshape(count)
+        lab = column(*(name for name, _ in COLOUR_FIELDS)) if coloured else None
+        return cls(column("x", "y", "z"), column("nx", "ny", "nz"), column("modulation"), column("sigma_mm"), column("camera"),
+                   np.stack([column("px"), column("py")], axis=1), lab=lab)

@@ -50,3 +50,18 @@ def test_lab_to_srgb8_on_known_colours() -> None:
     assert rgb[2, 0] >= 254 and rgb[2, 1] <= 2 and rgb[2, 2] <= 2  # sRGB red, (255, 0, 0)
     assert rgb[3, 0] == 255 and rgb[3, 2] > rgb[3, 1]
     assert tuple(rgb[4]) == NO_COLOUR_RGB
+
+
+@pytest.mark.parametrize("illuminant", ["D65", "D50"])
+def test_lab_to_srgb_matches_colour_science(illuminant: str) -> None:
+    """The numpy conversion gives colour-science's own Lab_to_XYZ -> XYZ_to_sRGB (clipped)
+    to 1e-12 over the whole Lab range, for the sRGB white and another one."""
+    import colour
+
+    from scancolour.srgb import lab_to_srgb
+
+    xy = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"][illuminant]
+    rng = np.random.default_rng(3)
+    lab = np.column_stack([rng.uniform(0, 100, 5000), rng.uniform(-120, 120, 5000), rng.uniform(-120, 120, 5000)])
+    expected = np.clip(colour.XYZ_to_sRGB(colour.Lab_to_XYZ(lab, illuminant=xy), illuminant=xy), 0.0, 1.0)
+    assert np.max(np.abs(lab_to_srgb(lab, illuminant_xy=xy) - expected)) < 1e-12
