@@ -19,6 +19,7 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds
 from alignment.constraint import Constraint, constraint_of, held_information, held_to_geometry
 
 logger = logging.getLogger("scancell.alignment")
@@ -128,8 +129,8 @@ def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
     its lowest corner): points, unit normals and feature averaged per voxel; the spacing stays
     the cloud's. (numpy: 0.34 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
     voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
-    cells = np.floor((cloud.points - cloud.points.min(axis=0)) / voxel).astype(np.int64)
-    size = cells.max(axis=0) + 1
+    cells = np.floor((cloud.points - bounds(cloud.points)[0]) / voxel).astype(np.int64)
+    size = bounds(cells)[1] + 1
     _, which, count = np.unique((cells[:, 0] * size[1] + cells[:, 1]) * size[2] + cells[:, 2], return_inverse=True, return_counts=True)
 
     def mean(values: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ from itertools import combinations
 import numpy as np
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds, inside
 from alignment.constraint import cross_matrix, motion_about, placement_information, twist_about
 from alignment.icp import AlignmentResult, Cloud, align
 from alignment.levels import ThinnedCloud
@@ -35,14 +36,14 @@ def overlap_summary(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     """(box low (3,), box high (3,), a seeded sample of up to 2,000 of ``points`` (n, 3)):
     what :func:`pairs_of_summaries` needs of a measurement."""
     sample = points[np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)]
-    return points.min(axis=0), points.max(axis=0), sample
+    return (*bounds(points), sample)
 
 
 def pairs_of_summaries(summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], *, min_shared: float = 0.0) -> list[tuple[int, int]]:
     """Index pairs (i < j) of measurements (each its :func:`overlap_summary`) whose bounding
     boxes overlap, and where at least ``min_shared`` of one's sample lies in the other's box."""
     def shared(i: int, j: int) -> float:
-        return float(np.mean(np.all((summaries[i][2] >= summaries[j][0]) & (summaries[i][2] <= summaries[j][1]), axis=1)))
+        return float(np.mean(inside(summaries[i][2], summaries[j][0], summaries[j][1])))
     return [(i, j) for i, j in combinations(range(len(summaries)), 2)
             if np.all(np.minimum(summaries[i][1], summaries[j][1]) > np.maximum(summaries[i][0], summaries[j][0]))
             and max(shared(i, j), shared(j, i)) >= max(min_shared, 1e-9)]

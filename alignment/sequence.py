@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds, inside
 from alignment.icp import AlignmentResult, Cloud, align
 
 logger = logging.getLogger("scancell.alignment")
@@ -42,7 +43,7 @@ def moved(cloud: Cloud, T: np.ndarray) -> Cloud:
 
 def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
     """The points of ``clouds`` inside the box [low, high] (mm), as one cloud (None if none)."""
-    parts = [(c, np.all((c.points >= low) & (c.points <= high), axis=1)) for c in clouds]
+    parts = [(c, inside(c.points, low, high)) for c in clouds]
     parts = [(c, inside) for c, inside in parts if inside.any()]
     if not parts:
         return None
@@ -90,7 +91,7 @@ def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.nda
     than four margins); along the surface's normal (the relief's depth) it grows by
     ``margin_mm`` instead, so that a flat measurement left off the wall by the arm still
     finds its overlap."""
-    low, high = points.min(axis=0), points.max(axis=0)
+    low, high = bounds(points)
     shrink = np.where(high - low > 4 * margin_mm, margin_mm, -margin_mm)
     return low + shrink, high - shrink
 
@@ -99,7 +100,8 @@ def target_box(cloud: Cloud) -> tuple[np.ndarray, np.ndarray]:
     """The box (low (3,), high (3,), mm) around ``cloud`` where a target's points may match it:
     its bounding box grown by the initial stage's radius."""
     margin = tol.INITIAL_DISTANCE_MM
-    return cloud.points.min(axis=0) - margin, cloud.points.max(axis=0) + margin
+    low, high = bounds(cloud.points)
+    return low - margin, high + margin
 
 
 def source_box(target: Cloud) -> tuple[np.ndarray, np.ndarray]:

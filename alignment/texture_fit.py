@@ -24,6 +24,7 @@ import numpy as np
 from scipy import ndimage
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds
 from alignment.constraint import Constraint, motion_about, placement_information, twist_about
 from alignment.icp import Cloud
 
@@ -56,10 +57,10 @@ class _Raster:
             self.centre, self.u, self.v = like.centre, like.u, like.v
         self.pixel_mm = pixel_mm
         uv = self.project(points)
-        self.low = uv.min(axis=0) - 3 * pixel_mm
+        self.low = bounds(uv)[0] - 3 * pixel_mm
         at = (uv - self.low) / pixel_mm - 0.5  # pixel k's centre at k
         corner = np.floor(at).astype(np.int64)
-        shape = tuple(corner.max(axis=0)[::-1] + 4)
+        shape = tuple(bounds(corner)[1][::-1] + 4)
         total, count = np.zeros(shape[0] * shape[1]), np.zeros(shape[0] * shape[1])
         for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):  # each point shared among its four nearest pixel centres
             share = np.abs(1 - dx - (at[:, 0] - corner[:, 0])) * np.abs(1 - dy - (at[:, 1] - corner[:, 1]))
@@ -73,8 +74,9 @@ class _Raster:
         held = ndimage.gaussian_filter((count > 0.05).astype(float), 1.0) > 0.5
         valid = ndimage.binary_erosion(held, iterations=2)  # the derivatives next to the edge would look across it
         gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
-        # (rows, columns, 4): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
-        self.layers = np.dstack([self.image, gradient_u, gradient_v, valid.astype(float)])
+        # (4, rows x columns): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
+        self.shape = self.image.shape
+        self.planes = np.stack([self.image, gradient_u, gradient_v, valid.astype(float)]).reshape(4, -1)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """(n, 2) mm: ``points`` (n, 3) in the plane's axes."""
@@ -82,20 +84,23 @@ class _Raster:
         return np.column_stack([offsets @ self.u, offsets @ self.v])
 
     def sample(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(inside (n,) bool, feature, d/du, d/dv) at ``uv`` (n, 2) mm, bilinear between pixel centres."""
+        """(inside (n,) bool, feature, d/du, d/dv) at ``uv`` (n, 2) mm, bilinear between pixel
+        centres (plane by plane: numpy gathers one value a point far faster than rows of four)."""
         at = (uv - self.low) / self.pixel_mm - 0.5  # pixel k's centre at k
-        corner = np.floor(at).astype(np.int64)
-        rows, columns = self.layers.shape[:2]
-        inside = (corner[:, 0] >= 0) & (corner[:, 1] >= 0) & (corner[:, 0] < columns - 1) & (corner[:, 1] < rows - 1)
-        corner, fraction = corner[inside], at[inside] - corner[inside]
-        flat = self.layers.reshape(-1, 4)
-        start = corner[:, 1] * columns + corner[:, 0]
-        wx, wy = fraction[:, :1], fraction[:, 1:]
-        values = ((flat[start] * (1 - wx) + flat[start + 1] * wx) * (1 - wy)
-                  + (flat[start + columns] * (1 - wx) + flat[start + columns + 1] * wx) * wy)
-        result = np.zeros((len(uv), 4))
-        result[inside] = values
-        return result[:, 3] > 0.5, result[:, 0], result[:, 1], result[:, 2]
+        corner = np.floor(at)
+        wx, wy = at[:, 0] - corner[:, 0], at[:, 1] - corner[:, 1]
+        column, row = corner[:, 0].astype(np.int64), corner[:, 1].astype(np.int64)
+        rows, columns = self.shape
+        inside = (column >= 0) & (row >= 0) & (column < columns - 1) & (row < rows - 1)
+        start = np.where(inside, row * columns + column, 0)
+        values = []
+        for plane in self.planes:
+            top, bottom = plane.take(start), plane.take(start + columns)
+            top += (plane.take(start + 1) - top) * wx
+            bottom += (plane.take(start + columns + 1) - bottom) * wx
+            top += (bottom - top) * wy
+            values.append(np.where(inside, top, 0.0))
+        return values[3] > 0.5, values[0], values[1], values[2]
 
 
 def _gain_offset(feature: np.ndarray, value: np.ndarray) -> tuple[float, float]:
@@ -144,6 +149,14 @@ def _agreement_at(uv: np.ndarray, feature: np.ndarray, raster: _Raster) -> tuple
     return _agreement(feature[inside], value[inside]), float(inside.mean())
 
 
+def _raster_order(uv: np.ndarray, raster: _Raster, first: int) -> np.ndarray:
+    """An order of the points at ``uv`` (n, 2) mm that keeps the first ``first`` of them first
+    and runs along the raster's rows within each part, so that sampling reads it in order."""
+    cell = np.floor((uv - raster.low) / raster.pixel_mm)
+    key = cell[:, 1] * raster.shape[1] + cell[:, 0]
+    return np.concatenate([part[np.argsort(key[part], kind="stable")] for part in (np.arange(min(first, len(uv))), np.arange(first, len(uv)))])
+
+
 def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float,
                 sigma_mm: float = tol.TEXTURE_SIGMA_MM) -> TextureFit:
     """The texture stage from the correction ``T`` (4, 4): ``source`` and ``target`` (same
@@ -157,7 +170,8 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     uv, normal = raster.project(points), np.cross(raster.u, raster.v)
     own = _Raster(source.points @ T[:3, :3].T + T[:3, 3], source.feature, pixel_mm, like=raster)
     on_own, feature = own.sample(uv)[:2]  # the source's feature blurred as the target's is
-    points, uv, feature = points[on_own], uv[on_own], feature[on_own]
+    order = _raster_order(uv[on_own], raster, tol.TEXTURE_COARSE_POINTS)
+    points, uv, feature = points[on_own][order], uv[on_own][order], feature[on_own][order]
     if len(uv) <= 10:
         return TextureFit(np.array(T, dtype=float), 0.0, 0.0, 0.0, np.zeros((6, 6)))
     pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the sample is in random order

@@ -30,11 +30,13 @@ def _xyz_to_linear_srgb(illuminant_xy: tuple[float, float]) -> tuple[np.ndarray,
 
 
 def lab_to_srgb(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> np.ndarray:
-    """(n, 3) float64 sRGB in [0, 1] (IEC 61966-2-1, D65, gamma-encoded) of ``lab`` (n, 3)
-    CIELab relative to ``illuminant_xy`` (chromatically adapted to D65 where it differs, CAT02);
+    """(n, 3) sRGB in [0, 1] (IEC 61966-2-1, D65, gamma-encoded) of ``lab`` (n, 3) CIELab
+    relative to ``illuminant_xy`` (chromatically adapted to D65 where it differs, CAT02), in
+    ``lab``'s float type (float32 stays float32, twice as fast; anything else float64);
     out-of-gamut colours clipped, NaN rows NaN. ``lab`` is not modified."""
-    white, matrix = _xyz_to_linear_srgb(tuple(float(v) for v in np.asarray(illuminant_xy).ravel()))
-    lab = np.asarray(lab, dtype=np.float64)
+    lab = np.asarray(lab)
+    lab = lab.astype(lab.dtype if lab.dtype == np.float32 else np.float64, copy=False)
+    white, matrix = (a.astype(lab.dtype) for a in _xyz_to_linear_srgb(tuple(float(v) for v in np.asarray(illuminant_xy).ravel())))
     fy = (lab[:, 0] + 16.0) / 116.0
     f = np.stack([fy + lab[:, 1] / 500.0, fy, fy - lab[:, 2] / 200.0], axis=1)
     xyz = np.where(f > _EPSILON, f**3, 3.0 * _EPSILON**2 * (f - 4.0 / 29.0)) * white

@@ -55,7 +55,8 @@ def test_lab_to_srgb8_on_known_colours() -> None:
 @pytest.mark.parametrize("illuminant", ["D65", "D50"])
 def test_lab_to_srgb_matches_colour_science(illuminant: str) -> None:
     """The numpy conversion gives colour-science's own Lab_to_XYZ -> XYZ_to_sRGB (clipped)
-    to 1e-12 over the whole Lab range, for the sRGB white and another one."""
+    to 1e-12 over the whole Lab range, for the sRGB white and another one; float32 Lab gives
+    float32 sRGB within 1e-5 of it."""
     import colour
 
     from scancolour.srgb import lab_to_srgb
@@ -65,3 +66,5 @@ def test_lab_to_srgb_matches_colour_science(illuminant: str) -> None:
     lab = np.column_stack([rng.uniform(0, 100, 5000), rng.uniform(-120, 120, 5000), rng.uniform(-120, 120, 5000)])
     expected = np.clip(colour.XYZ_to_sRGB(colour.Lab_to_XYZ(lab, illuminant=xy), illuminant=xy), 0.0, 1.0)
     assert np.max(np.abs(lab_to_srgb(lab, illuminant_xy=xy) - expected)) < 1e-12
+    single = lab_to_srgb(lab.astype(np.float32), illuminant_xy=xy)
+    assert single.dtype == np.float32 and np.max(np.abs(single - expected)) < 1e-5
