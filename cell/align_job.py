@@ -13,9 +13,11 @@ gained measurements since, it writes the next revision (``YYYYMMDD-2``) beside t
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -32,7 +34,12 @@ INPUTS = "inputs.json"
 
 
 def _inputs_record(archive: Path, stations: list[StationInputs]) -> list[dict]:
-    return [{"measurement": str(f.relative_to(archive)), "sha256": sha256_of(f / "points.ply")} for s in stations for f in s.folders]
+    """Every input measurement with its points' SHA-256 (hashed in threads: hashlib lets go of
+    the GIL, and the bench's 25 files took 2.2 s in one)."""
+    folders = [f for s in stations for f in s.folders]
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as threads:
+        digests = list(threads.map(sha256_of, [f / "points.ply" for f in folders]))
+    return [{"measurement": str(f.relative_to(archive)), "sha256": digest} for f, digest in zip(folders, digests)]
 
 
 def _destination(archive: Path, day: str, inputs: list[dict]) -> tuple[Path, dict | None]:
