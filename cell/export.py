@@ -21,8 +21,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cell.archive import POINTS, RECORD, ArchiveError, read_record
-from headdriver.scan import Scan
-from scancolour.srgb import lab_to_srgb8
+from headdriver.scan import LAB_NAMES, read_ply_columns
+from scancolour.srgb import NO_COLOUR_RGB, lab_to_srgb8
+
+POINT_NAMES, NORMAL_NAMES = ("x", "y", "z"), ("nx", "ny", "nz")
 
 PLY_PROPERTIES = (("x", "f8"), ("y", "f8"), ("z", "f8"), ("nx", "f4"), ("ny", "f4"), ("nz", "f4"), ("cielab_l", "f4"),
                   ("cielab_a", "f4"), ("cielab_b", "f4"), ("sigma_mm", "f4"), ("scan", "u4"))
@@ -39,9 +41,8 @@ def node_measurements(node: Path) -> list[Path]:
     return folders
 
 
-def _scan_and_pose(folder: Path) -> tuple[str, Scan, np.ndarray]:
-    record = read_record(folder)
-    return record["id"], Scan.load_ply(folder / POINTS), np.asarray(record["pose"]["T_room_head"], dtype=float)
+def _pose(record: dict) -> np.ndarray:
+    return np.asarray(record["pose"]["T_room_head"], dtype=float)
 
 
 def export_e57(node: Path, out: Path) -> Path:
@@ -50,19 +51,22 @@ def export_e57(node: Path, out: Path) -> Path:
 
     out = _fresh(out)
     partial = out.with_name(out.name + ".partial.e57")
-    e57 = pye57.E57(str(partial), mode="w")
     try:
-        for folder in node_measurements(node):
-            name, scan, T = _scan_and_pose(folder)
-            x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
-            rgb = lab_to_srgb8(scan.lab) if scan.lab is not None else np.full((len(scan), 3), 128, dtype=np.uint8)
-            data = {"cartesianX": scan.points[:, 0].astype(np.float64), "cartesianY": scan.points[:, 1].astype(np.float64),
-                    "cartesianZ": scan.points[:, 2].astype(np.float64),
-                    "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
-            e57.write_scan_raw(data, name=name, rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
+        e57 = pye57.E57(str(partial), mode="w")
+        try:
+            for folder in node_measurements(node):
+                record, (points, lab) = read_record(folder), read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES)
+                T = _pose(record)
+                x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
+                rgb = lab_to_srgb8(lab) if lab is not None else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
+                data = {"cartesianX": points[:, 0].astype(np.float64), "cartesianY": points[:, 1].astype(np.float64),
+                        "cartesianZ": points[:, 2].astype(np.float64), "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
+                e57.write_scan_raw(data, name=record["id"], rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
+        finally:
+            e57.close()
+        partial.replace(out)
     finally:
-        e57.close()
-    partial.replace(out)
+        partial.unlink(missing_ok=True)
     return out
 
 
@@ -72,13 +76,15 @@ def _as_bytes(values: np.ndarray, kind: str) -> np.ndarray:
     return values.view(np.uint8).reshape(len(values), -1)
 
 
-def _ply_rows(scan: Scan, T_room_head: np.ndarray, index: int) -> np.ndarray:
-    """(n, row bytes) uint8: the export's vertex rows of one measurement, its points and normals
-    in the room frame (built as byte columns, three times faster than field by field)."""
-    room = scan.points.astype(np.float64) @ T_room_head[:3, :3].T + T_room_head[:3, 3]
-    normals = scan.normals @ T_room_head[:3, :3].T.astype(np.float32)
-    lab = scan.lab if scan.lab is not None else np.full((len(scan), 3), np.nan, dtype=np.float32)
-    columns = [(room, "f8"), (normals, "f4"), (lab, "f4"), (scan.sigma_mm, "f4"), (np.full(len(scan), index), "u4")]
+def _ply_rows(folder: Path, T_room_head: np.ndarray, index: int) -> np.ndarray:
+    """(n, row bytes) uint8: the export's vertex rows of the measurement in ``folder``, its
+    points and normals in the room frame (built as byte columns, three times faster than
+    field by field; only the columns it needs are read)."""
+    points, normals, lab, sigma_mm = read_ply_columns(folder / POINTS, POINT_NAMES, NORMAL_NAMES, LAB_NAMES, ("sigma_mm",))
+    room = points.astype(np.float64) @ T_room_head[:3, :3].T + T_room_head[:3, 3]
+    normals = normals @ T_room_head[:3, :3].T.astype(np.float32)
+    lab = lab if lab is not None else np.full((len(points), 3), np.nan, dtype=np.float32)
+    columns = [(room, "f8"), (normals, "f4"), (lab, "f4"), (sigma_mm, "f4"), (np.full(len(points), index), "u4")]
     return np.concatenate([_as_bytes(values, kind) for values, kind in columns], axis=1)
 
 
@@ -99,11 +105,11 @@ def export_ply(node: Path, out: Path) -> Path:
         with open(partial, "wb") as handle:
             handle.write(("\n".join(header) + "\n").encode())
             for k, (folder, record) in enumerate(zip(folders, records)):
-                _, scan, T = _scan_and_pose(folder)
-                if len(scan) != record["points"]:
-                    raise ArchiveError(f"{folder}: {POINTS} holds {len(scan)} points, its record says {record['points']}; "
+                rows = _ply_rows(folder, _pose(record), k)
+                if len(rows) != record["points"]:
+                    raise ArchiveError(f"{folder}: {POINTS} holds {len(rows)} points, its record says {record['points']}; "
                                        "run `cell archive show --verify` on it")
-                handle.write(_ply_rows(scan, T, k))
+                handle.write(rows)
         partial.replace(out)
     finally:
         partial.unlink(missing_ok=True)

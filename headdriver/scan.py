@@ -12,6 +12,7 @@ PLY_FIELDS = (
     ("modulation", "f4"), ("sigma_mm", "f4"), ("camera", "u1"), ("px", "u2"), ("py", "u2"),
 )
 COLOUR_FIELDS = (("cielab_l", "f4"), ("cielab_a", "f4"), ("cielab_b", "f4"))
+LAB_NAMES = tuple(name for name, _ in COLOUR_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -68,18 +69,29 @@ class Scan:
     @classmethod
     def load_ply(cls, path: Path | str) -> Scan:
         """The scan :meth:`save_ply` wrote to ``path``."""
-        data = Path(path).read_bytes()
-        end = data.index(b"end_header\n") + len(b"end_header\n")
-        header = data[:end].decode().splitlines()
-        count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
-        coloured = any(line.endswith(" cielab_l") for line in header)
-        layout = np.dtype([(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())])
-        rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(count, layout.itemsize)
+        points, normals, modulation, sigma, camera, px, py, lab = read_ply_columns(
+            path, ("x", "y", "z"), ("nx", "ny", "nz"), ("modulation",), ("sigma_mm",), ("camera",), ("px",), ("py",), LAB_NAMES)
+        return cls(points, normals, modulation, sigma, camera, np.stack([px, py], axis=1), lab=lab)
 
-        def column(*names: str) -> np.ndarray:  # consecutive fields of one type, copied out as bytes: the packed rows are unaligned
-            kind, offset = layout.fields[names[0]]
-            block = np.ascontiguousarray(rows[:, offset:offset + len(names) * kind.itemsize]).view(kind)
-            return block.reshape(count, len(names)) if len(names) > 1 else block.reshape(count)
-        lab = column(*(name for name, _ in COLOUR_FIELDS)) if coloured else None
-        return cls(column("x", "y", "z"), column("nx", "ny", "nz"), column("modulation"), column("sigma_mm"), column("camera"),
-                   np.stack([column("px"), column("py")], axis=1), lab=lab)
+
+def read_ply_columns(path: Path | str, *groups: tuple[str, ...]) -> list[np.ndarray | None]:
+    """Columns of the scan :meth:`Scan.save_ply` wrote to ``path``, without reading the rest:
+    per group of consecutive fields of one type (such as ("x", "y", "z")) an (n, k) array, an
+    (n,) one for a single field, None where the file lacks the fields (colour before colour).
+    Each is copied out of the packed rows as bytes (the rows are unaligned, and numpy gathers
+    unaligned fields one by one several times slower)."""
+    data = Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode().splitlines()
+    count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
+    coloured = any(line.endswith(" cielab_l") for line in header)
+    layout = np.dtype([(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())])
+    rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(count, layout.itemsize)
+
+    def column(names: tuple[str, ...]) -> np.ndarray | None:
+        if names[0] not in layout.fields:
+            return None
+        kind, offset = layout.fields[names[0]]
+        block = np.ascontiguousarray(rows[:, offset:offset + len(names) * kind.itemsize]).view(kind)
+        return block.reshape(count, len(names)) if len(names) > 1 else block.reshape(count)
+    return [column(names) for names in groups]
