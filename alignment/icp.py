@@ -129,16 +129,19 @@ def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
     its lowest corner): points, unit normals and feature averaged per voxel; the spacing stays
     the cloud's. (numpy: 0.34 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
     voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
-    cells = np.floor((cloud.points - bounds(cloud.points)[0]) / voxel).astype(np.int64)
-    size = bounds(cells)[1] + 1
-    _, which, count = np.unique((cells[:, 0] * size[1] + cells[:, 1]) * size[2] + cells[:, 2], return_inverse=True, return_counts=True)
+    low = bounds(cloud.points)[0]
+    cells = [np.floor((cloud.points[:, k] - low[k]) / voxel).astype(np.int64) for k in range(3)]  # column by column: no (n, 3) temporaries
+    size = [int(c.max()) + 1 for c in cells]
+    _, which, count = np.unique((cells[0] * size[1] + cells[1]) * size[2] + cells[2], return_inverse=True, return_counts=True)
 
     def mean(values: np.ndarray) -> np.ndarray:
         return np.bincount(which, values, len(count)) / count
-    points = np.column_stack([mean(cloud.points[:, k]) for k in range(3)])
-    normals = np.column_stack([mean(cloud.normals[:, k]) for k in range(3)])
+    points, normals = np.empty((len(count), 3)), np.empty((len(count), 3))
+    for k in range(3):
+        points[:, k], normals[:, k] = mean(cloud.points[:, k]), mean(cloud.normals[:, k])
     feature = mean(cloud.feature) if cloud.feature is not None else None
-    length = np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # opposite normals in one voxel cancel: no direction
+    length = np.sqrt(normals[:, 0]**2 + normals[:, 1]**2 + normals[:, 2]**2)[:, None]
+    length = np.maximum(length, 1e-12)  # opposite normals in one voxel cancel: no direction
     return Cloud(points, normals / length, feature, cloud.spacing_mm)
 
 

@@ -27,6 +27,7 @@ from alignment import tolerances as tol
 from alignment.boxes import bounds
 from alignment.constraint import Constraint, motion_about, placement_information, twist_about
 from alignment.icp import Cloud
+from alignment.texture import gaussian_blur
 
 
 @dataclass(frozen=True)
@@ -68,10 +69,10 @@ class _Raster:
             total += np.bincount(index, share * feature, len(total))
             count += np.bincount(index, share, len(count))
         total, count = total.reshape(shape), count.reshape(shape)
-        weight = ndimage.gaussian_filter(count, 1.0)
+        weight = gaussian_blur(count, 1.0)
         with np.errstate(invalid="ignore", divide="ignore"):
-            self.image = np.nan_to_num(ndimage.gaussian_filter(total, 1.0) / weight)
-        held = ndimage.gaussian_filter((count > 0.05).astype(float), 1.0) > 0.5
+            self.image = np.nan_to_num(gaussian_blur(total, 1.0) / weight)
+        held = gaussian_blur((count > 0.05).astype(float), 1.0) > 0.5
         valid = ndimage.binary_erosion(held, iterations=2)  # the derivatives next to the edge would look across it
         gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
         # (4, rows x columns): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
