@@ -23,18 +23,30 @@ from cell.align_inputs import StationInputs
 
 logger = logging.getLogger("scancell.cell")
 CACHE_VERSION = 3
-KEEP_FREED_MEMORY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
-"""Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which hands freed memory back to
-the system at once; glibc then also stops raising its threshold for serving large arrays
-from fresh pages, and every array of a task is faulted in anew. The local cluster leaves it
-unset: a pose-graph edge took 0.89 s with it and 0.65 s without (one process, the bench's
-measurements). A cluster started elsewhere keeps its own setting."""
+LOCAL_WORKER_SETTINGS = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+"""Dask settings for the local cluster's workers (a cluster started elsewhere keeps its own).
+
+- Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which hands freed memory back to
+  the system at once; glibc then also stops raising its threshold for serving large arrays
+  from fresh pages, and every array of a task is faulted in anew. Left unset: a pose-graph
+  edge took 0.89 s with it and 0.65 s without (one process, the bench's measurements).
+- A worker's own periodic work (its statistical profiler every 10 ms, the event loop's health
+  check every 20 ms, the memory and system monitors) slows a task's thread of many short
+  numpy calls: the bench's 68 edges took 39-40 s as one task on one worker with Dask's
+  defaults, 36-38 s without the profiler, 28 s with these settings, and 23-25 s in a plain
+  process. Only the dashboard's figures get coarser."""
 
 
 class AlignmentCluster:
     """A Dask client: ``scheduler`` (an address such as tcp://10.0.0.5:8786) or, when None,
     a local cluster of ``workers`` processes, each with its share of the cores for Open3D
-    (and glibc's own handling of freed memory: :data:`KEEP_FREED_MEMORY`).
+    (and :data:`LOCAL_WORKER_SETTINGS`).
     Nothing starts until :meth:`connect` (or ``with``)."""
 
     def __init__(self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0) -> None:
@@ -52,7 +64,7 @@ class AlignmentCluster:
                 self.client = Client(self.scheduler, timeout=self.timeout_s)
             else:
                 threads = str(max(1, (os.cpu_count() or 1) // self.requested_workers))
-                with dask.config.set({KEEP_FREED_MEMORY: None}):
+                with dask.config.set(LOCAL_WORKER_SETTINGS):
                     self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
                                                  dashboard_address=None, silence_logs=logging.ERROR,
                                                  env={"OMP_NUM_THREADS": threads})
