@@ -31,15 +31,18 @@ def hsl_saturation(rgb: np.ndarray) -> np.ndarray:
 
 def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
     """The median distance (mm) between points of horizontally neighbouring pixels
-    (``points`` (n, 3) of one camera, ``pixel`` (n, 2) (x, y)): looked up on the pixel grid."""
+    (``points`` (n, 3) of one camera, ``pixel`` (n, 2) (x, y)). A measurement's points come
+    in the camera's row order, where neighbours follow one another; others are sorted first."""
     x, y = pixel[:, 0].astype(np.int64), pixel[:, 1].astype(np.int64)
-    index = np.full((y.max() + 1, x.max() + 2), -1, dtype=np.int32)  # a spare column: every point has a right-hand neighbour cell
-    index[y, x] = np.arange(len(points), dtype=np.int32)
-    left, right = index[:, :-1].ravel(), index[:, 1:].ravel()
-    neighbours = (left >= 0) & (right >= 0)
-    if not neighbours.any():
+    key = y * (int(x.max()) + 2) + x
+    if not np.all(key[1:] > key[:-1]):
+        order = np.argsort(key, kind="stable")
+        points, key = points[order], key[order]
+    neighbours = np.flatnonzero(key[1:] == key[:-1] + 1)
+    if not len(neighbours):
         raise ValueError("no two points lie on neighbouring pixels: the texture feature needs an organised measurement")
-    return float(np.median(np.linalg.norm(points[right[neighbours]] - points[left[neighbours]], axis=1)))
+    squared = sum((points[1:, k] - points[:-1, k]) ** 2 for k in range(3))  # every two consecutive points, column by column
+    return float(np.median(np.sqrt(squared[neighbours])))
 
 
 def gaussian_blur(image: np.ndarray, sigma_px: float, *, outside_zero: bool = False) -> np.ndarray:
