@@ -44,7 +44,7 @@ def moved(cloud: Cloud, T: np.ndarray) -> Cloud:
 def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
     """The points of ``clouds`` inside the box [low, high] (mm), as one cloud (None if none)."""
     parts = [(c, inside(c.points, low, high)) for c in clouds]
-    parts = [(c, inside) for c, inside in parts if inside.any()]
+    parts = [(c, within) for c, within in parts if within.any()]
     if not parts:
         return None
     feature = None if any(c.feature is None for c, _ in parts) else np.concatenate([c.feature[i] for c, i in parts])

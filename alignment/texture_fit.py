@@ -175,7 +175,7 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     points, uv, feature = points[on_own][order], uv[on_own][order], feature[on_own][order]
     if len(uv) <= 10:
         return TextureFit(np.array(T, dtype=float), 0.0, 0.0, 0.0, np.zeros((6, 6)))
-    pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the sample is in random order
+    pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the first of a random sample: a random subset
     motion = _settle(uv[coarse], feature[coarse], raster, pivot, np.zeros(3), tol.TEXTURE_COARSE_STEP_MM)
     motion = _settle(uv, feature, raster, pivot, motion, tol.TEXTURE_STEP_MM)
     pivot_room = raster.centre + pivot[0] * raster.u + pivot[1] * raster.v
