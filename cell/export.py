@@ -56,6 +56,7 @@ def export_e57(node: Path, out: Path) -> Path:
         try:
             for folder in node_measurements(node):
                 record, (points, lab) = read_record(folder), read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES)
+                _check_count(folder, record, len(points))
                 T = _pose(record)
                 x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
                 rgb = lab_to_srgb8(lab) if lab is not None else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
@@ -106,9 +107,7 @@ def export_ply(node: Path, out: Path) -> Path:
             handle.write(("\n".join(header) + "\n").encode())
             for k, (folder, record) in enumerate(zip(folders, records)):
                 rows = _ply_rows(folder, _pose(record), k)
-                if len(rows) != record["points"]:
-                    raise ArchiveError(f"{folder}: {POINTS} holds {len(rows)} points, its record says {record['points']}; "
-                                       "run `cell archive show --verify` on it")
+                _check_count(folder, record, len(rows))
                 handle.write(rows)
         partial.replace(out)
     finally:
@@ -129,6 +128,12 @@ def read_ply_export(path: Path) -> tuple[np.ndarray, dict[int, tuple[str, np.nda
             poses[int(parts[2])] = (parts[3], np.array([float(v) for v in parts[5:21]]).reshape(4, 4))
     table = np.frombuffer(data[end:], dtype=[(n, "<" + t) for n, t in PLY_PROPERTIES], count=count)
     return table, poses
+
+
+def _check_count(folder: Path, record: dict, points: int) -> None:
+    if points != record["points"]:
+        raise ArchiveError(f"{folder}: {POINTS} holds {points} points, its record says {record['points']}; "
+                           "run `cell archive show --verify` on it")
 
 
 def _fresh(out: Path) -> Path:

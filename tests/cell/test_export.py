@@ -83,3 +83,16 @@ def test_exports_are_never_overwritten_and_need_a_measurement(node, tmp_path: Pa
     (tmp_path / "empty").mkdir()
     with pytest.raises(ArchiveError, match="no valid measurement"):
         export_e57(tmp_path / "empty", tmp_path / "b.e57")
+
+
+@pytest.mark.parametrize("export", [export_ply, export_e57])
+def test_a_points_file_that_disagrees_with_its_record_stops_the_export_and_leaves_nothing(node, tmp_path: Path, export) -> None:
+    """A measurement whose points file holds other points than its record counts (replaced
+    or damaged since) stops the export with the folder and the fix named; no file is left."""
+    folder, _, _ = node
+    second = sorted(p for p in folder.iterdir() if p.is_dir())[1]
+    _scan(50, 9).save_ply(second / "points.ply")
+    out = tmp_path / "out" / ("node" + (".ply" if export is export_ply else ".e57"))
+    with pytest.raises(ArchiveError, match=r"holds 50 points, its record says 600.*--verify"):
+        export(folder, out)
+    assert not out.parent.exists() or not any(out.parent.iterdir())
