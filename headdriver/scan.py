@@ -86,12 +86,17 @@ def read_ply_columns(path: Path | str, *groups: tuple[str, ...]) -> list[np.ndar
     count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
     coloured = any(line.endswith(" cielab_l") for line in header)
     layout = np.dtype([(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())])
+    if len(data) - end < count * layout.itemsize:
+        raise ValueError(f"{path}: {len(data) - end} bytes of points where its header promises {count} points "
+                         f"({count * layout.itemsize} bytes): the file is cut short; restore it from the archive's backup")
     rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(count, layout.itemsize)
 
     def column(names: tuple[str, ...]) -> np.ndarray | None:
         if names[0] not in layout.fields:
             return None
         kind, offset = layout.fields[names[0]]
+        if any(layout.fields[name] != (kind, offset + k * kind.itemsize) for k, name in enumerate(names)):
+            raise ValueError(f"{names} are not consecutive fields of one type in a scan's PLY")
         block = np.ascontiguousarray(rows[:, offset:offset + len(names) * kind.itemsize]).view(kind)
         return block.reshape(count, len(names)) if len(names) > 1 else block.reshape(count)
     return [column(names) for names in groups]

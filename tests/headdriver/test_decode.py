@@ -127,6 +127,17 @@ def test_scan_ply_round_trip(tmp_path: Path) -> None:
     back = Scan.load_ply(coloured.save_ply(tmp_path / "coloured.ply"))
     np.testing.assert_array_equal(back.lab, coloured.lab)
     np.testing.assert_array_equal(back.points, scan.points)
+    from headdriver.scan import read_ply_columns
+
+    xyz, missing = read_ply_columns(tmp_path / "scan.ply", ("x", "y", "z"), ("cielab_l", "cielab_a", "cielab_b"))
+    np.testing.assert_array_equal(xyz, scan.points)
+    assert missing is None  # no colour before colour
+    with pytest.raises(ValueError, match="not consecutive"):
+        read_ply_columns(tmp_path / "scan.ply", ("x", "nx"))
+    data = (tmp_path / "coloured.ply").read_bytes()
+    (tmp_path / "cut.ply").write_bytes(data[:-100])
+    with pytest.raises(ValueError, match="cut short"):
+        Scan.load_ply(tmp_path / "cut.ply")
 
 
 def test_an_8_bit_capture_from_elsewhere_decodes(tmp_path: Path) -> None:
