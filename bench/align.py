@@ -11,9 +11,10 @@ default (two workers), ``export_s`` the part of it spent writing model.ply and m
 same surface after alignment against the virtual truth (``rms_before_mm`` before), split
 into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
 ``rms_after_along_surface_mm``). Prints
-one JSON line.
+one JSON line. ``--lifts 700 1300`` measures both lift heights of P1 instead: a day of two
+stations, the second joined onto the first (the pairs across them are scored too).
 
-    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR]
+    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR] [--lifts 700 [1300]]
 """
 
 from __future__ import annotations
@@ -42,11 +43,12 @@ from cell.site import load_site
 from headdriver.calibration import HeadCalibration
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
-SECTION, STATION = "north-panel-A", ("P1", 700.0)
+SECTION, PLATFORM = "north-panel-A", "P1"
 
 
-def measure(archive: Path, scale: float, seed: int) -> dict[str, list]:
-    """Take the station's 25 automatic measurements into ``archive``; the heads' true poses by id."""
+def measure(archive: Path, scale: float, seed: int, lifts_mm: list[float]) -> dict[str, list]:
+    """Take the 25 automatic measurements of each station (P1 at each of ``lifts_mm``) into
+    ``archive``; the heads' true poses by id."""
     site = load_site(SITE)
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
     head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
@@ -57,7 +59,7 @@ def measure(archive: Path, scale: float, seed: int) -> dict[str, list]:
     try:
         colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=truth.place_colour_chart, hand_eye=hand_eye)
         truth.remove_artefact(colour.chart)
-        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=[STATION], fill_holes=0)
+        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=[(PLATFORM, lift) for lift in lifts_mm], fill_holes=0)
         hooks = RunHooks(confirm_platform=lambda name, where: True,
                          after_pose=lambda pose, folder, record: true_poses.__setitem__(folder.name, truth.rig_pose().T_room_head.tolist()))
         session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
@@ -86,11 +88,13 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=0.3)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--keep", type=Path, default=None, help="keep the archives in this new folder")
+    parser.add_argument("--lifts", type=float, nargs="+", default=[700.0],
+                        help="lift heights (mm) of P1 to measure; two (700 1300) make a day of two stations, joined")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-align-")) if args.keep is None else args.keep
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        true_poses = measure(folder / "archive", args.scale, args.seed)
+        true_poses = measure(folder / "archive", args.scale, args.seed, args.lifts)
         (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
         one_s, _, _ = timed_alignment(folder / "archive", folder / "one-worker", 1)
         two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
@@ -103,7 +107,9 @@ def main() -> None:
                           "export_s": round(two_s - stage_starts.get("export", two_s), 1),
                           "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
                           "left_in_place": sum(m["left_in_place"] for m in points),
-                          "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale}))
+                          "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale,
+                          "stations": len(report["stations"]), "joins_flagged": sum(bool(s["join"] and s["join"]["result"]["flagged"])
+                                                                                    for s in report["stations"])}))
     finally:
         if args.keep is None:
             shutil.rmtree(folder, ignore_errors=True)
