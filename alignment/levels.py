@@ -1,5 +1,5 @@
-"""A measurement thinned once to the voxels of the pose graph's pair stages (main and
-detailed), so that its edges (a measurement of a 25-pose station has five to eight) crop
+"""A measurement thinned once to the voxels of the pose graph's pair stages (main, detailed
+and the data layer), so that its edges (a measurement of a 25-pose station has five to eight) crop
 and register the thinned points instead of thinning the whole measurement again for each.
 
 Thinning first and cropping after puts the voxel grid where the whole measurement's is

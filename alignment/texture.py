@@ -12,6 +12,8 @@ The feature is mapped to [0, 1] (0.5 where nothing changes); the data layer's te
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import cv2
 import numpy as np
 
@@ -60,11 +62,14 @@ def _blurred(values: np.ndarray, weight: np.ndarray, sigma_px: float) -> np.ndar
 
 
 def texture_feature(points: np.ndarray, lab: np.ndarray, camera: np.ndarray, pixel: np.ndarray, *,
-                    illuminant_xy: np.ndarray = D65_2DEG_XY, radii_mm: tuple[float, float] = tol.FEATURE_RADII_MM) -> np.ndarray:
+                    illuminant_xy: np.ndarray = D65_2DEG_XY, radii_mm: tuple[float, float] = tol.FEATURE_RADII_MM,
+                    spacings_mm: Mapping[int, float] | None = None) -> np.ndarray:
     """(n,) float64 in [0, 1]: the difference of Gaussians (``radii_mm`` inner, outer) of the
     HSL saturation of each point's colour. ``points`` (n, 3) mm, ``lab`` (n, 3) CIELab
     relative to ``illuminant_xy``, ``camera`` (n,) and ``pixel`` (n, 2) (x, y) the grid the
-    points were measured on. Points without colour get 0.5. Inputs are not modified."""
+    points were measured on; ``spacings_mm``: cameras' :func:`grid_spacing_mm` already known
+    (the others are measured). Points without colour get 0.5. Inputs are not modified."""
+    known = dict(spacings_mm or {})
     saturation = hsl_saturation(lab_to_srgb(lab, illuminant_xy=illuminant_xy))
     dog = np.zeros(len(points))
     for c in np.unique(camera):
@@ -73,7 +78,7 @@ def texture_feature(points: np.ndarray, lab: np.ndarray, camera: np.ndarray, pix
         grid, weight = np.zeros((y.max() + 1, x.max() + 1)), np.zeros((y.max() + 1, x.max() + 1))
         valid = np.isfinite(saturation[rows])
         grid[y[valid], x[valid]], weight[y[valid], x[valid]] = saturation[rows][valid], 1.0
-        spacing = grid_spacing_mm(points[rows], pixel[rows])
+        spacing = known[int(c)] if int(c) in known else grid_spacing_mm(points[rows], pixel[rows])
         inner, outer = (_blurred(grid, weight, r / spacing) for r in radii_mm)
         dog[rows] = np.nan_to_num((inner - outer)[y, x]) * valid
     scale = np.percentile(np.abs(dog), 99) if np.any(dog) else 1.0

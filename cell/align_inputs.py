@@ -65,20 +65,20 @@ def measurement_cloud(folder: Path, feature_cache: Path | None = None) -> tuple[
     scan = Scan.load_ply(Path(folder) / POINTS)
     keep = np.isfinite(scan.normals).all(axis=1)
     points, camera, pixel = scan.points[keep].astype(np.float64), scan.camera[keep], scan.pixel[keep]
-    first = camera == camera.min()
-    feature = _feature(points, scan, keep, feature_cache)
-    return Cloud(points @ T[:3, :3].T + T[:3, 3], scan.normals[keep].astype(np.float64) @ T[:3, :3].T, feature,
-                 grid_spacing_mm(points[first], pixel[first])), T
+    first = int(camera.min())
+    spacing = grid_spacing_mm(points[camera == first], pixel[camera == first])
+    feature = _feature(points, scan, keep, feature_cache, {first: spacing})
+    return Cloud(points @ T[:3, :3].T + T[:3, 3], scan.normals[keep].astype(np.float64) @ T[:3, :3].T, feature, spacing), T
 
 
-def _feature(points: np.ndarray, scan: Scan, keep: np.ndarray, cache: Path | None) -> np.ndarray | None:
+def _feature(points: np.ndarray, scan: Scan, keep: np.ndarray, cache: Path | None, spacings_mm: dict[int, float]) -> np.ndarray | None:
     if scan.lab is None:
         return None
     if cache is not None and cache.is_file():
         feature = np.load(cache)
         if feature.shape == (len(points),):
             return feature.astype(np.float64)
-    feature = texture_feature(points, scan.lab[keep], scan.camera[keep], scan.pixel[keep])
+    feature = texture_feature(points, scan.lab[keep], scan.camera[keep], scan.pixel[keep], spacings_mm=spacings_mm)
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)
         partial = cache.with_name(cache.name + ".partial.npy")

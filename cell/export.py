@@ -96,7 +96,7 @@ def export_ply(node: Path, out: Path) -> Path:
     out = _fresh(out)
     folders = node_measurements(node)
     records = [read_record(f) for f in folders]
-    comments = [f"comment scan {k} {r['id']} T_room_head " + " ".join(repr(float(v)) for v in np.ravel(r["pose"]["T_room_head"]))
+    comments = [f"comment scan {k} {r['id']} T_room_head " + " ".join(repr(float(v)) for v in _pose(r).ravel())
                 for k, r in enumerate(records)]
     header = ["ply", "format binary_little_endian 1.0", "comment scancell export, room frame, mm; CIELab D65 2 deg", *comments,
               f"element vertex {sum(r['points'] for r in records)}", *[f"property {PLY_TYPES[t]} {n}" for n, t in PLY_PROPERTIES],
