@@ -1,7 +1,8 @@
 """Executing a :class:`cell.run_plan.RunPlan`: station by station, pose by pose.
 
 For each station the operator moves the platform and confirms it (the ``confirm_platform``
-hook), the lift moves, and each pose not yet in the archive is taken
+hook; not again for the next lift height where the platform already stands, since it has not
+moved), the lift moves, and each pose not yet in the archive is taken
 (:func:`cell.run_measurement.take_pose`: check again, move, settle, capture, decode, colour,
 write). The archive is the run's journal: a measurement is either complete in it (with its
 run id and plan index) or absent, so a run killed at any moment resumes where it was without
@@ -19,10 +20,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from cell.archive import measurements, read_record
 from cell.devices.arm import ProtectiveStopError
 from cell.devices.bundle import CellDevices
 from cell.devices.platform import PlatformPosition
+from cell.positioning import Station
 from cell.run_measurement import PoseFailed, Processing, take_pose
 from cell.run_plan import PlannedPose, RunPlan
 from cell.run_planning import station_of
@@ -152,6 +156,15 @@ class RunEngine:
     def _set_up(self, key: tuple[str, float]) -> None:
         self.current, self.setting_up = None, key
         station = station_of(self.site, self.plan.section, key)
+        here, wanted = self.devices.platform.position(), PlatformPosition(station.spot.name, station.wall.T_room_platform(station.spot))
+        if here is None or here.name != wanted.name or not np.array_equal(here.T_room_platform, wanted.T_room_platform):
+            self._confirm_platform(station, wanted)
+        self.state = RunState.MOVING_LIFT
+        self.devices.lift.move_to(station.lift_height_mm)
+        logger.info("station %s at lift %.0f mm (reported %.1f mm)", wanted.name, station.lift_height_mm, self.devices.lift.height_mm())
+
+    def _confirm_platform(self, station: Station, position: PlatformPosition) -> None:
+        """Wait for the operator to move the platform to the station's spot (RunPaused if not)."""
         self.state = RunState.WAITING_FOR_PLATFORM
         spot = station.spot
         where = (f"floor ({spot.floor_mm[0]:.0f}, {spot.floor_mm[1]:.0f}) mm, heading {spot.heading_deg:.0f} deg" if spot.floor_mm
@@ -160,10 +173,7 @@ class RunEngine:
             self.state = RunState.PAUSED
             raise RunPaused(f"run {self.plan.run_id}: the operator did not confirm platform position {spot.name}; "
                             "nothing was moved. Run the same command with --resume when the platform stands there.")
-        self.devices.platform.confirm_position(PlatformPosition(spot.name, station.wall.T_room_platform(spot)))
-        self.state = RunState.MOVING_LIFT
-        self.devices.lift.move_to(station.lift_height_mm)
-        logger.info("station %s at lift %.0f mm (reported %.1f mm)", spot.name, station.lift_height_mm, self.devices.lift.height_mm())
+        self.devices.platform.confirm_position(position)
 
     def _take(self, pose: PlannedPose, summary: RunSummary) -> None:
         self.state, self.current = RunState.MEASURING, pose

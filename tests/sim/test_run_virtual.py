@@ -148,6 +148,22 @@ def test_a_calibration_of_other_cameras_is_refused_before_anything_moves(tmp_pat
     assert not archive.exists()
 
 
+def test_the_next_lift_height_at_the_same_platform_position_does_not_ask_for_the_platform_again(tmp_path: Path, demo_site,
+                                                                                                   run_calibrations: Path) -> None:
+    """P1 at both lift heights: the operator confirms the platform once, and the (virtual)
+    platform stands where it stood for both stations, since nobody moved it."""
+    session = RunSession.start(demo_site, SECTION, tmp_path / "archive", None, stations=[("P1", 700.0), ("P1", 1300.0)],
+                               settings=PlanSettings(max_poses=1))
+    devices, _ = build_virtual_cell(demo_site, scale=0.1, seed=4)
+    devices.connect()
+    asked, platforms = [], []
+    hooks = RunHooks(confirm_platform=lambda name, where: asked.append(name) or True,
+                     after_pose=lambda pose, folder, record: platforms.append(devices.platform.true_T_room_platform()))
+    report = session.execute_on(devices, _processing(demo_site, run_calibrations), hooks)
+    assert report["measurements"] == 2 and asked == ["P1"]
+    assert np.array_equal(platforms[0], platforms[1])
+
+
 def test_a_site_with_four_colour_lights_calibrates_and_colours_with_those(tmp_path: Path, demo_site, run_calibrations: Path) -> None:
     """Two lights left out in the site file: colour is calibrated for the other four (8
     camera-light pairs) and a run's points get colour from them."""
