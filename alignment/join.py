@@ -1,7 +1,13 @@
 """Joining aligned stations into one model: each next station (its aligned measurements as
 one cloud) is registered onto the model built so far, by the ICP stages where the platform
-stood close to where it was believed, and from a global registration (FPFH features matched
-by RANSAC, Open3D) where it stood centimetres off.
+stood close to where it was believed (the next lift height of the same platform position),
+and from the plane search (:mod:`alignment.plane_search`) where it stood centimetres off (a
+new platform position, entered by tape measure).
+
+The search replaced FPFH features matched by RANSAC (docs/decisions/0020): on the virtual
+cell's cabinet, whose carving repeats, RANSAC matched a station turned 63 deg, which no
+platform can be; the search tries only the shifts and turns a platform can make, and flags
+a place that is not distinct.
 
 ``join_station`` returns the correction ``T_model_station`` (4, 4) in an
 :class:`~alignment.icp.AlignmentResult`, flagged when it should not be trusted.
@@ -13,56 +19,59 @@ import logging
 from collections.abc import Sequence
 
 import numpy as np
-import open3d as o3d
 
 from alignment import tolerances as tol
-from alignment.icp import AlignmentResult, Cloud, to_open3d
-from alignment.sequence import align_to, merged, moved
+from alignment.icp import AlignmentResult, Cloud
+from alignment.plane_search import search_in_plane
+from alignment.sequence import align_to, cropped, merged, moved
 
 logger = logging.getLogger("scancell.alignment")
-REGISTRATION = o3d.pipelines.registration
 
 
-def _features(cloud: o3d.geometry.PointCloud) -> REGISTRATION.Feature:
-    cloud.normalize_normals()
-    return REGISTRATION.compute_fpfh_feature(cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=tol.GLOBAL_FEATURE_RADIUS_MM,
-                                                                                          max_nn=100))
+def _near(model: Cloud, station: Cloud) -> Cloud | None:
+    """The model's points within the search's reach of ``station``'s box."""
+    low, high = station.points.min(axis=0), station.points.max(axis=0)
+    return cropped([model], low - tol.SEARCH_MAX_SHIFT_MM, high + tol.SEARCH_MAX_SHIFT_MM)
 
 
-def global_registration(source: Cloud, target: Cloud) -> tuple[np.ndarray, float]:
-    """``T_target_source`` (4, 4) from FPFH features of both clouds thinned to
-    :data:`tol.GLOBAL_VOXEL_MM`, matched by RANSAC (seeded), and the share of the source's
-    thinned points it matched."""
-    src, dst = to_open3d(source, tol.GLOBAL_VOXEL_MM), to_open3d(target, tol.GLOBAL_VOXEL_MM)
-    o3d.utility.random.seed(0)
-    distance = 1.5 * tol.GLOBAL_VOXEL_MM
-    fit = REGISTRATION.registration_ransac_based_on_feature_matching(
-        src, dst, _features(src), _features(dst), True, distance, REGISTRATION.TransformationEstimationPointToPoint(False), 3,
-        [REGISTRATION.CorrespondenceCheckerBasedOnEdgeLength(0.9), REGISTRATION.CorrespondenceCheckerBasedOnDistance(distance)],
-        REGISTRATION.RANSACConvergenceCriteria(tol.GLOBAL_ITERATIONS, 0.999))
-    return np.array(fit.transformation), float(fit.fitness)
-
-
-def join_station(station: Cloud, model: Cloud) -> AlignmentResult:
-    """The correction ``T_model_station`` that puts ``station`` (room frame, as its own
-    alignment left it) onto ``model``: the ICP stages from where the station was believed,
-    and where that is not good enough, again from a global registration."""
-    direct = align_to(station, [model])
-    if not direct.flagged:
-        return direct
-    T_start, matched = global_registration(station, model)
-    logger.info("station joined by global registration (%.0f %% matched): %.1f mm off", 100 * matched, np.linalg.norm(T_start[:3, 3]))
-    refined = align_to(moved(station, T_start), [model])
-    T = refined.T_target_source @ T_start
+def _searched(station: Cloud, model: Cloud, direct: AlignmentResult | None) -> AlignmentResult:
+    """The join from the plane search's place, refined by the ICP stages; flagged (at the
+    search's place, not applied) where the search finds no distinct place. ``direct``: the
+    ICP's flagged result from where the station was believed, if it was tried."""
+    near = _near(model, station)
+    found = None if near is None else search_in_plane(station, near)
+    if found is None or found.flagged:
+        why = "overlaps nothing joined before it" if found is None else found.flagged
+        return AlignmentResult(np.eye(4) if found is None else found.T_target_source, 0.0, float("inf"), False, "plane_search", (),
+                               why if direct is None else f"{direct.flagged} where it was believed, and {why}")
+    logger.info("station placed by the plane search (correlation %.2f, next %.2f): %.1f mm off", found.score, found.runner_up,
+                np.linalg.norm(found.T_target_source[:3, 3]))
+    refined = align_to(moved(station, found.T_target_source), [model])
+    T = refined.T_target_source @ found.T_target_source
     return AlignmentResult(T, refined.fitness, refined.rmse_mm, refined.converged, refined.stage, refined.stages, refined.flagged)
 
 
-def join_stations(stations: Sequence[Cloud]) -> tuple[AlignmentResult | None, ...]:
+def join_station(station: Cloud, model: Cloud, *, platform_moved: bool = True) -> AlignmentResult:
+    """The correction ``T_model_station`` that puts ``station`` (room frame, as its own
+    alignment left it) onto ``model``. Where the platform was moved to the station
+    (``platform_moved``: its position entered anew, good to centimetres) from the plane
+    search's place; where it was not (the next lift height), from where it was believed, and
+    from the search's place only if that is not good enough."""
+    if platform_moved:
+        return _searched(station, model, None)
+    direct = align_to(station, [model])
+    return direct if not direct.flagged else _searched(station, model, direct)
+
+
+def join_stations(stations: Sequence[Cloud], platform_moved: Sequence[bool] | None = None) -> tuple[AlignmentResult | None, ...]:
     """Each station after the first (the anchor) joined onto those before it; None for the
-    anchor. A flagged join is recorded and not applied (docs/decisions/0015)."""
+    anchor. ``platform_moved``: per station, whether the platform was moved to it from the
+    station before (default: always). A flagged join is recorded and not applied
+    (docs/decisions/0015)."""
+    moved_to = list(platform_moved) if platform_moved is not None else [True] * len(stations)
     placed, results = [stations[0]], [None]
-    for station in stations[1:]:
-        result = join_station(station, merged(placed))
+    for station, platform in zip(stations[1:], moved_to[1:]):
+        result = join_station(station, merged(placed), platform_moved=platform)
         results.append(result)
         placed.append(station if result.flagged else moved(station, result.T_target_source))
     return tuple(results)

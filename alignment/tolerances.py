@@ -123,12 +123,25 @@ FEATURE_RADII_MM = (0.3, 1.0)
 surface. Measured on that panel with Open3D's coloured ICP: (0.5, 2.0) 0.039 mm, (0.3, 1.0)
 0.016 mm, (0.2, 0.8) 0.012 mm (the texture stage now reaches 0.0055 mm at (0.3, 1.0)); the smaller radii follow camera noise on real colour, so (0.3, 1.0)."""
 
-GLOBAL_VOXEL_MM = 3.0
-GLOBAL_FEATURE_RADIUS_MM = 15.0
-GLOBAL_ITERATIONS = 100_000
-"""Global registration of a station onto the model (FPFH + RANSAC), where its platform stood
-centimetres off: both thinned to 3 mm voxels, features over 15 mm (five voxels), RANSAC up
-to 100,000 iterations; the ICP stages then refine from there."""
+SEARCH_MAX_SHIFT_MM = 60.0
+SEARCH_TURNS_DEG = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)
+"""Where a station's ICP from where it was believed does not hold, the plane search
+(:mod:`alignment.plane_search`) tries every shift along the overlap's plane up to 60 mm and
+these turns about its normal: the platform's position is entered by tape measure and floor
+marks, good to centimetres (about 15 mm per axis and 0.4 deg, 1 sigma)."""
+SEARCH_PIXEL_MM = 2.0
+SEARCH_HIGHPASS_MM = 4.0
+"""The search's rasters: 2 mm pixels (about four of a station's 1 mm voxels each; the ICP's
+initial stage reaches 8 mm from where it leaves the station), the relief less its Gaussian
+of 4 mm (what the tilt, the offset and the panel's own bow leave). On a virtual-cell day of
+P1 and P2 at scale 0.1 the relief alone placed P2 0.16 mm from where it stood (correlation 0.86,
+the next peak 0.28); with 1 mm pixels 1.3 mm (a turn of 0.5 deg scored best), with a
+Gaussian of 10 mm 0.12 mm but the next peak at 0.40 of 0.95."""
+SEARCH_DISTINCT_MM = 5.0
+SEARCH_MIN_SCORE = 0.3
+SEARCH_MAX_RUNNER_UP = 0.8
+"""The search's best place is trusted where its correlation is at least 0.3 and no place 5 mm
+or more from it scores above 0.8 of it (decoration that repeats along the wall)."""
 
 PAIR_SIGMA_MM = 0.03
 """How well an overlap places two measurements along a motion it holds fully (a plane facing

@@ -111,6 +111,13 @@ def _keep(path: Path, result: StationAlignment) -> None:
     partial.replace(path)
 
 
+def platform_moves(stations: list[StationInputs]) -> list[bool]:
+    """Per station (in the order measured), whether the platform was moved to it: the first,
+    and each at another platform position than the station before (the next lift height of
+    the same position stands where it stood; a position left and returned to is entered anew)."""
+    return [k == 0 or s.platform_position != stations[k - 1].platform_position for k, s in enumerate(stations)]
+
+
 def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
                    progress: Callable[[str, int, int, str], None] | None = None) -> tuple[list[StationAlignment], list[dict | None]]:
     """Every station's alignment and the joins of stations into the model (see the module)."""
@@ -143,5 +150,5 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     if len(stations) == 1:
         return [results[stations[0].key]], [None]
     joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations],
-                          [list(results[s.key].corrections) for s in stations], pure=False).result()
+                          [list(results[s.key].corrections) for s in stations], platform_moves(stations), pure=False).result()
     return [results[s.key] for s in stations], joins

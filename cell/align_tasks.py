@@ -108,15 +108,18 @@ def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairE
 
 
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
-    """A station's measurements as aligned, thinned to the main stage's voxels, as one cloud."""
-    station = merged([moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T) for f, T in zip(folders, corrections)])
-    return Cloud(station.points, station.normals, station.feature, max(station.spacing_mm or 0.0, tol.MAIN_VOXEL_MM))
+    """A station's measurements as aligned, thinned to the main stage's voxels, as one cloud
+    that keeps the measurements' own point spacing (as :mod:`alignment.levels` does): declared
+    1 mm apart, the detailed stage's radius widened to 2 mm and the true join of the bench's
+    two lift heights left 0.088 mm RMS (flagged), against 0.044 mm at their own spacing."""
+    return merged([moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T) for f, T in zip(folders, corrections)])
 
 
-def join_task(work: str, stations: list[list[str]], corrections: list[list[np.ndarray]]) -> list[dict | None]:
-    """Every station after the first joined onto those before it (:func:`alignment.join.join_stations`):
+def join_task(work: str, stations: list[list[str]], corrections: list[list[np.ndarray]], platform_moved: list[bool]) -> list[dict | None]:
+    """Every station after the first joined onto those before it (:func:`alignment.join.join_stations`;
+    ``platform_moved``: per station, whether the platform was moved to it from the one before):
     per station None (the anchor) or {"T_model_station", "result"}; a flagged join is
     recorded with the identity, not applied."""
-    results = join_stations([station_cloud(folders, Ts, work) for folders, Ts in zip(stations, corrections)])
+    results = join_stations([station_cloud(folders, Ts, work) for folders, Ts in zip(stations, corrections)], platform_moved)
     return [None if r is None else {"T_model_station": (np.eye(4) if r.flagged else r.T_target_source).tolist(), "result": r.to_dict()}
             for r in results]

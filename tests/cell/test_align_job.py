@@ -4,7 +4,8 @@ nodes whose poses put the measurements at least twice closer to where they belon
 graph weighs each overlap as knowing the two to 0.03 mm against the arm's 0.3 mm: it does
 not reach the sequence's 0.01 mm on clean relief, by design, docs/decisions/0016), the originals untouched, a second
 run that does nothing, a job interrupted after its alignment that resumes without aligning
-again, and a day that gained a measurement aligned into a second revision."""
+again, a day that gained a measurement aligned into a second revision, and a second
+platform position centimetres off joined into the model."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from cell.align_job import align_day
 from cell.align_schedule import AlignmentCluster
@@ -94,6 +96,43 @@ def test_a_day_is_aligned_into_new_nodes_once(tmp_path: Path, cluster) -> None:
     revised = align_day(archive, DAY, cluster=cluster, export=False)
     assert revised["output"] == str(archive / "aligned" / f"{DAY}-2") and (out / "alignment.json").is_file()
     assert revised["stations"][0]["manual"] == 1 and not revised["stations"][0]["flagged"]
+
+
+P2_SPANS = ((240.0, 390.0), (300.0, 450.0))
+"""Two measurements from a second platform position, overlapping the first's last one by 90 mm."""
+
+
+def _platform_error() -> np.ndarray:
+    """Where P2 really stood against where it was entered: 21 mm along the wall, 0.6 deg about it."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("z", 0.6, degrees=True).as_matrix()
+    T[:3, 3] = [21.0, -9.0, 2.0]
+    return T
+
+
+def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(tmp_path: Path, cluster) -> None:
+    archive = tmp_path / "archive"
+    written = [_write(archive, k, *span) for k, span in enumerate(SPANS)]
+    platform = _platform_error()
+    for k, span in enumerate(P2_SPANS, start=len(SPANS)):
+        off = platform @ misalignment(20 + k, shift_mm=0.25, angle_deg=0.03)
+        written.append((write_measurement(archive, START + timedelta(seconds=10 * k), "P2", 700.0, "auto",
+                                          {"pose": {"T_room_head": off.tolist()}}, _scan(*span, k)), off))
+    report = align_day(archive, DAY, cluster=cluster, export=False)
+    join = report["stations"][1]["join"]
+    assert report["stations"][1]["node"] == "P2/lift-0700mm" and not join["result"]["flagged"], join
+    out = archive / "aligned" / DAY
+    poses = [np.asarray(read_record(next(out.rglob(folder.name)))["pose"]["T_room_head"]) for folder, _ in written]
+    overlap = relief(P2_SPANS[0][0], SPANS[-1][1], step_mm=0.5).points  # the surface both stations measured
+    within = _apart_mm(poses[1], poses[2], relief(SPANS[2][0], SPANS[1][1], step_mm=0.5).points)
+    across_start, across = _apart_mm(np.eye(4), platform, overlap), _apart_mm(poses[2], poses[3], overlap)
+    print(f"P1's neighbours {within:.4f} mm apart; P1 and P2 {across_start:.2f} mm apart as entered, {across:.4f} mm once joined")
+    assert across_start > 15.0 and across < 0.05
+
+
+def _apart_mm(T_a: np.ndarray, T_b: np.ndarray, points: np.ndarray) -> float:
+    """RMS distance (mm) between where two measurements, posed ``T_a`` and ``T_b``, put the same surface ``points`` (true, room frame)."""
+    return float(np.sqrt(np.mean(np.sum((points @ (T_a[:3, :3] - T_b[:3, :3]).T + (T_a[:3, 3] - T_b[:3, 3])) ** 2, axis=1))))
 
 
 PANELS = ((0.0, 50.0), (30.0, 80.0), (55.0, 90.0))
