@@ -11,10 +11,15 @@ default (two workers), ``export_s`` the part of it spent writing model.ply and m
 same surface after alignment against the virtual truth (``rms_before_mm`` before), split
 into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
 ``rms_after_along_surface_mm``). Prints
-one JSON line. ``--lifts 700 1300`` measures both lift heights of P1 instead: a day of two
-stations, the second joined onto the first (the pairs across them are scored too).
+one JSON line. ``--stations P1:700 P1:1300`` measures both lift heights of P1 instead: a day
+of two stations, the second joined onto the first from where it was believed (the platform
+stayed); ``--stations P1:700 P2:700`` adds a second platform position P2, 300 mm further along
+the wall (the bench's own, not in the site file), whose entered position is off by the
+platform's centimetres: joined by the plane search. The pairs across stations are also
+scored apart (``rms_across_stations_before_mm``, ``rms_across_stations_after_mm``,
+``pairs_across_stations``). ``--workers 2`` times only the two-worker run (for studies; ``align_1_worker_s`` is then null).
 
-    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR] [--lifts 700 [1300]]
+    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR] [--stations P1:700 [P1:1300 | P2:700]] [--workers 1 2]
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -39,17 +45,28 @@ from cell.run_measurement import Processing
 from cell.run_session import RunSession
 from cell.sim.scoring import score_alignment
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site import Site, load_site
 from headdriver.calibration import HeadCalibration
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
-SECTION, PLATFORM = "north-panel-A", "P1"
+SECTION = "north-panel-A"
+SECOND_POSITION_ALONG_MM = 300.0
 
 
-def measure(archive: Path, scale: float, seed: int, lifts_mm: list[float]) -> dict[str, list]:
-    """Take the 25 automatic measurements of each station (P1 at each of ``lifts_mm``) into
-    ``archive``; the heads' true poses by id."""
+def with_second_position(site: Site) -> Site:
+    """``site`` with a platform position P2 in the section, 300 mm along the wall from P1."""
+    wall, section = site.section(SECTION)
+    first = section.platform_positions[0]
+    second = replace(first, name="P2", along_mm=first.along_mm + SECOND_POSITION_ALONG_MM)
+    sections = tuple(replace(s, platform_positions=(first, second)) if s.name == SECTION else s for s in wall.sections)
+    return replace(site, walls=tuple(replace(w, sections=sections) if w.name == wall.name else w for w in site.walls))
+
+
+def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]) -> dict[str, list]:
+    """Take the 25 automatic measurements of each of ``stations`` ((platform position, lift
+    height mm)) into ``archive``; the heads' true poses by id."""
     site = load_site(SITE)
+    site = with_second_position(site) if any(name == "P2" for name, _ in stations) else site
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
     head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
                            camera_serials=tuple(truth.head.serials))
@@ -59,7 +76,7 @@ def measure(archive: Path, scale: float, seed: int, lifts_mm: list[float]) -> di
     try:
         colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=truth.place_colour_chart, hand_eye=hand_eye)
         truth.remove_artefact(colour.chart)
-        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=[(PLATFORM, lift) for lift in lifts_mm], fill_holes=0)
+        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=stations, fill_holes=0)
         hooks = RunHooks(confirm_platform=lambda name, where: True,
                          after_pose=lambda pose, folder, record: true_poses.__setitem__(folder.name, truth.rig_pose().T_room_head.tolist()))
         session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
@@ -88,19 +105,20 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=0.3)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--keep", type=Path, default=None, help="keep the archives in this new folder")
-    parser.add_argument("--lifts", type=float, nargs="+", default=[700.0],
-                        help="lift heights (mm) of P1 to measure; two (700 1300) make a day of two stations, joined")
+    parser.add_argument("--stations", type=_station, nargs="+", default=[("P1", 700.0)],
+                        help="stations to measure, POSITION:LIFT_MM (P1 or P2, 700 or 1300); two make a day of two stations, joined")
+    parser.add_argument("--workers", type=int, nargs="+", choices=(1, 2), default=[1, 2], help="the worker counts to time")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-align-")) if args.keep is None else args.keep
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        true_poses = measure(folder / "archive", args.scale, args.seed, args.lifts)
+        true_poses = measure(folder / "archive", args.scale, args.seed, args.stations)
         (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
-        one_s, _, _ = timed_alignment(folder / "archive", folder / "one-worker", 1)
+        one_s = timed_alignment(folder / "archive", folder / "one-worker", 1)[0] if 1 in args.workers else None
         two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
         figures = score_alignment(report, true_poses)
         points = [m for s in report["stations"] for m in s["measurements"]]
-        print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": round(one_s, 1), "align_2_workers_s": round(two_s, 1),
+        print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": None if one_s is None else round(one_s, 1), "align_2_workers_s": round(two_s, 1),
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
                           "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
                           "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
@@ -109,10 +127,18 @@ def main() -> None:
                           "left_in_place": sum(m["left_in_place"] for m in points),
                           "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale,
                           "stations": len(report["stations"]), "joins_flagged": sum(bool(s["join"] and s["join"]["result"]["flagged"])
-                                                                                    for s in report["stations"])}))
+                                                                                    for s in report["stations"]),
+                          **{k: v for k, v in figures.items() if "across_stations" in k}}))
     finally:
         if args.keep is None:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+def _station(text: str) -> tuple[str, float]:
+    name, _, lift = text.partition(":")
+    if name not in ("P1", "P2") or lift not in ("700", "1300"):
+        raise argparse.ArgumentTypeError(f"{text!r}: a station is P1 or P2, a colon, and a lift height of 700 or 1300 (e.g. P1:700)")
+    return name, float(lift)
 
 
 def _mean_points(archive: Path) -> int:
