@@ -45,11 +45,14 @@ independent of the others: the nightly job spreads them over its workers)."""
 @dataclass(frozen=True)
 class StationAlignment:
     """Per measurement (automatic, then manual): the correction (4, 4) and its alignment's
-    result (None for the anchor); ``edges``: the pose graph's edges used (0: no graph)."""
+    result (None for the anchor); ``edges``: the pose graph's edges used (0: no graph);
+    ``graph_edges``: those edges themselves (indices of the automatic measurements), for the
+    model's graph across stations (:mod:`alignment.model_graph`)."""
 
     corrections: tuple[np.ndarray, ...]
     results: tuple[AlignmentResult | None, ...]
     edges: int
+    graph_edges: tuple[PairEdge, ...] = ()
 
     @property
     def flagged(self) -> dict[int, str]:
@@ -119,7 +122,7 @@ def finish_station(auto: Sequence[Cloud], manual: Sequence[Cloud], edges: Sequen
     corrections = graph_corrections(auto, found)
     attached = attach_each(manual, [moved(c, T) for c, T in zip(auto, corrections)] if manual else [], progress=progress)
     return StationAlignment((*corrections, *attached.corrections), (*sequence_results(len(auto), found), *attached.results),
-                            sum(e.usable for e in found))
+                            sum(e.usable for e in found), tuple(e for e in found if e.usable))
 
 
 def align_station(auto: Sequence[Cloud], manual: Sequence[Cloud] = (), *, edge_map: EdgeMap | None = None,

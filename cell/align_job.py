@@ -81,8 +81,8 @@ def align_day(archive: Path, day: str, *, cluster: AlignmentCluster, export: boo
         logger.info("%s is already aligned in %s: nothing to do", day, final)
         return {**existing, "already_aligned": True}
     partial = _work_folder(final, inputs)
-    results, joins = align_stations(stations, partial / ".work", cluster, progress=progress)
-    records = station_records(stations, results, joins)
+    results, joins, model = align_stations(stations, partial / ".work", cluster, progress=progress)
+    records = station_records(stations, results, joins, model)
     report = {"scancell": "alignment", "day": day, "archive": str(archive), "output": str(final), "inputs": inputs,
               "aligned_utc": datetime.now(timezone.utc).isoformat(), "workers": cluster.workers, "stations": records}
     report = finish_output(archive, partial, final, report, export=export, executor=cluster.executor(), progress=progress)

@@ -19,21 +19,24 @@ from headdriver.json_files import write_json_atomic
 MODEL_PLY, MODEL_E57 = "model.ply", "model.e57"
 
 
-def _entry(folder: Path, kind: str, T_station: np.ndarray, correction: np.ndarray, result) -> dict:  # type: ignore[no-untyped-def]
+def _entry(folder: Path, kind: str, T_aligned: np.ndarray, correction: np.ndarray, result) -> dict:  # type: ignore[no-untyped-def]
     flagged = "" if result is None else result.flagged
-    return {"id": folder.name, "kind": kind, "folder": str(folder), "T_aligned_measured": (T_station @ correction).tolist(),
+    return {"id": folder.name, "kind": kind, "folder": str(folder), "T_aligned_measured": T_aligned.tolist(),
             "result": None if result is None else result.to_dict(), "flagged": flagged,
             "left_in_place": bool(flagged) and np.allclose(correction, np.eye(4))}
 
 
-def station_records(stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None]) -> list[dict]:
+def station_records(stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None],
+                    model: dict[str, np.ndarray] | None = None) -> list[dict]:
     """Per station: its node, edges, join and every measurement's correction
-    ``T_aligned_measured`` (the station's join times its own correction) and result."""
-    records = []
+    ``T_aligned_measured`` (its correction in the model's graph, ``model`` by folder, where
+    it took part; else the station's join times its own correction) and result."""
+    records, model = [], model or {}
     for station, result, join in zip(stations, results, joins):
         T_station = np.eye(4) if join is None else np.asarray(join["T_model_station"])
         kinds = ["auto"] * len(station.auto) + ["manual"] * len(station.manual)
-        entries = [_entry(f, kind, T_station, T, r) for f, kind, T, r in zip(station.folders, kinds, result.corrections, result.results)]
+        entries = [_entry(f, kind, model.get(str(f), T_station @ T), T, r)
+                   for f, kind, T, r in zip(station.folders, kinds, result.corrections, result.results)]
         records.append({"node": station.key, "automatic": len(station.auto), "manual": len(station.manual), "pose_graph_edges": result.edges,
                         "join": join, "flagged": sum(bool(e["flagged"]) for e in entries),
                         "left_in_place": sum(e["left_in_place"] for e in entries), "measurements": entries})

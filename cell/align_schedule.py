@@ -2,7 +2,7 @@
 on this machine by default, an existing one by its scheduler's address. Every station's
 pose-graph edges (each from where the cell put its two measurements) start at once, spread
 over the workers; each station's graph and manual measurements follow; the
-join waits for all stations. A finished station is kept in the work folder, so that a resumed job skips it.
+join waits for all stations, then the model's pose graph over all of them (:mod:`cell.align_model`). A finished station is kept in the work folder, so that a resumed job skips it.
 
 Workers read the archive by path: on a cluster of several machines the archive must be
 mounted at the same path on each, and scancell installed there.
@@ -17,12 +17,15 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from pathlib import Path
 
+import numpy as np
+
 from alignment.station import StationAlignment, graph_pairs_of
 from cell import align_tasks
 from cell.align_inputs import StationInputs
+from cell.align_model import model_graph
 
 logger = logging.getLogger("scancell.cell")
-CACHE_VERSION = 3
+CACHE_VERSION = 4
 LOCAL_WORKER_SETTINGS = {
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
     "distributed.worker.profile.enabled": False,
@@ -119,8 +122,10 @@ def platform_moves(stations: list[StationInputs]) -> list[bool]:
 
 
 def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
-                   progress: Callable[[str, int, int, str], None] | None = None) -> tuple[list[StationAlignment], list[dict | None]]:
-    """Every station's alignment and the joins of stations into the model (see the module)."""
+                   progress: Callable[[str, int, int, str], None] | None = None
+                   ) -> tuple[list[StationAlignment], list[dict | None], dict[str, np.ndarray]]:
+    """Every station's alignment, the joins of stations into the model, and (on a day of
+    several stations) each joined measurement's correction in the model by its folder (see the module)."""
     from distributed import as_completed
 
     client, say = cluster.client, progress or (lambda *args: None)
@@ -148,7 +153,8 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
         results[station.key] = result
         say("align", done, len(todo), f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged")
     if len(stations) == 1:
-        return [results[stations[0].key]], [None]
+        return [results[stations[0].key]], [None], {}
     joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations],
                           [list(results[s.key].corrections) for s in stations], platform_moves(stations), pure=False).result()
-    return [results[s.key] for s in stations], joins
+    ordered = [results[s.key] for s in stations]
+    return (ordered, *model_graph(client, stations, ordered, joins, work, say))

@@ -96,9 +96,18 @@ def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.nda
     return overlap_summary(cloud.points)
 
 
-def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int) -> PairEdge | None:
-    """One edge of a station's pose graph, from where the cell put the two measurements."""
-    return pair_edge(thinned_of(folder_i, work), thinned_of(folder_j, work), np.eye(4), np.eye(4), i, j)
+def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int, correction_i: np.ndarray | None = None,
+              correction_j: np.ndarray | None = None) -> PairEdge | None:
+    """One edge of a pose graph, from where the cell put the two measurements, or where their
+    corrections (4, 4) put them."""
+    return pair_edge(thinned_of(folder_i, work), thinned_of(folder_j, work), np.eye(4) if correction_i is None else correction_i,
+                     np.eye(4) if correction_j is None else correction_j, i, j)
+
+
+def placed_summary_task(folder: str, work: str, correction: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A prepared measurement's overlap summary where ``correction`` (4, 4) puts it."""
+    points = thinned_of(folder, work).finest.points
+    return overlap_summary(points @ correction[:3, :3].T + correction[:3, 3])
 
 
 def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]) -> StationAlignment:

@@ -1,0 +1,84 @@
+"""The nightly job's last alignment step on a day of several stations: the model's pose graph
+(:mod:`alignment.model_graph`) over every automatic measurement of the stations whose join
+held, with each station's own edges and every pair that overlaps across two stations, each
+such pair aligned on the job's workers from where the joins put the two.
+
+A station whose join was flagged keeps its own alignment (not joined). A manual measurement
+moves with the automatic measurement of its station nearest to it. The report's join keeps
+the number of pairs across stations used (``pairs_across_stations``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from alignment import tolerances as tol
+from alignment.model_graph import model_corrections
+from alignment.pose_graph import PairEdge, pairs_of_summaries
+from alignment.station import StationAlignment
+from cell import align_tasks
+from cell.align_inputs import StationInputs
+
+logger = logging.getLogger("scancell.cell")
+
+
+def _joined(joins: list[dict | None]) -> list[bool]:
+    return [k == 0 or (join is not None and not join["result"]["flagged"]) for k, join in enumerate(joins)]
+
+
+def _nearest(sample: np.ndarray, candidates: list[tuple[int, np.ndarray]]) -> int:
+    """The node of ``candidates`` ((node, sample)) whose points' centre is nearest ``sample``'s."""
+    centre = sample.mean(axis=0)
+    return min(candidates, key=lambda c: float(np.linalg.norm(c[1].mean(axis=0) - centre)))[0]
+
+
+def model_graph(client, stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None], work: Path,  # type: ignore[no-untyped-def]
+                say: Callable[[str, int, int, str], None]) -> tuple[list[dict | None], dict[str, np.ndarray]]:
+    """``joins`` with the pairs across stations each used, and every joined measurement's
+    correction in the model (folder -> ``T_aligned_measured`` (4, 4))."""
+    placed = [np.eye(4) if join is None else np.asarray(join["T_model_station"]) for join in joins]
+    joined = _joined(joins)
+    members = [(k, m) for k, station in enumerate(stations) if joined[k] for m in range(len(station.folders))]
+    auto = [(k, m) for k, m in members if m < len(stations[k].auto)]
+    corrections = {(k, m): results[k].corrections[m] for k, m in members}
+    summaries = dict(zip(members, client.gather([client.submit(align_tasks.placed_summary_task, str(stations[k].folders[m]), str(work),
+                                                                placed[k] @ corrections[(k, m)], pure=False) for k, m in members])))
+    node = {key: n for n, key in enumerate(auto)}
+    pairs = [(x, y) for x, y in pairs_of_summaries([summaries[a] for a in auto], min_shared=tol.GRAPH_MIN_SHARED) if auto[x][0] != auto[y][0]]
+    say("join", 0, len(pairs), f"{len(pairs)} pairs across stations")
+    futures = [client.submit(align_tasks.edge_task, str(stations[auto[x][0]].auto[auto[x][1]]), str(stations[auto[y][0]].auto[auto[y][1]]),
+                             str(work), x, y, placed[auto[x][0]] @ corrections[auto[x]], placed[auto[y][0]] @ corrections[auto[y]], pure=False)
+               for x, y in pairs]
+    across = [e for e in client.gather(futures) if e is not None]
+    within = [PairEdge(node[(k, e.i)], node[(k, e.j)], e.T_j_i, e.information, e.fitness, e.result)
+              for k in range(len(stations)) if joined[k] for e in results[k].graph_edges]
+    believed = [(summaries[a][2] - placed[a[0]][:3, 3]) @ placed[a[0]][:3, :3] for a in auto]  # back where the cell put them
+    believed = [(s - corrections[a][:3, 3]) @ corrections[a][:3, :3] for s, a in zip(believed, auto)]
+    final = model_corrections([placed[k] for k, _ in auto], [corrections[a] for a in auto], within + across, believed)
+    say("join", len(pairs), len(pairs), f"{sum(e.usable for e in across)} of them used")
+    counted = [None if join is None else {**join, "pairs_across_stations": sum(e.usable and k in (auto[e.i][0], auto[e.j][0]) for e in across)}
+               for k, join in enumerate(joins)]
+    return counted, _per_folder(stations, members, auto, summaries, placed, corrections, final)
+
+
+def _per_folder(stations, members, auto, summaries, placed, corrections, final) -> dict[str, np.ndarray]:  # type: ignore[no-untyped-def]
+    """Each member's correction in the model: an automatic one its node's, a manual one its
+    own moved as the station's nearest automatic measurement was."""
+    by_node = dict(zip(auto, final))
+    result = {}
+    for k, m in members:
+        if (k, m) in by_node:
+            result[str(stations[k].folders[m])] = by_node[(k, m)]
+            continue
+        candidates = [(n, summaries[a][2]) for n, a in enumerate(auto) if a[0] == k]
+        if not candidates:
+            result[str(stations[k].folders[m])] = placed[k] @ corrections[(k, m)]
+            continue
+        nearest = auto[_nearest(summaries[(k, m)][2], candidates)]
+        delta = by_node[nearest] @ np.linalg.inv(placed[k] @ corrections[nearest])
+        result[str(stations[k].folders[m])] = delta @ placed[k] @ corrections[(k, m)]
+    return result
