@@ -111,6 +111,9 @@ def _platform_error() -> np.ndarray:
 
 
 def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(tmp_path: Path, cluster) -> None:
+    """P2 stood 21 mm and 0.6 deg off where it was entered: the plane search places it, the
+    model's graph meets P1 and P2 measurement by measurement, and P2's manual measurement
+    moves with its station."""
     archive = tmp_path / "archive"
     written = [_write(archive, k, *span) for k, span in enumerate(SPANS)]
     platform = _platform_error()
@@ -118,6 +121,9 @@ def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(tmp
         off = platform @ misalignment(20 + k, shift_mm=0.25, angle_deg=0.03)
         written.append((write_measurement(archive, START + timedelta(seconds=10 * k), "P2", 700.0, "auto",
                                           {"pose": {"T_room_head": off.tolist()}}, _scan(*span, k)), off))
+    manual_off = platform @ misalignment(40, shift_mm=0.25, angle_deg=0.03)
+    written.append((write_measurement(archive, START + timedelta(seconds=60), "P2", 700.0, "manual",
+                                      {"pose": {"T_room_head": manual_off.tolist()}}, _scan(380.0, 450.0, 9)), manual_off))
     report = align_day(archive, DAY, cluster=cluster, export=False)
     join = report["stations"][1]["join"]
     assert report["stations"][1]["node"] == "P2/lift-0700mm" and not join["result"]["flagged"], join
@@ -128,6 +134,9 @@ def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(tmp
     across_start, across = _apart_mm(np.eye(4), platform, overlap), _apart_mm(poses[2], poses[3], overlap)
     print(f"P1's neighbours {within:.4f} mm apart; P1 and P2 {across_start:.2f} mm apart as entered, {across:.4f} mm once joined")
     assert across_start > 15.0 and across < 0.05
+    manual = _apart_mm(poses[4], poses[5], relief(380.0, 450.0, step_mm=0.5).points)  # moved with its station's nearest
+    print(f"P2's manual measurement {manual:.4f} mm from its automatic neighbour")
+    assert manual < 0.05, manual
 
 
 def _apart_mm(T_a: np.ndarray, T_b: np.ndarray, points: np.ndarray) -> float:
