@@ -10,7 +10,7 @@ those already aligned: on the virtual cell at scale 0.25 that left neighbours 0.
 where the arm had left them 0.087 mm apart (an overlap that holds only some motions fits
 them to a neighbour that is itself off along the others, and errors pass on along the
 sequence); the graph over the pairs from the cell's poses, each pair weighed as knowing the
-two to 0.03 mm and every measurement tied to its pose by the arm's 0.3 mm, left them
+two to 0.03 mm and every measurement tied to its pose by the arm's 0.3 mm (then), left them
 0.085 mm apart (docs/decisions/0016).
 
 Corrections are room-frame transforms ``T_aligned_believed`` (4, 4), one per measurement,

@@ -94,10 +94,14 @@ TEXTURE_STEP_MM = 1e-4
 """At most this many Gauss-Newton steps of the texture stage; it stops when a step moves the
 overlap by less than 0.0001 mm (each step is about 0.4 of the one before: what is left is
 under 0.0001 mm)."""
-TEXTURE_SIGMA_MM = 0.02
-"""How well the texture places two measurements along the plane, for the pose graph: on the
+TEXTURE_SIGMA_MM = 0.04
+"""How well the texture places two measurements along the plane, for the pose graph. On the
 virtual cell at scale 0.3 the data layer left neighbours on flat overlaps 0.011-0.034 mm from
-where they truly were along it (the geometry had left them 0.05-0.11 mm)."""
+where they truly were along it (the geometry had left them 0.05-0.11 mm); 0.02 mm claimed
+that, but pairs agreeing 0.7-0.85 were off by up to 0.05 mm along it. Over the same edges of
+the bench's day (arm prior 1 mm) 0.02, 0.03, 0.04 and 0.06 mm left neighbours 0.0166, 0.0154,
+0.0146 and 0.0135 mm apart; on the demo's day (scale 0.25) 0.03 left 0.027 mm and 0.04
+0.025 mm (0.06, with a prior of 3 mm, 0.025). 0.06 is the best of the bench's one day; 0.04 is what the pairs showed."""
 MIN_FEATURE_AGREEMENT = 0.6
 """The data layer's result is used only where the texture feature correlates at least this
 well between the two measurements over the overlap; elsewhere the feature is noise or the
@@ -152,11 +156,18 @@ their points alike. Information summed over every point (as if their errors were
 independent) claims a thousandth of a millimetre, and the demo station's neighbours ended 0.67 mm apart (0.087 mm before); at
 0.01, 0.03, 0.1 and 0.3 mm they ended 0.086, 0.085, 0.078 and 0.080 mm apart. 0.03 mm is
 what that study measured, not the best of that one station."""
-ARM_PRIOR_MM = 0.3
+ARM_PRIOR_MM = 1.0
 """In the pose graph every measurement is also tied to where the cell put it, as if each of
-its points were known to 0.3 mm (the arm's accuracy): it settles the motions no overlap
-holds (a slide along a straight moulding). Weaker (3 mm), the demo station's neighbours
-ended 0.20 mm apart."""
+its points were known to 1 mm: it settles the motions no overlap holds (a slide along a
+straight moulding). The arm itself is good to a few tenths of a millimetre, but the edges'
+weights are cautious (PAIR_SIGMA_MM: most pairs place their two better than 0.03 mm), and a
+prior as strong as the arm pulls measurements back along what an overlap holds only weakly
+(a narrow overlap's hinge): on the flat painted panel of tests/alignment edges accurate to
+0.001 and 0.008 mm ended 0.011 and 0.017 mm off with 0.3 mm, 0.003 and 0.006 mm with 1 mm.
+Over the same edges (texture 0.04 mm), 0.3, 1, 3 and 10 mm left the demo's neighbours 0.037,
+0.025, 0.025 and 0.025 mm apart, the bench's 0.0146, 0.0146, 0.0144 and 0.0144 mm (off the
+surface 0.0058, 0.0041, 0.0023, 0.0020). In an older form of the graph, without the data
+layer's hold along the plane, 3 mm had left the demo station 0.20 mm apart."""
 GRAPH_MIN_SHARED = 0.1
 """The pose graph joins two measurements of a station when at least a tenth of one's points
 lie in the other's box: neighbours of a 25 % overlap grid, not the corners that barely touch."""

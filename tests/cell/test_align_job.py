@@ -1,8 +1,8 @@
 """The nightly job (`cell align`) on a small archive of synthetic relief measurements with
 known misalignments of the arm's size, on a local Dask cluster of one worker: new aligned
 nodes whose poses put the measurements at least twice closer to where they belong (the pose
-graph weighs each overlap as knowing the two to 0.03 mm against the arm's 0.3 mm: it does
-not reach the sequence's 0.01 mm on clean relief, by design, docs/decisions/0016), the originals untouched, a second
+graph weighs each overlap as knowing the two to 0.03 mm against the arm's prior of 1 mm: it
+need not reach the sequence's 0.01 mm on clean relief, docs/decisions/0016), the originals untouched, a second
 run that does nothing, a job interrupted after its alignment that resumes without aligning
 again, a day that gained a measurement aligned into a second revision, and a second
 platform position centimetres off joined into the model."""
