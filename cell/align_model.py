@@ -48,21 +48,28 @@ def model_graph(client, stations: list[StationInputs], results: list[StationAlig
     summaries = dict(zip(members, client.gather([client.submit(align_tasks.placed_summary_task, str(stations[k].folders[m]), str(work),
                                                                 placed[k] @ corrections[(k, m)], pure=False) for k, m in members])))
     node = {key: n for n, key in enumerate(auto)}
-    pairs = [(x, y) for x, y in pairs_of_summaries([summaries[a] for a in auto], min_shared=tol.GRAPH_MIN_SHARED) if auto[x][0] != auto[y][0]]
-    say("join", 0, len(pairs), f"{len(pairs)} pairs across stations")
-    futures = [client.submit(align_tasks.edge_task, str(stations[auto[x][0]].auto[auto[x][1]]), str(stations[auto[y][0]].auto[auto[y][1]]),
-                             str(work), x, y, placed[auto[x][0]] @ corrections[auto[x]], placed[auto[y][0]] @ corrections[auto[y]], pure=False)
-               for x, y in pairs]
-    across = [e for e in client.gather(futures) if e is not None]
+    across = _edges_across(client, stations, auto, summaries, placed, corrections, work, say)
     within = [PairEdge(node[(k, e.i)], node[(k, e.j)], e.T_j_i, e.information, e.fitness, e.result)
               for k in range(len(stations)) if joined[k] for e in results[k].graph_edges]
-    believed = [(summaries[a][2] - placed[a[0]][:3, 3]) @ placed[a[0]][:3, :3] for a in auto]  # back where the cell put them
-    believed = [(s - corrections[a][:3, 3]) @ corrections[a][:3, :3] for s, a in zip(believed, auto)]
+    placements = [placed[k] @ corrections[(k, m)] for k, m in auto]
+    believed = [(summaries[a][2] - T[:3, 3]) @ T[:3, :3] for a, T in zip(auto, placements)]  # back where the cell put them
     final = model_corrections([placed[k] for k, _ in auto], [corrections[a] for a in auto], within + across, believed)
-    say("join", len(pairs), len(pairs), f"{sum(e.usable for e in across)} of them used")
     counted = [None if join is None else {**join, "pairs_across_stations": sum(e.usable and k in (auto[e.i][0], auto[e.j][0]) for e in across)}
                for k, join in enumerate(joins)]
     return counted, _per_folder(stations, members, auto, summaries, placed, corrections, final)
+
+
+def _edges_across(client, stations, auto, summaries, placed, corrections, work, say) -> list[PairEdge]:  # type: ignore[no-untyped-def]
+    """The pose-graph edges of every pair of automatic measurements (nodes ``auto``) that
+    overlap across two stations where the joins put them, aligned on the workers from there."""
+    pairs = [(x, y) for x, y in pairs_of_summaries([summaries[a] for a in auto], min_shared=tol.GRAPH_MIN_SHARED) if auto[x][0] != auto[y][0]]
+    say("join", 0, len(pairs), f"{len(pairs)} pairs across stations")
+    folder = [str(stations[k].auto[m]) for k, m in auto]
+    placement = [placed[k] @ corrections[(k, m)] for k, m in auto]
+    futures = [client.submit(align_tasks.edge_task, folder[x], folder[y], str(work), x, y, placement[x], placement[y], pure=False) for x, y in pairs]
+    across = [e for e in client.gather(futures) if e is not None]
+    say("join", len(pairs), len(pairs), f"{sum(e.usable for e in across)} of them used")
+    return across
 
 
 def _per_folder(stations, members, auto, summaries, placed, corrections, final) -> dict[str, np.ndarray]:  # type: ignore[no-untyped-def]
