@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds
 from alignment.icp import AlignmentResult, Cloud
 from alignment.plane_search import search_in_plane
 from alignment.sequence import align_to, cropped, merged, moved
@@ -30,7 +31,7 @@ logger = logging.getLogger("scancell.alignment")
 
 def _near(model: Cloud, station: Cloud) -> Cloud | None:
     """The model's points within the search's reach of ``station``'s box."""
-    low, high = station.points.min(axis=0), station.points.max(axis=0)
+    low, high = bounds(station.points)
     return cropped([model], low - tol.SEARCH_MAX_SHIFT_MM, high + tol.SEARCH_MAX_SHIFT_MM)
 
 

@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from alignment import tolerances as tol
+from alignment.boxes import bounds
 from alignment.correlation import masked_ncc, pixel_means, rasters
 from alignment.icp import Cloud
 from alignment.sequence import moved
@@ -114,10 +115,11 @@ def search_in_plane(source: Cloud, target: Cloud) -> SearchResult:
     turn and shift in the target's plane (see the module), as ``T_target_source`` (4, 4)."""
     frame = plane_frame(target.points)
     use_feature = source.feature is not None and target.feature is not None
-    uv = np.concatenate([_plane_coordinates(c, frame, 0.0)[:, :2] for c in (source, target)])
-    low = uv.min(axis=0) - tol.SEARCH_MAX_SHIFT_MM
-    shape = tuple(int(x) for x in np.ceil((uv.max(axis=0) + tol.SEARCH_MAX_SHIFT_MM - low) / tol.SEARCH_PIXEL_MM)[::-1] + 1)
-    target_rasters = rasters(_plane_coordinates(target, frame, 0.0), target.feature if use_feature else None, low, shape)
+    target_uvh = _plane_coordinates(target, frame, 0.0)
+    low, high = bounds(np.concatenate([_plane_coordinates(source, frame, 0.0)[:, :2], target_uvh[:, :2]]))
+    low = low - tol.SEARCH_MAX_SHIFT_MM
+    shape = tuple(int(x) for x in np.ceil((high + tol.SEARCH_MAX_SHIFT_MM - low) / tol.SEARCH_PIXEL_MM)[::-1] + 1)
+    target_rasters = rasters(target_uvh, target.feature if use_feature else None, low, shape)
     scores = np.stack([_turn_scores(source, target_rasters, frame, low, turn, use_feature) for turn in tol.SEARCH_TURNS_DEG])
     turn, row, col = np.unravel_index(int(np.argmax(scores)), scores.shape)
     centre = (np.array(scores.shape[1:]) - 1) // 2
