@@ -62,14 +62,13 @@ DATA_LAYER_VOXEL_MM = 0.15
 """The data layer works on both clouds thinned to 0.15 mm voxels (or their spacing, if
 coarser): a full-resolution measurement's colour pools over about 0.55 mm."""
 TEXTURE_PIXEL_MM = 0.25
-TEXTURE_PIXEL_SPACINGS = 0.7
+TEXTURE_PIXEL_SPACINGS = 1.0
 """The data layer lays the target's feature on a raster of 0.25 mm pixels in the overlap's
-plane, or 0.7 point spacings where the points are sparser. On six flat pairs of the virtual
+plane, or one point spacing where the points are sparser. On six flat pairs of the virtual
 cell at scale 0.3 (0.3 mm spacing), pixels of 1.0, 1.5 and 2.5 spacings left them 0.013-0.038,
-0.019-0.053 and 0.035-0.098 mm off along the plane. Over the bench's day (with
-TEXTURE_POINTS 150,000) 1.0 spacing left neighbours 0.0170 mm apart, 0.7 0.0162 mm; on the
-bench's former day 0.0124 mm at 0.7; the demo's day (scale 0.25) did not change (0.0267 and
-0.0268 mm)."""
+0.019-0.053 and 0.035-0.098 mm off along the plane. Over the bench's day, 0.7 spacings left
+neighbours 0.0165 mm apart against 0.0171 mm (TEXTURE_POINTS 100,000), for 4 s more of the
+bench's 53 s; the demo's day did not change."""
 TEXTURE_MAX_MOVE_MM = 0.3
 """...and, for a pose-graph edge (from where the cell put the two measurements), only where it
 moved the source over the overlap by no more than the arm's own accuracy (ARM_PRIOR_MM): a
@@ -84,11 +83,13 @@ TEXTURE_OUTLIER_SIGMAS = 3.0
 deviations (a paint edge not yet in place). On the synthetic painted panel it is the
 difference between 0.004 and 0.0135 mm; on the virtual cell's flat pairs it changes nothing
 that matters (0.026 against 0.024 mm on average over six pairs)."""
-TEXTURE_POINTS = 150_000
+TEXTURE_POINTS = 100_000
 """The texture stage moves a seeded random subset of this many of the source's points over
 the target's raster. On the bench's day (scale 0.3) 20,000 left neighbours 0.0259 mm apart
-and 60,000 0.0193 mm, for about 10 s more; later, with the graph's present weights, 60,000,
-150,000 and 300,000 left 0.0184, 0.0170 and 0.0169 mm (150,000: about 6 s more on one core)."""
+and 60,000 0.0193 mm, for about 10 s more. Later, with the graph's present weights, 60,000,
+100,000, 150,000 and 300,000 left 0.0184, 0.0171, 0.0170 and 0.0169 mm (the bench's two
+workers 50 s at 60,000, 53 s at 100,000); with pixels of 0.7 spacings 60,000, 100,000 and
+150,000 left 0.0179, 0.0165 and 0.0162 mm, and 150,000 there took the bench past 60 s."""
 TEXTURE_COARSE_POINTS = 10_000
 TEXTURE_COARSE_STEP_MM = 1e-3
 """The texture stage's first steps take only this many of its points, until a step moves
