@@ -45,30 +45,44 @@ def _pose(record: dict) -> np.ndarray:
     return np.asarray(record["pose"]["T_room_head"], dtype=float)
 
 
+def _write_failed(out: Path, error: Exception) -> ArchiveError:
+    """The error for an export the file system would not take (a full disk, a lost share)."""
+    return ArchiveError(f"{out}: writing the export failed ({error}); nothing was left half-written. Check that "
+                        f"{out.parent} has room and can be written (df -h {out.parent}), then run the same command again.")
+
+
 def export_e57(node: Path, out: Path) -> Path:
     """Write the node's measurements to the E57 file ``out`` (not overwritten)."""
     import pye57
+    from pye57.libe57 import E57Exception
 
     out = _fresh(out)
     partial = out.with_name(out.name + ".partial.e57")
     try:
-        e57 = pye57.E57(str(partial), mode="w")
-        try:
-            for folder in node_measurements(node):
-                record, (points, lab) = read_record(folder), read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES)
-                _check_count(folder, record, len(points))
-                T = _pose(record)
-                x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
-                rgb = lab_to_srgb8(lab) if lab is not None else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
-                data = {"cartesianX": points[:, 0].astype(np.float64), "cartesianY": points[:, 1].astype(np.float64),
-                        "cartesianZ": points[:, 2].astype(np.float64), "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
-                e57.write_scan_raw(data, name=record["id"], rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
-        finally:
-            e57.close()
+        _write_e57(node, partial, pye57)
         partial.replace(out)
+    except (OSError, E57Exception) as error:
+        raise _write_failed(out, error) from error
     finally:
         partial.unlink(missing_ok=True)
     return out
+
+
+def _write_e57(node: Path, partial: Path, pye57) -> None:  # type: ignore[no-untyped-def]
+    """Every measurement of ``node`` into a new E57 file at ``partial``."""
+    e57 = pye57.E57(str(partial), mode="w")
+    try:
+        for folder in node_measurements(node):
+            record, (points, lab) = read_record(folder), read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES)
+            _check_count(folder, record, len(points))
+            T = _pose(record)
+            x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
+            rgb = lab_to_srgb8(lab) if lab is not None else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
+            data = {"cartesianX": points[:, 0].astype(np.float64), "cartesianY": points[:, 1].astype(np.float64),
+                    "cartesianZ": points[:, 2].astype(np.float64), "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
+            e57.write_scan_raw(data, name=record["id"], rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
+    finally:
+        e57.close()
 
 
 def _as_bytes(values: np.ndarray, kind: str) -> np.ndarray:
@@ -110,6 +124,8 @@ def export_ply(node: Path, out: Path) -> Path:
                 _check_count(folder, record, len(rows))
                 handle.write(rows)
         partial.replace(out)
+    except OSError as error:
+        raise _write_failed(out, error) from error
     finally:
         partial.unlink(missing_ok=True)
     return out

@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from cell.archive import ArchiveError, write_measurement
 from cell.cli import main
+import cell.export as cell_export
 from cell.export import export_e57, export_ply, read_ply_export
 from headdriver.scan import Scan
 from scancolour.srgb import lab_to_srgb8
@@ -96,3 +97,26 @@ def test_a_points_file_that_disagrees_with_its_record_stops_the_export_and_leave
     with pytest.raises(ArchiveError, match=r"holds 50 points, its record says 600.*--verify"):
         export(folder, out)
     assert not out.parent.exists() or not any(out.parent.iterdir())
+
+
+@pytest.mark.parametrize("export", [export_ply, export_e57])
+def test_a_disk_that_fills_up_stops_the_export_with_the_fix_and_leaves_nothing(node, tmp_path: Path, export, monkeypatch) -> None:
+    """The file system refuses the second measurement's points (no space left): the export
+    says so, names the folder to free and to run again, and leaves no partial file."""
+    import pye57
+
+    folder, _, _ = node
+    calls = {"n": 0}
+
+    def refuse(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(28, "No space left on device")
+        return original(*args, **kwargs)
+    target = (cell_export, "_ply_rows") if export is export_ply else (pye57.E57, "write_scan_raw")
+    original = getattr(*target)
+    monkeypatch.setattr(*target, refuse)
+    out = tmp_path / "out" / ("node" + (".ply" if export is export_ply else ".e57"))
+    with pytest.raises(ArchiveError, match=r"No space left on device.*df -h .*run the same command again"):
+        export(folder, out)
+    assert calls["n"] == 2 and not any(out.parent.iterdir())
