@@ -63,8 +63,9 @@ def with_second_position(site: Site) -> Site:
 
 
 def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]) -> dict[str, list]:
-    """Take the 25 automatic measurements of each of ``stations`` ((platform position, lift
-    height mm)) into ``archive``; the heads' true poses by id."""
+    """Take the automatic measurements the plan gives each of ``stations`` ((platform
+    position, lift height mm): 25 each, or 12 each where P1 and P2 share the section) into
+    ``archive``; the heads' true poses by id."""
     site = load_site(SITE)
     site = with_second_position(site) if any(name == "P2" for name, _ in stations) else site
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
