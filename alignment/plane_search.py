@@ -127,23 +127,19 @@ def search_in_plane(source: Cloud, target: Cloud) -> SearchResult:
     inner = 0 < row < scores.shape[1] - 1 and 0 < col < scores.shape[2] - 1
     shift_px = np.array([col - centre[1], row - centre[0]], dtype=float) + (_peak_offset(scores[turn], row, col) if inner else 0.0)
     T = _transform(frame, float(tol.SEARCH_TURNS_DEG[turn]), tol.SEARCH_PIXEL_MM * shift_px)
-    T[:3, 3] += frame.axes[2] * _height_offset_mm(moved(source, T), target, frame, low, shape)
+    T[:3, 3] += frame.axes[2] * _height_offset_mm(_plane_coordinates(moved(source, T), frame, 0.0), target_uvh, low, shape)
     logger.info("plane search: best %.2f at %.1f mm, %.1f deg; next best %.2f", best, float(np.linalg.norm(shift_px)) * tol.SEARCH_PIXEL_MM,
                 tol.SEARCH_TURNS_DEG[turn], runner_up)
     return SearchResult(T, best, runner_up, _search_flag(best, runner_up))
 
 
-def _height_offset_mm(source: Cloud, target: Cloud, frame: PlaneFrame, low: np.ndarray, shape: tuple[int, int]) -> float:
-    """The median height (mm, along the plane's normal) of ``target`` above ``source`` over the pixels both cover."""
-    (source_height,), source_mask = pixel_means(*_uv_and_heights(source, frame), low, shape)
-    (target_height,), target_mask = pixel_means(*_uv_and_heights(target, frame), low, shape)
+def _height_offset_mm(source_uvh: np.ndarray, target_uvh: np.ndarray, low: np.ndarray, shape: tuple[int, int]) -> float:
+    """The median height (mm, along the plane's normal) of the target above the source over
+    the pixels both cover (each (n, 3): u, v, height in the plane's frame)."""
+    (source_height,), source_mask = pixel_means(source_uvh[:, :2], [source_uvh[:, 2]], low, shape)
+    (target_height,), target_mask = pixel_means(target_uvh[:, :2], [target_uvh[:, 2]], low, shape)
     both = source_mask & target_mask
     return float(np.median(target_height[both] - source_height[both])) if both.any() else 0.0
-
-
-def _uv_and_heights(cloud: Cloud, frame: PlaneFrame) -> tuple[np.ndarray, list[np.ndarray]]:
-    uvh = _plane_coordinates(cloud, frame, 0.0)
-    return uvh[:, :2], [uvh[:, 2]]
 
 
 def _search_flag(best: float, runner_up: float) -> str:
