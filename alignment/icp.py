@@ -179,13 +179,23 @@ class ThinnedPair:
         return self.levels[voxel_mm]
 
 
-def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float) -> StageResult:
+def _estimation(robust_mm: float | None) -> REGISTRATION.TransformationEstimationPointToPlane:
+    """Point-to-plane, each match weighed by Tukey's biweight of its residual (zero beyond
+    ``robust_mm``) where ``robust_mm`` is given."""
+    if robust_mm is None:
+        return REGISTRATION.TransformationEstimationPointToPlane()
+    return REGISTRATION.TransformationEstimationPointToPlane(REGISTRATION.TukeyLoss(k=robust_mm))
+
+
+def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
+              robust_mm: float | None = None) -> StageResult:
     """One ICP stage of ``pair`` from the correction ``T``: point-to-plane, held to what the
     overlap's geometry constrains (:func:`alignment.constraint.held_to_geometry`);
-    ``distance_mm`` is widened to the points' spacing."""
+    ``distance_mm`` is widened to the points' spacing; ``robust_mm``: Tukey's biweight of the
+    matches' residuals (None: every match counts in full)."""
     src, dst = pair.at(voxel_mm)
     distance = search_radius_mm(distance_mm, pair.source, pair.target)
-    fit = REGISTRATION.registration_icp(src, dst, distance, T, REGISTRATION.TransformationEstimationPointToPlane(), _criteria())
+    fit = REGISTRATION.registration_icp(src, dst, distance, T, _estimation(robust_mm), _criteria())
     matches = np.asarray(fit.correspondence_set)
     if len(matches) < 10:
         return StageResult(name, float(fit.fitness), float("inf"), np.array(T, dtype=float))
@@ -268,7 +278,8 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
         if stages[-1].rmse_mm >= stages[-2].rmse_mm * 0.999:
             break
     has_feature = source.feature is not None and target.feature is not None
-    stages.append(run_stage("detailed", pair, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM))
+    stages.append(run_stage("detailed", pair, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM,
+                            tol.DETAILED_ROBUST_MM))
     use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
     if use_data_layer and not has_feature:
         raise ValueError("the data layer needs a texture feature on both clouds")

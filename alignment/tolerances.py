@@ -31,6 +31,15 @@ points in each), correspondences within 0.3 mm (or two point spacings). On the d
 (scale 0.25, 69 pairs, one thread) main and detailed voxels of 0.5 and 0.3 mm took 107 s and
 left neighbours 0.0846 mm apart; 1.0 and 0.6 mm took 43 s and left them 0.0849 mm apart;
 1.0 and 1.0 mm 29 s and 0.0854 mm."""
+DETAILED_ROBUST_MM: float | None = 0.05
+"""The detailed stage weighs each match by Tukey's biweight of its residual, nothing beyond
+0.05 mm (five times the head's noise): matches across a moulding's edge, or onto a part of
+the relief only one of the two measurements sees, otherwise pull the pair off. Over the edges
+of the bench's day (virtual cell, scale 0.3), started from where the two measurements truly
+were, the detailed stage of the edges whose geometry holds every motion settled a median of
+0.020 mm off without it (0.009-0.027 mm between the quartiles) and 0.0064 mm with it
+(0.0034-0.010 mm); the pose graph (PAIR_SIGMA_MM then 0.03 mm) left neighbours 0.0171 against 0.0156 mm apart
+(0.03 mm: 0.0155). Only the detailed stage: the main stage starts tenths of a millimetre off."""
 SPACINGS_PER_RADIUS = 2.0
 """No correspondence radius is smaller than two point spacings and no voxel finer than
 one spacing: on measurements taken at a lower resolution (the demo's scale 0.25 spaces its
@@ -152,20 +161,24 @@ SEARCH_MAX_RUNNER_UP = 0.8
 """The search's best place is trusted where its correlation is at least 0.3 and no place 5 mm
 or more from it scores above 0.8 of it (decoration that repeats along the wall)."""
 
-PAIR_SIGMA_MM = 0.03
+PAIR_SIGMA_MM = 0.02
 """How well an overlap places two measurements along a motion it holds fully (a plane facing
-it), for the pose graph: 0.03 mm, or its residual if larger, whatever the number of points.
-On the virtual cell at scale 0.25, ICP started from where the measurements really were
-settled 0.01-0.027 mm off it: the two measurements' shapes disagree by that much, for all
-their points alike. Information summed over every point (as if their errors were
-independent) claims a thousandth of a millimetre, and the demo station's neighbours ended 0.67 mm apart (0.087 mm before); at
-0.01, 0.03, 0.1 and 0.3 mm they ended 0.086, 0.085, 0.078 and 0.080 mm apart. 0.03 mm is
-what that study measured, not the best of that one station."""
+it), for the pose graph: 0.02 mm, or its residual if larger, whatever the number of points.
+Information summed over every point (as if their errors were independent) would claim a
+thousandth of a millimetre; the two measurements' shapes disagree by more than that, for all
+their points alike (at scale 0.25, with that claim, the demo station's neighbours ended
+0.67 mm apart). Over the edges of the bench's day (virtual cell, scale 0.3) started from where
+the measurements truly were, the detailed stage (DETAILED_ROBUST_MM) of those whose geometry
+holds every motion settled a median of 0.0064 mm off, three in four within 0.010 mm, a few up
+to 0.11 mm. Over the same edges 0.03, 0.02 and 0.015 mm left the bench's day 0.0156, 0.0148
+and 0.0147 mm apart, an earlier bench day 0.0134, 0.0127 and 0.0126 mm, the demo's (scale
+0.25) 0.0257, 0.0253 and 0.0253 mm. (Before the detailed stage's biweight, the same study
+found 0.01-0.027 mm, and 0.03 mm was used.)"""
 ARM_PRIOR_MM = 1.0
 """In the pose graph every measurement is also tied to where the cell put it, as if each of
 its points were known to 1 mm: it settles the motions no overlap holds (a slide along a
 straight moulding). The arm itself is good to a few tenths of a millimetre, but the edges'
-weights are cautious (PAIR_SIGMA_MM: most pairs place their two better than 0.03 mm), and a
+weights are cautious (PAIR_SIGMA_MM: most pairs place their two better than 0.02 mm), and a
 prior as strong as the arm pulls measurements back along what an overlap holds only weakly
 (a narrow overlap's hinge): on the flat painted panel of tests/alignment edges accurate to
 0.001 and 0.008 mm ended 0.011 and 0.017 mm off with 0.3 mm, 0.003 and 0.006 mm with 1 mm.

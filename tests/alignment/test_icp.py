@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from alignment import tolerances as tol
 from alignment.icp import Cloud, align, is_flat
 
-from relief import relief as _relief, rms_error_mm as _rms_error_mm
+from relief import misalignment, relief as _relief, rms_error_mm as _rms_error_mm
 
 
 def _moved(cloud: Cloud, T: np.ndarray) -> Cloud:
@@ -50,6 +51,27 @@ def test_a_measurement_far_off_starts_with_the_initial_stage(patches) -> None:
     overlap = source.points[source.points[:, 0] >= 90.0]
     assert result.stages[0].name == "initial" and not result.flagged
     assert _rms_error_mm(result.T_target_source, T_off, overlap) <= 0.01
+
+
+def _with_a_second_sheet(target: Cloud, height_mm: float) -> Cloud:
+    """``target`` that also sees, over half the points of one corner of the overlap, a surface
+    ``height_mm`` above its own (what a moulding's edge or an undercut gives one view only)."""
+    corner = np.flatnonzero((target.points[:, 0] < 120.0) & (target.points[:, 1] < 60.0))
+    sheet = corner[np.random.default_rng(5).random(len(corner)) < 0.5]
+    return Cloud(np.concatenate([target.points, target.points[sheet] + height_mm * target.normals[sheet]]),
+                 np.concatenate([target.normals, target.normals[sheet]]), spacing_mm=target.spacing_mm)
+
+
+def test_matches_the_source_cannot_see_do_not_pull_it_off(patches, monkeypatch) -> None:
+    source, target = patches
+    target = _with_a_second_sheet(target, 0.3)
+    T_off = misalignment(4, shift_mm=0.4, angle_deg=0.1)  # the arm's tenths of a millimetre
+    overlap = source.points[source.points[:, 0] >= 90.0]
+    result = align(_moved(source, T_off), target)
+    assert _rms_error_mm(result.T_target_source, T_off, overlap) <= 0.01 and not result.flagged
+    monkeypatch.setattr(tol, "DETAILED_ROBUST_MM", None)  # every match counted in full
+    unweighed = align(_moved(source, T_off), target)
+    assert _rms_error_mm(unweighed.T_target_source, T_off, overlap) > 0.1
 
 
 def test_no_overlap_is_flagged_not_trusted(patches) -> None:
