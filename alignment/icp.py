@@ -150,9 +150,9 @@ def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
     return max(distance_mm, tol.SPACINGS_PER_RADIUS * max(source.spacing_mm or 0.0, target.spacing_mm or 0.0))
 
 
-def _criteria() -> REGISTRATION.ICPConvergenceCriteria:
+def _criteria(iterations: int = tol.ITERATIONS) -> REGISTRATION.ICPConvergenceCriteria:
     return REGISTRATION.ICPConvergenceCriteria(relative_fitness=tol.RELATIVE_FITNESS, relative_rmse=tol.RELATIVE_RMSE,
-                                               max_iteration=tol.ITERATIONS)
+                                               max_iteration=iterations)
 
 
 class ThinnedPair:
@@ -188,14 +188,14 @@ def _estimation(robust_mm: float | None) -> REGISTRATION.TransformationEstimatio
 
 
 def run_stage(name: str, pair: ThinnedPair, T: np.ndarray, voxel_mm: float | None, distance_mm: float,
-              robust_mm: float | None = None) -> StageResult:
+              robust_mm: float | None = None, iterations: int = tol.ITERATIONS) -> StageResult:
     """One ICP stage of ``pair`` from the correction ``T``: point-to-plane, held to what the
     overlap's geometry constrains (:func:`alignment.constraint.held_to_geometry`);
     ``distance_mm`` is widened to the points' spacing; ``robust_mm``: Tukey's biweight of the
-    matches' residuals (None: every match counts in full)."""
+    matches' residuals (None: every match counts in full); at most ``iterations`` steps."""
     src, dst = pair.at(voxel_mm)
     distance = search_radius_mm(distance_mm, pair.source, pair.target)
-    fit = REGISTRATION.registration_icp(src, dst, distance, T, _estimation(robust_mm), _criteria())
+    fit = REGISTRATION.registration_icp(src, dst, distance, T, _estimation(robust_mm), _criteria(iterations))
     matches = np.asarray(fit.correspondence_set)
     if len(matches) < 10:
         return StageResult(name, float(fit.fitness), float("inf"), np.array(T, dtype=float))
@@ -279,7 +279,7 @@ def align(source: Cloud, target: Cloud, *, T_init: np.ndarray | None = None, dat
             break
     has_feature = source.feature is not None and target.feature is not None
     stages.append(run_stage("detailed", pair, stages[-1].T_target_source, tol.DETAILED_VOXEL_MM, tol.DETAILED_DISTANCE_MM,
-                            tol.DETAILED_ROBUST_MM))
+                            tol.DETAILED_ROBUST_MM, tol.DETAILED_ITERATIONS))
     use_data_layer = data_layer if data_layer is not None else (has_feature and stages[-1].weak_directions > 0)
     if use_data_layer and not has_feature:
         raise ValueError("the data layer needs a texture feature on both clouds")

@@ -33,10 +33,11 @@ left neighbours 0.0846 mm apart; 1.0 and 0.6 mm took 43 s and left them 0.0849 m
 1.0 and 1.0 mm 29 s and 0.0854 mm."""
 DETAILED_ROBUST_MM: float | None = 0.05
 """The detailed stage weighs each match by Tukey's biweight of its residual, nothing beyond
-0.05 mm (five times the head's noise): matches across a moulding's edge, or onto a part of
+0.05 mm (a few times the head's noise): matches across a moulding's edge, or onto a part of
 the relief only one of the two measurements sees, otherwise pull the pair off. Over the edges
 of the bench's day (virtual cell, scale 0.3), started from where the two measurements truly
-were, the detailed stage of the edges whose geometry holds every motion settled a median of
+were, the detailed stage of the edges the geometry alone placed (holding five or six of the
+six motions) settled a median of
 0.020 mm off without it (0.009-0.027 mm between the quartiles) and 0.0064 mm with it
 (0.0034-0.010 mm); the pose graph (PAIR_SIGMA_MM then 0.03 mm) left neighbours 0.0171 against 0.0156 mm apart
 (0.03 mm: 0.0155). Only the detailed stage: the main stage starts tenths of a millimetre off."""
@@ -53,6 +54,9 @@ ITERATIONS = 50
 RELATIVE_FITNESS = 1e-7
 RELATIVE_RMSE = 1e-7
 """Per stage: Open3D's convergence criteria."""
+DETAILED_ITERATIONS = 15
+"""...but the detailed stage, weighed by its biweight, stops after 15: over the bench's day
+15 and 50 left neighbours the same 0.0148 mm apart (a relative RMSE of 1e-5 instead: 0.0149)."""
 
 MAX_WEAK_DIRECTIONS = 1
 """A geometric result leaving more motions than this unheld is flagged, not applied: on the
@@ -168,8 +172,8 @@ Information summed over every point (as if their errors were independent) would 
 thousandth of a millimetre; the two measurements' shapes disagree by more than that, for all
 their points alike (at scale 0.25, with that claim, the demo station's neighbours ended
 0.67 mm apart). Over the edges of the bench's day (virtual cell, scale 0.3) started from where
-the measurements truly were, the detailed stage (DETAILED_ROBUST_MM) of those whose geometry
-holds every motion settled a median of 0.0064 mm off, three in four within 0.010 mm, a few up
+the measurements truly were, the detailed stage (DETAILED_ROBUST_MM) of those the geometry
+alone placed settled a median of 0.0064 mm off, three in four within 0.010 mm, a few up
 to 0.11 mm. Over the same edges 0.03, 0.02 and 0.015 mm left the bench's day 0.0156, 0.0148
 and 0.0147 mm apart, an earlier bench day 0.0134, 0.0127 and 0.0126 mm, the demo's (scale
 0.25) 0.0257, 0.0253 and 0.0253 mm. (Before the detailed stage's biweight, the same study
