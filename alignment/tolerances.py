@@ -37,10 +37,11 @@ DETAILED_ROBUST_MM: float | None = 0.05
 the relief only one of the two measurements sees, otherwise pull the pair off. Over the edges
 of the bench's day (virtual cell, scale 0.3), started from where the two measurements truly
 were, the detailed stage of the edges the geometry alone placed (holding five or six of the
-six motions) settled a median of
-0.020 mm off without it (0.009-0.027 mm between the quartiles) and 0.0064 mm with it
-(0.0034-0.010 mm); the pose graph (PAIR_SIGMA_MM then 0.03 mm) left neighbours 0.0171 against 0.0156 mm apart
-(0.03 mm: 0.0155). Only the detailed stage: the main stage starts tenths of a millimetre off."""
+six motions) settled a median of 0.020 mm off without it (0.009-0.027 mm between the
+quartiles) and 0.0064 mm with it (0.0034-0.010 mm); the pose graph (PAIR_SIGMA_MM then
+0.03 mm) left neighbours 0.0171 mm apart without it, 0.0156 mm with it, and 0.0155 mm with
+a limit of 0.03 mm. Only the detailed stage: the main stage starts tenths of a millimetre off
+(docs/decisions/0022)."""
 SPACINGS_PER_RADIUS = 2.0
 """No correspondence radius is smaller than two point spacings and no voxel finer than
 one spacing: on measurements taken at a lower resolution (the demo's scale 0.25 spaces its

@@ -83,14 +83,13 @@ def study(kept: Path, work: Path) -> dict:
     to_true = [t @ np.linalg.inv(b) for t, b in zip(true, believed)]  # believed room frame -> true room frame
     pairs = graph_pairs_of([align_tasks.prepare_task(str(f), str(work)) for f in folders])
     auto = [align_tasks.thinned_of(str(f), str(work)).finest for f in folders]
-    figures, held, texture = {}, [], []
-    for start in ("cell", "truth"):
-        edges = [align_tasks.edge_task(str(folders[i]), str(folders[j]), str(work), i, j, *((to_true[i], to_true[j]) if start == "truth" else ()))
-                 for i, j in pairs]
-        edges = [e for e in edges if e is not None]
-        scored = _score(folders, believed, true, list(graph_corrections(auto, edges)))
+    figures, held, texture, edges = {}, [], [], {}
+    for start, corrections in (("cell", [np.eye(4)] * len(folders)), ("truth", to_true)):
+        edges[start] = [e for e in (align_tasks.edge_task(str(folders[i]), str(folders[j]), str(work), i, j, corrections[i], corrections[j])
+                                    for i, j in pairs) if e is not None]
+        scored = _score(folders, believed, true, list(graph_corrections(auto, edges[start])))
         figures.update({f"rms_from_{start}{part}_mm": value for part, value in scored.items()})
-    for edge in edges:  # those from the truth
+    for edge in edges["truth"]:
         off, along = _apart_mm(edge.T_j_i, np.linalg.inv(to_true[edge.j]) @ to_true[edge.i], auto[edge.i])
         if edge.result is not None and edge.result.stage == "detailed" and edge.result.stages[-1].weak_directions <= tol.MAX_WEAK_DIRECTIONS:
             held.append(float(np.hypot(off, along)))
