@@ -9,8 +9,7 @@ pixel's own value or the mean of its four (green) or two or four (red, blue) nei
 the channel. A pixel is saturated when a raw value of its 3 x 3 neighbourhood (what
 bilinear demosaicing reads) reached the sensor's maximum in the image or the ambient frame.
 Red and blue follow the R/G and B/G of the mean over a window of Bayer cells around the
-pixel's cell (``chroma_window_cells`` = 3: 6 x 6 pixels, 9 red, 18 green, 9 blue values),
-each channel's window centred on the cell's centre (docs/decisions/0023).
+pixel's cell (``chroma_window_cells`` = 3: 6 x 6 pixels, 9 red, 18 green, 9 blue values).
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from headdriver import bayer
-from headdriver.colour_kernels import light_alone, window_taps
+from headdriver.colour_kernels import light_alone
 from headdriver.interfaces import SensorInfo
 
 CHROMA_WINDOW_CELLS = 3
@@ -116,9 +115,8 @@ def _light_alone(image: np.ndarray, ambient: np.ndarray, bit_depth: int, channel
                  chroma: np.ndarray, window_cells: int) -> None:
     """raw (h, w) and chroma (h2, w2, 3) of one exposure, written in place."""
     red_at, blue_at = (int(np.flatnonzero(channels.ravel() == c)[0]) for c in (0, 2))
-    columns, rows = window_taps(window_cells, red_at, blue_at)
     light_alone(np.ascontiguousarray(image, np.uint16), np.ascontiguousarray(ambient, np.uint16), (1 << bit_depth) - 1,
-                saturated_dn(raw.dtype), red_at, blue_at, window_cells, columns, rows, raw, chroma)
+                saturated_dn(raw.dtype), red_at, blue_at, window_cells, raw, chroma)
 
 
 def pixel_rgb(raw: np.ndarray, bayer_pattern: str, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

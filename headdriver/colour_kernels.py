@@ -61,74 +61,49 @@ def _cell_row(raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw,
         marked[cx] = saturated
 
 
-def window_taps(window: int, red_at: int, blue_at: int) -> tuple[np.ndarray, np.ndarray]:
-    """(columns, rows) (3, window + 2) float32 each: per channel the weights of the cells
-    c - window // 2 - 1 .. c + window // 2 + 1 in a mean over the window centred on cell c's
-    centre. Green (both of a cell's) is centred there: the window's cells, 1 each. Red and
-    blue sit half a pixel to either side of it in x and y, so their window reaches a cell
-    further on one side: 0.75 at its first cell, 0.25 at the one past its last (the channel
-    at the cell's first pixel), or 0.25 before its first and 0.75 at its last (the second);
-    a plain box would put them a pixel apart. red_at, blue_at as in :func:`light_alone`."""
-    columns, rows = np.zeros((3, window + 2), np.float32), np.zeros((3, window + 2), np.float32)
-    for taps, at_second in ((columns, (red_at & 1, blue_at & 1)), (rows, (red_at >> 1, blue_at >> 1))):
-        taps[:, 1:window + 1] = 1.0
-        for channel, second in zip((0, 2), at_second):
-            if second:
-                taps[channel, 0], taps[channel, window] = 0.25, 0.75
-            else:
-                taps[channel, 1], taps[channel, window + 1] = 0.75, 0.25
-    return columns, rows
-
-
 @numba.njit(cache=True, inline="always")
-def _window_row(ring, ring_marked, base, columns, rows, out):  # pragma: no cover - compiled
-    """out (w2, 3): per cell the mean of the ring's rows of cells (span, w2, 3), the row of
-    tap t in slot (base + t) % span, weighed by ``rows`` (3, span) down and ``columns``
-    (3, span) along each row (edges mirrored); NaN where a cell of the span x span is
-    marked."""
-    span, w2 = ring.shape[0], out.shape[0]
-    reach = span // 2
-    inverse = np.float32(1.0 / ((span - 2) * (span - 2)))
+def _window_row(ring, ring_marked, window, out):  # pragma: no cover - compiled
+    """out (w2, 3): the mean of the ring's window rows of cells (window, w2, 3) over window
+    cells along each row (edges mirrored), NaN where one of them is marked."""
+    w2 = out.shape[0]
+    half = window // 2
+    inverse = np.float32(1.0 / (window * window))
     down, marked = np.zeros((w2, 3), np.float32), np.zeros(w2, np.uint8)
-    for t in range(span):
-        slot = (base + t) % span
-        wr, wg, wb = rows[0, t], rows[1, t], rows[2, t]
+    for slot in range(window):
         for cx in range(w2):
-            down[cx, 0] += wr * ring[slot, cx, 0]
-            down[cx, 1] += wg * ring[slot, cx, 1]
-            down[cx, 2] += wb * ring[slot, cx, 2]
+            down[cx, 0] += ring[slot, cx, 0]
+            down[cx, 1] += ring[slot, cx, 1]
+            down[cx, 2] += ring[slot, cx, 2]
             marked[cx] |= ring_marked[slot, cx]
     for cx in range(w2):
         r, g, b = np.float32(0.0), np.float32(0.0), np.float32(0.0)
         touched = 0
-        for t in range(span):
-            x = cx - reach + t
+        for dx in range(-half, half + 1):
+            x = cx + dx
             if x < 0 or x >= w2:
                 x = _mirror(x, w2)
-            r, g, b = r + columns[0, t] * down[x, 0], g + columns[1, t] * down[x, 1], b + columns[2, t] * down[x, 2]
+            r, g, b = r + down[x, 0], g + down[x, 1], b + down[x, 2]
             touched |= marked[x]
         out[cx, 0], out[cx, 1], out[cx, 2] = (np.nan, np.nan, np.nan) if touched else (r * inverse, g * inverse, b * inverse)
 
 
 @numba.njit(parallel=True, cache=True)
-def light_alone(raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, columns, rows, out_raw, chroma):  # pragma: no cover
+def light_alone(raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, out_raw, chroma):  # pragma: no cover - compiled
     """out_raw (h, w) = raw - ambient (both (h, w) uint16), or saturated_dn where either
     reached full_dn; chroma (ceil(h / 2), ceil(w / 2), 3) float32: per 2 x 2 Bayer cell the
-    mean R, G, B of the light alone over the window x window cells around it, each centred
-    on the cell's centre (``columns``, ``rows``: :func:`window_taps`; odd window; edges
-    mirrored without repeating the edge cell), NaN where a cell of the (window + 2) x
-    (window + 2) around it held a saturated value; not written for window 0. red_at,
-    blue_at: where red and blue are in a cell (0 (0, 0), 1 (0, 1), 2 (1, 0), 3 (1, 1))."""
+    mean R, G, B of the light alone over the window x window cells around it (odd window;
+    edges mirrored without repeating the edge cell), NaN where one of those cells held a
+    saturated value; not written for window 0. red_at, blue_at: where red and blue are in a
+    cell (0 (0, 0), 1 (0, 1), 2 (1, 0), 3 (1, 1))."""
     h2, w2 = (raw.shape[0] + 1) // 2, (raw.shape[1] + 1) // 2
-    reach = window // 2 + 1 if window else 0
-    span = 2 * reach + 1
+    half, slots = window // 2, max(window, 1)
     for task in numba.prange((h2 + ROWS_PER_TASK - 1) // ROWS_PER_TASK):
         first, last = task * ROWS_PER_TASK, min(h2, (task + 1) * ROWS_PER_TASK)
-        ring, ring_marked = np.empty((span, w2, 3), np.float32), np.empty((span, w2), np.uint8)
-        for row in range(first - reach, last + reach):  # the window's rows above and below made too, not written
-            slot = (row - first + reach) % span
+        ring, ring_marked = np.empty((slots, w2, 3), np.float32), np.empty((slots, w2), np.uint8)
+        for row in range(first - half, last + half):  # the window's rows above and below made too, not written
+            slot = (row - first + half) % slots
             cy = _mirror(row, h2)
             _cell_row(raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw, first <= row < last, ring[slot],
                       ring_marked[slot])
-            if window and row - reach >= first:  # every row the window around row - reach reads is in the ring
-                _window_row(ring, ring_marked, (row - reach - first) % span, columns, rows, chroma[row - reach])
+            if window and row - half >= first:  # every row of the window around row - half is in the ring
+                _window_row(ring, ring_marked, window, chroma[row - half])

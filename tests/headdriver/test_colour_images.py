@@ -50,20 +50,6 @@ def test_bilinear_demosaicing_reproduces_a_linear_ramp_in_every_bayer_layout(pat
     assert not saturated.any()
 
 
-@pytest.mark.parametrize("pattern", ["RGGB", "BGGR", "GRBG", "GBRG"])
-def test_pooled_chroma_is_centred_on_each_bayer_cell_in_every_layout(pattern: str) -> None:
-    """Each cell's red, green and blue window means are those of a linear ramp at the cell's
-    centre. A channel's plain window mean is centred where it sits in the cell: red and blue
-    half a pixel either side of the centre in x and y (13 DN of this ramp's red)."""
-    y, x = np.mgrid[0:48, 0:64].astype(float)
-    ramp = lambda x, y: np.stack([1000 + 20 * x + 6 * y, 1500 + 7 * x + 11 * y, 900 + 2 * x + 13 * y], axis=-1)
-    raw = np.take_along_axis(ramp(x, y), channel_of_pixels(pattern, (48, 64))[..., None].astype(np.intp), axis=2)[..., 0]
-    info = SensorInfo(64, 48, 12, pattern, 64.0, 3.69, "test", "s1", 3.7, 2.4)
-    stack = exposure_stack([raw.astype(np.uint16)], [np.zeros((48, 64), np.uint16)], info, [150.0], 3)
-    cy, cx = np.mgrid[2:22, 2:30]  # cells whose window and neighbours lie inside the image
-    np.testing.assert_allclose(stack.chroma[0, cy, cx], ramp(2 * cx + 0.5, 2 * cy + 0.5), rtol=0, atol=0.01)
-
-
 def test_pixels_next_to_a_saturated_value_are_flagged_in_the_image_or_the_ambient_frame() -> None:
     raw, ambient = _mosaic((1000.0, 1000.0, 1000.0)), _mosaic((0.0, 0.0, 0.0))
     raw[20, 30] = 4095
@@ -94,13 +80,11 @@ def test_pooled_chroma_keeps_green_and_cuts_the_noise_of_the_channel_ratios() ->
 
 def test_where_the_window_held_a_saturated_value_the_pixel_keeps_its_own_chromaticity() -> None:
     raw, dark = _noisy_mosaic((900.0, 600.0, 300.0), seed=2), _mosaic((0.0, 0.0, 0.0))
-    raw[24, 32] = 4095  # in Bayer cell (12, 16)
+    raw[24, 32] = 4095  # in Bayer cell (12, 16): the windows of cells 11..13 x 15..17 hold it
     stack = exposure_stack([raw], [dark], INFO, [150.0], 3)
     touched = np.isnan(stack.chroma[0, :, :, 1])
-    expected = np.zeros_like(touched)  # red and blue, centred on their cells, read a cell more to one side than green does
-    expected[10:15, 14:19] = True  # the 5 x 5 cells around cell (12, 16)
-    assert np.array_equal(touched, expected)
-    pixels = np.array([[30, 22], [38, 24]])  # in cell (11, 15), touched; in cell (12, 19), just outside
+    assert touched[11:14, 15:18].all() and touched.sum() == 9
+    pixels = np.array([[30, 22], [36, 24]])  # in cell (11, 15), touched; in cell (12, 18), just outside
     pooled, saturated = stack.rgb_at(pixels)
     own, _ = pixel_rgb(stack.raw[0], INFO.bayer_pattern, pixels)
     np.testing.assert_array_equal(pooled[0], own[0])  # touched: the pixel's own chromaticity
