@@ -32,7 +32,7 @@ from alignment.station import graph_corrections, graph_pairs_of
 from cell import align_tasks
 from cell.align_inputs import measurement_cloud
 from cell.archive import POINTS, measurements, read_record
-from cell.sim.scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm
+from cell.sim.scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm, scored_sample
 from headdriver.scan import Scan
 
 
@@ -51,13 +51,8 @@ def _apart_mm(T_estimate: np.ndarray, T_true: np.ndarray, source: Cloud) -> tupl
 
 def _score(folders: list[Path], believed: list[np.ndarray], true: list[np.ndarray], corrections: list[np.ndarray]) -> dict[str, float]:
     """The registration error of ``corrections`` (4, 4 each) over overlapping pairs, and its parts."""
-    points, normals = [], []
-    for folder in folders:
-        scan = Scan.load_ply(folder / POINTS)
-        usable = np.flatnonzero(np.isfinite(scan.normals).all(axis=1))
-        sample = usable[np.random.default_rng(0).choice(len(usable), min(2000, len(usable)), replace=False)]
-        points.append(scan.points[sample].astype(float))
-        normals.append(scan.normals[sample].astype(float))
+    samples = [scored_sample(folder) for folder in folders]
+    points, normals = [p for p, _ in samples], [n for _, n in samples]
     off, along = overlap_errors_by_direction_mm(points, normals, believed, true, corrections)
     return {"": _rms(overlap_registration_errors_mm(points, believed, true, corrections)), "_off_surface": _rms(off), "_along_surface": _rms(along)}
 

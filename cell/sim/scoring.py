@@ -144,6 +144,18 @@ def _split_by_direction(pairs: list[tuple[int, int, np.ndarray, np.ndarray]], no
     return off, along
 
 
+def scored_sample(folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(points, normals) (m, 3) float64, head frame: the seeded sample of at most 2,000 points
+    with a normal of the measurement in ``folder`` that alignment is scored on."""
+    from cell.archive import POINTS
+    from headdriver.scan import Scan
+
+    scan = Scan.load_ply(Path(folder) / POINTS)
+    usable = np.flatnonzero(np.isfinite(scan.normals).all(axis=1))
+    sample = usable[np.random.default_rng(0).choice(len(usable), min(len(usable), 2000), replace=False)]
+    return scan.points[sample].astype(np.float64), scan.normals[sample].astype(np.float64)
+
+
 def score_alignment(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
     """The alignment report ``aligned`` (:func:`cell.align_job.align_day`) scored against the
     heads' true poses (by measurement id): the RMS over overlapping pairs of
@@ -152,19 +164,16 @@ def score_alignment(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
     number of pairs (2,000 points with a normal of each measurement, a seeded sample); on a
     day of several stations also the RMS before and after over the pairs across two stations
     (what their join put right) and their number."""
-    from cell.archive import POINTS, read_record
-    from headdriver.scan import Scan
+    from cell.archive import read_record
 
     entries = [m for station in aligned["stations"] for m in station["measurements"] if m["id"] in true_T_room_head]
     station_of = {m["id"]: k for k, station in enumerate(aligned["stations"]) for m in station["measurements"]}
     points, normals, believed, true, corrections = [], [], [], [], []
     for entry in entries:
         folder = Path(entry["folder"])
-        scan = Scan.load_ply(folder / POINTS)
-        usable = np.flatnonzero(np.isfinite(scan.normals).all(axis=1))
-        sample = usable[np.random.default_rng(0).choice(len(usable), min(len(usable), 2000), replace=False)]
-        points.append(scan.points[sample].astype(np.float64))
-        normals.append(scan.normals[sample].astype(np.float64))
+        sampled_points, sampled_normals = scored_sample(folder)
+        points.append(sampled_points)
+        normals.append(sampled_normals)
         believed.append(np.asarray(read_record(folder)["pose"]["T_room_head"]))
         true.append(np.asarray(true_T_room_head[entry["id"]]))
         corrections.append(np.asarray(entry["T_aligned_measured"]))
