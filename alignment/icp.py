@@ -236,15 +236,7 @@ def data_layer_stage(pair: ThinnedPair, last: StageResult, max_move_mm: float | 
                     "the geometric result is kept", fit.agreement, fit.agreement_start, moved_mm)
         return None
     return StageResult("data_layer", last.fitness, last.rmse_mm, fit.T_target_source, last.weak_directions, fit.agreement,
-                       last.information + texture_weight(fit.agreement_start) * fit.information, last.constraint)
-
-
-def texture_weight(agreement: float) -> float:
-    """How much of the texture's hold along the plane an edge passes to the pose graph, by the
-    feature's ``agreement`` where the geometry left the pair: nothing at
-    :data:`tol.MIN_FEATURE_AGREEMENT`, all of it from :data:`tol.FULL_FEATURE_AGREEMENT`, as the square between."""
-    ramp = (agreement - tol.MIN_FEATURE_AGREEMENT) / (tol.FULL_FEATURE_AGREEMENT - tol.MIN_FEATURE_AGREEMENT)
-    return float(np.clip(ramp, 0.0, 1.0)) ** 2
+                       last.information + fit.information, last.constraint)
 
 
 def is_flat(cloud: Cloud) -> bool:

@@ -25,7 +25,7 @@ from scipy import ndimage
 
 from alignment import tolerances as tol
 from alignment.boxes import bounds
-from alignment.constraint import Constraint, motion_about, placement_information, twist_about
+from alignment.constraint import Constraint, motion_about, twist_about
 from alignment.icp import Cloud
 from alignment.texture import gaussian_blur
 
@@ -115,15 +115,44 @@ def _agreement(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
 
 
-def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
-    """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
+def _misfit(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(jacobian (m, 3), residual (m,)) of the points at ``uv`` (n, 2) mm that fall on the
+    raster and misfit by at most :data:`tol.TEXTURE_OUTLIER_SIGMAS`: the raster's feature less
+    the points' own (a gain and an offset between the two solved first), and its derivatives
+    along (du, dv mm, dθ rad about ``pivot``)."""
     inside, value, du, dv = raster.sample(uv)
     gain, offset = _gain_offset(feature[inside], value[inside])
     residual = value - gain * feature - offset
     used = inside & (np.abs(residual) <= tol.TEXTURE_OUTLIER_SIGMAS * max(float(np.std(residual[inside])) if inside.any() else 0.0, 1e-12))
     arm = uv[used] - pivot
-    jacobian = np.column_stack([du[used], dv[used], du[used] * -arm[:, 1] + dv[used] * arm[:, 0]])
-    return np.linalg.lstsq(jacobian, -residual[used], rcond=None)[0] if used.sum() > 10 else np.zeros(3)
+    return np.column_stack([du[used], dv[used], du[used] * -arm[:, 1] + dv[used] * arm[:, 0]]), residual[used]
+
+
+def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
+    """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
+    jacobian, residual = _misfit(uv, feature, raster, pivot)
+    return np.linalg.lstsq(jacobian, -residual, rcond=tol.TEXTURE_UNHELD)[0] if len(residual) > 10 else np.zeros(3)
+
+
+def _precision(jacobian: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """(3, 3) what the misfit says about (du, dv, dθ): the Gauss-Newton normal matrix per
+    point over the residual's variance (at least :data:`tol.TEXTURE_MIN_MISFIT` squared), times
+    :data:`tol.TEXTURE_MISFIT_FRACTION` squared inverted: the overlap as a whole, not its
+    points one by one (their errors share the two views' colour)."""
+    if len(residual) <= 10:
+        return np.zeros((3, 3))
+    variance = max(float(np.var(residual)), tol.TEXTURE_MIN_MISFIT**2)
+    return jacobian.T @ jacobian / (len(residual) * variance * tol.TEXTURE_MISFIT_FRACTION**2)
+
+
+def _room_information(precision: np.ndarray, pivot_room: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(6, 6) about the frame's origin (twist (rx, ry, rz, tx, ty, tz)): ``precision`` (3, 3)
+    of the slides along ``u``, ``v`` (3,) of the point ``pivot_room`` (3,) mm and the turn about u x v."""
+    to_plane = np.zeros((3, 6))
+    to_plane[0] = np.concatenate([np.cross(pivot_room, u), u])
+    to_plane[1] = np.concatenate([np.cross(pivot_room, v), v])
+    to_plane[2, :3] = np.cross(u, v)
+    return to_plane.T @ precision @ to_plane
 
 
 def _moved(uv: np.ndarray, pivot: np.ndarray, motion: np.ndarray) -> np.ndarray:
@@ -158,13 +187,13 @@ def _raster_order(uv: np.ndarray, raster: _Raster, first: int) -> np.ndarray:
     return np.concatenate([part[np.argsort(key[part], kind="stable")] for part in (np.arange(min(first, len(uv))), np.arange(first, len(uv)))])
 
 
-def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float,
-                sigma_mm: float = tol.TEXTURE_SIGMA_MM) -> TextureFit:
+def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float) -> TextureFit:
     """The texture stage from the correction ``T`` (4, 4): ``source`` and ``target`` (same
     frame, both with a feature) registered along the plane, kept only along the motions the
     geometry (``constraint``, at ``T``, in the target's frame) leaves weak. The first steps
     take :data:`tol.TEXTURE_COARSE_POINTS` of the points, the last all
-    :data:`tol.TEXTURE_POINTS`."""
+    :data:`tol.TEXTURE_POINTS`. Its information is what the final misfit says about the
+    three motions in the plane (:func:`_precision`), wherever the geometry holds them or not."""
     raster = _Raster(target.points, target.feature, pixel_mm)
     sample = np.random.default_rng(0).choice(len(source.points), min(len(source.points), tol.TEXTURE_POINTS), replace=False)
     points = source.points[sample] @ T[:3, :3].T + T[:3, 3]
@@ -172,7 +201,7 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     own = _Raster(source.points @ T[:3, :3].T + T[:3, 3], source.feature, pixel_mm, like=raster)
     on_own, feature = own.sample(uv)[:2]  # the source's feature blurred as the target's is
     order = _raster_order(uv[on_own], raster, tol.TEXTURE_COARSE_POINTS)
-    points, uv, feature = points[on_own][order], uv[on_own][order], feature[on_own][order]
+    uv, feature = uv[on_own][order], feature[on_own][order]
     if len(uv) <= 10:
         return TextureFit(np.array(T, dtype=float), 0.0, 0.0, 0.0, np.zeros((6, 6)))
     pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the first of a random sample: a random subset
@@ -182,6 +211,9 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     in_plane = motion_about(np.concatenate([motion[2] * normal, motion[0] * raster.u + motion[1] * raster.v]), pivot_room)
     weak = constraint.directions[:, constraint.weak]
     along_weak = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
-    agreement, coverage = _agreement_at(_moved(uv, pivot, motion), feature, raster)
+    moved, pivot_moved = _moved(uv, pivot, motion), pivot + motion[:2]
+    agreement, coverage = _agreement_at(moved, feature, raster)
+    information = _room_information(_precision(*_misfit(moved, feature, raster, pivot_moved)),
+                                    raster.centre + pivot_moved[0] * raster.u + pivot_moved[1] * raster.v, raster.u, raster.v)
     return TextureFit(motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T, agreement,
-                      _agreement_at(uv, feature, raster)[0], coverage, placement_information(points, np.array([raster.u, raster.v]), sigma_mm))
+                      _agreement_at(uv, feature, raster)[0], coverage, information)

@@ -113,31 +113,52 @@ TEXTURE_STEP_MM = 1e-4
 """At most this many Gauss-Newton steps of the texture stage; it stops when a step moves the
 overlap by less than 0.0001 mm (each step is about 0.4 of the one before: what is left is
 under 0.0001 mm)."""
-TEXTURE_SIGMA_MM = 0.04
-"""How well the texture places two measurements along the plane, for the pose graph. On the
-virtual cell at scale 0.3 the data layer left neighbours on flat overlaps 0.011-0.034 mm from
-where they truly were along it (the geometry had left them 0.05-0.11 mm); 0.02 mm claimed
-that, but pairs agreeing 0.7-0.85 were off by up to 0.05 mm along it. Over the same edges of
-the bench's day (arm prior 1 mm) 0.02, 0.03, 0.04 and 0.06 mm left neighbours 0.0166, 0.0154,
-0.0146 and 0.0135 mm apart; on the demo's day (scale 0.25) 0.03 left 0.027 mm and 0.04
-0.025 mm (0.06, with a prior of 3 mm, 0.025). 0.06 is the best of the bench's one day; 0.04 is what the pairs showed."""
-MIN_FEATURE_AGREEMENT = 0.6
+TEXTURE_MISFIT_FRACTION = 0.45
+"""How well the texture places two measurements along the plane, for the pose graph: as if the
+overlap as a whole placed them to 0.45 of what its points misfit along the feature's gradient
+(alignment.texture_fit._precision: the texture stage's Gauss-Newton normal matrix per point
+over the variance of the final misfit, so a sharp texture that fits well weighs more than a
+faint or noisy one, and stripes hold only across themselves). Not summed over the points:
+their errors share the two views' colour, as a geometric edge's share their shapes
+(PAIR_SIGMA_MM). It replaced a fixed 0.04 mm weighed by the feature's agreement (nothing at
+0.6, all of it from 0.9), whose hard limits flipped figures by up to a factor of two between
+two forms of the colour. Over the same edges (in-process, measurements kept from bench/align.py
+and ./cellw demo, the demo's automatic measurements only), neighbours ended apart by:
+
+| day (colour's chroma) | agreement-weighed 0.04 mm | 0.32 | 0.39 | 0.45 | 0.55 |
+|---|---|---|---|---|---|
+| bench, scale 0.3 (as it was) | 0.0147 | 0.0103 | 0.0100 | 0.0098 | 0.0097 |
+| bench, scale 0.3 (centred) | 0.0145 | 0.0101 | 0.0094 | 0.0091 | 0.0088 |
+| demo, scale 0.25 (as it was) | 0.0253 | 0.0238 | 0.0242 | 0.0247 | 0.0259 |
+| demo, scale 0.25 (centred) | 0.043 | 0.0257 | 0.0268 | 0.0278 | 0.0296 |
+
+(without the rule MIN_AGREEMENT_GAIN; with it, at 0.45: 0.0098, 0.0093, 0.0247 and 0.0279 mm;
+1.0 gave 0.0099-0.0100 mm on the bench, 0.032 mm on the demo). Summing the points'
+information instead (an overlap of more points weighs more) did as well at its best on each
+day, but its best scale differed between the two resolutions by ten times; the mean over the
+points, by about three. 0.45 is the bench's side of the middle: its target is 0.01 mm."""
+TEXTURE_MIN_MISFIT = 0.005
+"""...the residual's standard deviation counted as at least this (the feature runs 0 to 1, 0.5
+where nothing changes; on the virtual cell its misfit is 0.015-0.07): two identical features
+would otherwise claim to place the pair exactly."""
+TEXTURE_UNHELD = 1e-6
+"""A Gauss-Newton step of the texture stage leaves alone a motion whose singular value in the
+step's Jacobian is under a millionth of the largest (stripes along their length): solved with
+numpy's default cut-off, a step slid such a texture off the raster on its rounding noise."""
+MIN_FEATURE_AGREEMENT = 0.5
 """The data layer's result is used only where the texture feature correlates at least this
 well between the two measurements over the overlap; elsewhere the feature is noise or the
 colour changes with the view (gilt), and the geometric result is kept. On the bench's day
 (virtual cell, scale 0.3, true head calibration) the flat pairs whose texture placed them
 within 0.005-0.06 mm mostly agreed 0.75-0.94 where the geometry had left them; those along
-mouldings agreed 0.25-0.66 there, and the texture slid some of them 0.3-0.96 mm. Open3D's
-coloured ICP, the data layer's first form, slid 0.7-12 mm at scale 0.25 where its feature
-agreed under 0.6 (docs/decisions/0018)."""
-FULL_FEATURE_AGREEMENT = 0.9
-"""An edge passes the texture's whole hold along the plane (TEXTURE_SIGMA_MM) to the pose
-graph where the feature agreed at least this well where the geometry left the pair; between
-MIN_FEATURE_AGREEMENT and this, the hold is weighed by the square of where the agreement
-lies (alignment.icp.texture_weight). Hard limits flip pairs in and out of the graph: over
-the same 69 edges of the bench's day, refusing pairs under 0.6, 0.7 and 0.75 left neighbours
-0.021, 0.017 and 0.035 mm apart. Weighed from 0.6 to 0.9 linearly, as the square and as the
-fourth power: 0.019, 0.0175 and 0.016 mm; from 0.5 or 0.55 instead of 0.6, 0.017-0.021 mm."""
+mouldings agreed 0.25-0.66 there, and the texture slid some of them 0.3-0.96 mm (most of those
+are refused by TEXTURE_MAX_MOVE_MM). Open3D's coloured ICP, the data layer's first form, slid
+0.7-12 mm at scale 0.25 where its feature agreed under 0.6 (docs/decisions/0018). With the
+texture weighed by its own misfit (TEXTURE_MISFIT_FRACTION), limits of 0.4, 0.5 and 0.6 left
+the bench's day (as it was) 0.0098, 0.0098 and 0.0113 mm apart, the centred one 0.0088,
+0.0093 and 0.0099 mm, the demo's 0.0247, 0.0247 and 0.0262 mm. Without a limit a pair the
+texture put 0.63 mm from where it truly was (agreeing 0.40) took part, and the two bench days
+ended 0.0104 and 0.0116 mm apart."""
 MIN_AGREEMENT_GAIN = 0.0
 """...and only where the texture stage raised the agreement above where the geometry had
 left it (a stage that made it worse has found another place the texture merely resembles)."""

@@ -68,8 +68,8 @@ def test_its_information_is_along_the_plane_only(misaligned) -> None:
     fit = fit_texture(source, target, np.eye(4), constraint, pixel_mm=0.25)
     along_normal = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
     along_x, along_y = np.eye(6)[3], np.eye(6)[4]
-    assert along_normal @ fit.information @ along_normal == pytest.approx(0.0, abs=1e-9)
-    assert along_x @ fit.information @ along_x > 0 and along_y @ fit.information @ along_y > 0
+    held = min(along_x @ fit.information @ along_x, along_y @ fit.information @ along_y)
+    assert held > 0 and along_normal @ fit.information @ along_normal < 1e-6 * held
 
 
 def test_a_texture_that_does_not_match_agrees_poorly(misaligned) -> None:
@@ -77,3 +77,25 @@ def test_a_texture_that_does_not_match_agrees_poorly(misaligned) -> None:
     shuffled = Cloud(target.points, target.normals, np.random.default_rng(3).permutation(target.feature), target.spacing_mm)
     fit = fit_texture(source, shuffled, np.eye(4), constraint_of(target.points[::7], target.normals[::7]), pixel_mm=0.25)
     assert fit.agreement < 0.3
+
+
+def _striped(x0: float, x1: float, seed: int, noise: float = 0.0) -> Cloud:
+    """:func:`_panel`'s plane with stripes along y instead (period 3 mm), ``noise`` (sd) added to the feature."""
+    panel = _panel(x0, x1, seed)
+    stripes = 0.5 + 0.3 * np.sin(2 * np.pi * panel.points[:, 0] / 3.0)
+    return Cloud(panel.points, panel.normals, stripes + np.random.default_rng(seed).normal(0.0, noise, len(stripes)), panel.spacing_mm)
+
+
+def test_stripes_hold_the_slide_across_them_and_not_along_them() -> None:
+    source, target = _striped(0.0, 60.0, 1), _striped(30.0, 90.0, 2)
+    fit = fit_texture(source, target, np.eye(4), constraint_of(target.points[::7], target.normals[::7]), pixel_mm=0.25)
+    across, along = np.eye(6)[3], np.eye(6)[4]
+    assert across @ fit.information @ across > 0
+    assert along @ fit.information @ along < 1e-6 * (across @ fit.information @ across)
+
+
+def test_a_noisier_feature_holds_less() -> None:
+    target = _striped(30.0, 90.0, 2)
+    constraint = constraint_of(target.points[::7], target.normals[::7])
+    held = [fit_texture(_striped(0.0, 60.0, 1, noise), target, np.eye(4), constraint, pixel_mm=0.25).information[3, 3] for noise in (0.02, 0.08)]
+    assert held[1] < 0.25 * held[0]  # the feature's noise 4 times larger: its variance 16 times
