@@ -222,16 +222,17 @@ def data_layer_stage(pair: ThinnedPair, last: StageResult, max_move_mm: float | 
     """The data layer from the geometric stage ``last``: the texture feature settles the
     motions ``last``'s geometry left weak (:func:`alignment.texture_fit.fit_texture`, on the
     pair at :data:`tol.DATA_LAYER_VOXEL_MM`); None when the texture does not agree well
-    enough to be used (:data:`tol.MIN_FEATURE_AGREEMENT`, :data:`tol.MIN_AGREEMENT_GAIN`) or
-    moved the source over the overlap by more than ``max_move_mm`` (None: any distance)."""
+    enough to be used (:data:`tol.MIN_FEATURE_AGREEMENT`), or moved the source over the
+    overlap by more than ``max_move_mm``; where the move is not limited (None), also when it
+    agrees no better than where the geometry left it (:data:`tol.MIN_AGREEMENT_GAIN`)."""
     from alignment.texture_fit import fit_texture
 
     source, target = pair.clouds_at(tol.DATA_LAYER_VOXEL_MM)
     pixel = max(tol.TEXTURE_PIXEL_MM, tol.TEXTURE_PIXEL_SPACINGS * max(pair.source.spacing_mm or 0.0, pair.target.spacing_mm or 0.0))
     fit = fit_texture(source, target, last.T_target_source, last.constraint, pixel_mm=pixel)
     moved_mm = _apart_mm(fit.T_target_source, last.T_target_source, source.points)
-    if fit.agreement < tol.MIN_FEATURE_AGREEMENT or fit.agreement < fit.agreement_start + tol.MIN_AGREEMENT_GAIN \
-            or moved_mm > (float("inf") if max_move_mm is None else max_move_mm):
+    no_gain = fit.agreement < fit.agreement_start + tol.MIN_AGREEMENT_GAIN
+    if fit.agreement < tol.MIN_FEATURE_AGREEMENT or (no_gain if max_move_mm is None else moved_mm > max_move_mm):
         logger.info("texture feature agrees %.2f after the data layer (%.2f before it), which moved it %.3f mm: "
                     "the geometric result is kept", fit.agreement, fit.agreement_start, moved_mm)
         return None

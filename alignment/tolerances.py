@@ -160,8 +160,15 @@ the bench's day (as it was) 0.0098, 0.0098 and 0.0113 mm apart, the centred one 
 texture put 0.63 mm from where it truly was (agreeing 0.40) took part, and the two bench days
 ended 0.0104 and 0.0116 mm apart."""
 MIN_AGREEMENT_GAIN = 0.0
-"""...and only where the texture stage raised the agreement above where the geometry had
-left it (a stage that made it worse has found another place the texture merely resembles)."""
+"""...and, where its move is not limited (TEXTURE_MAX_MOVE_MM: a station's join, a manual
+measurement attached), only where the texture stage raised the agreement above where the
+geometry had left it (a stage that made it worse has found another place the texture merely
+resembles). A pose-graph edge no longer needs it: where the geometry had already left the
+pair in place, the texture cannot raise the agreement, and refusing it threw away what it held.
+Over the same edges (in-process, TEXTURE_MISFIT_FRACTION 0.45), without it for the edges, the
+bench's day ended 0.0098 mm apart (with it 0.0098), the demo's automatic measurements 0.0247
+mm on two days (with it 0.0247 and 0.0257), and the bench's day with centred chroma 0.0090
+(0.0093)."""
 FEATURE_RADII_MM = (0.3, 1.0)
 """The difference of Gaussians of the saturation feature: inner and outer radius on the
 surface. Measured on that panel with Open3D's coloured ICP: (0.5, 2.0) 0.039 mm, (0.3, 1.0)

@@ -81,6 +81,18 @@ def test_a_texture_that_disagrees_is_not_used(panels) -> None:
     assert np.allclose(result.T_target_source[:2, 3], 0.0, atol=0.05)  # left where the cell put it along the plane
 
 
+def test_a_pair_already_in_place_keeps_what_the_texture_holds(panels) -> None:
+    """From the cell's poses (the texture's move limited to the arm's errors), a pair the
+    geometry left in place along the plane keeps the texture's hold on it for the pose graph,
+    though the texture can hardly raise its agreement there."""
+    source, target, T_off = panels
+    in_place = _moved(source, np.linalg.inv(T_off))
+    result = align(in_place, target, texture_max_move_mm=0.3)
+    held = result.stages[-1].information
+    assert result.stage == "data_layer" and held[3, 3] > 0 and held[4, 4] > 0
+    assert _in_plane_error_mm(result.T_target_source, np.eye(4), in_place.points[in_place.points[:, 0] >= 30.0]) < 0.005
+
+
 def test_saturation_ignores_shading() -> None:
     rgb = np.array([[0.8, 0.2, 0.2], [0.4, 0.1, 0.1], [0.5, 0.5, 0.5]])
     s = hsl_saturation(rgb)
