@@ -115,12 +115,12 @@ def _agreement(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
 
 
-def _misfit(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _misfit(uv: np.ndarray, feature: np.ndarray, sampled: tuple[np.ndarray, ...], pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(jacobian (m, 3), residual (m,)) of the points at ``uv`` (n, 2) mm that fall on the
     raster and misfit by at most :data:`tol.TEXTURE_OUTLIER_SIGMAS`: the raster's feature less
     the points' own (a gain and an offset between the two solved first), and its derivatives
-    along (du, dv mm, dθ rad about ``pivot``)."""
-    inside, value, du, dv = raster.sample(uv)
+    along (du, dv mm, dθ rad about ``pivot``); ``sampled``: the raster's :meth:`_Raster.sample` at ``uv``."""
+    inside, value, du, dv = sampled
     gain, offset = _gain_offset(feature[inside], value[inside])
     residual = value - gain * feature - offset
     used = inside & (np.abs(residual) <= tol.TEXTURE_OUTLIER_SIGMAS * max(float(np.std(residual[inside])) if inside.any() else 0.0, 1e-12))
@@ -130,7 +130,7 @@ def _misfit(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndar
 
 def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
     """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
-    jacobian, residual = _misfit(uv, feature, raster, pivot)
+    jacobian, residual = _misfit(uv, feature, raster.sample(uv), pivot)
     return np.linalg.lstsq(jacobian, -residual, rcond=tol.TEXTURE_UNHELD)[0] if len(residual) > 10 else np.zeros(3)
 
 
@@ -145,13 +145,14 @@ def _precision(jacobian: np.ndarray, residual: np.ndarray) -> np.ndarray:
     return jacobian.T @ jacobian / (len(residual) * variance * tol.TEXTURE_MISFIT_FRACTION**2)
 
 
-def _room_information(precision: np.ndarray, pivot_room: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _room_information(precision: np.ndarray, pivot_room: np.ndarray, u: np.ndarray, v: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """(6, 6) about the frame's origin (twist (rx, ry, rz, tx, ty, tz)): ``precision`` (3, 3)
-    of the slides along ``u``, ``v`` (3,) of the point ``pivot_room`` (3,) mm and the turn about u x v."""
+    of the slides along ``u``, ``v`` (3,) of the point ``pivot_room`` (3,) mm and the turn
+    about ``normal`` (u x v)."""
     to_plane = np.zeros((3, 6))
     to_plane[0] = np.concatenate([np.cross(pivot_room, u), u])
     to_plane[1] = np.concatenate([np.cross(pivot_room, v), v])
-    to_plane[2, :3] = np.cross(u, v)
+    to_plane[2, :3] = normal
     return to_plane.T @ precision @ to_plane
 
 
@@ -173,9 +174,10 @@ def _settle(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndar
     return motion
 
 
-def _agreement_at(uv: np.ndarray, feature: np.ndarray, raster: _Raster) -> tuple[float, float]:
-    """(the feature's correlation with the raster's at ``uv`` (n, 2) mm, the fraction of points on the raster)."""
-    inside, value, _, _ = raster.sample(uv)
+def _agreement_at(sampled: tuple[np.ndarray, ...], feature: np.ndarray) -> tuple[float, float]:
+    """(the points' ``feature`` (n,) correlation with the raster's where it was ``sampled``
+    (:meth:`_Raster.sample` at the points), the fraction of points on the raster)."""
+    inside, value = sampled[:2]
     return _agreement(feature[inside], value[inside]), float(inside.mean())
 
 
@@ -212,8 +214,9 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     weak = constraint.directions[:, constraint.weak]
     along_weak = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
     moved, pivot_moved = _moved(uv, pivot, motion), pivot + motion[:2]
-    agreement, coverage = _agreement_at(moved, feature, raster)
-    information = _room_information(_precision(*_misfit(moved, feature, raster, pivot_moved)),
-                                    raster.centre + pivot_moved[0] * raster.u + pivot_moved[1] * raster.v, raster.u, raster.v)
+    sampled = raster.sample(moved)  # once, for the agreement and the misfit
+    agreement, coverage = _agreement_at(sampled, feature)
+    information = _room_information(_precision(*_misfit(moved, feature, sampled, pivot_moved)),
+                                    raster.centre + pivot_moved[0] * raster.u + pivot_moved[1] * raster.v, raster.u, raster.v, normal)
     return TextureFit(motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T, agreement,
-                      _agreement_at(uv, feature, raster)[0], coverage, information)
+                      _agreement_at(raster.sample(uv), feature)[0], coverage, information)
