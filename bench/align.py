@@ -43,7 +43,7 @@ from cell.hand_eye_file import HandEyeCalibration
 from cell.run_engine import RunHooks
 from cell.run_measurement import Processing
 from cell.run_session import RunSession
-from cell.sim.scoring import score_alignment
+from cell.sim.alignment_scoring import score_alignment
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site import Site, load_site
 from headdriver.calibration import HeadCalibration

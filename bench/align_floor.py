@@ -32,7 +32,7 @@ from alignment.station import graph_corrections, graph_pairs_of
 from cell import align_tasks
 from cell.align_inputs import measurement_cloud
 from cell.archive import POINTS, measurements, read_record
-from cell.sim.scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm, scored_sample
+from cell.sim.alignment_scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm, scored_sample
 from headdriver.scan import Scan
 
 

@@ -71,8 +71,8 @@ class SimTruth:
 
     @staticmethod
     def alignment_scores(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
-        """An alignment report scored against the heads' true poses (cell.sim.scoring.score_alignment)."""
-        from cell.sim.scoring import score_alignment
+        """An alignment report scored against the heads' true poses (cell.sim.alignment_scoring.score_alignment)."""
+        from cell.sim.alignment_scoring import score_alignment
 
         return score_alignment(aligned, true_T_room_head)
 
