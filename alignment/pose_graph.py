@@ -41,11 +41,15 @@ def overlap_summary(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def pairs_of_summaries(summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], *, min_shared: float = 0.0) -> list[tuple[int, int]]:
     """Index pairs (i < j) of measurements (each its :func:`overlap_summary`) whose bounding
-    boxes overlap, and where at least ``min_shared`` of one's sample lies in the other's box."""
+    boxes, each widened by :data:`tol.PAIR_BOX_MARGIN_MM` on every side, overlap, and where at
+    least ``min_shared`` of one's sample lies in the other's widened box."""
+    margin = tol.PAIR_BOX_MARGIN_MM
+    low, high = [s[0] - margin for s in summaries], [s[1] + margin for s in summaries]
+
     def shared(i: int, j: int) -> float:
-        return float(np.mean(inside(summaries[i][2], summaries[j][0], summaries[j][1])))
+        return float(np.mean(inside(summaries[i][2], low[j], high[j])))
     return [(i, j) for i, j in combinations(range(len(summaries)), 2)
-            if np.all(np.minimum(summaries[i][1], summaries[j][1]) > np.maximum(summaries[i][0], summaries[j][0]))
+            if np.all(np.minimum(high[i], high[j]) > np.maximum(low[i], low[j]))
             and max(shared(i, j), shared(j, i)) >= max(min_shared, 1e-9)]
 
 

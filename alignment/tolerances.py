@@ -223,6 +223,16 @@ GRAPH_MIN_SHARED = 0.1
 """The pose graph joins two measurements of a station when at least a tenth of one's points
 lie in the other's box: neighbours of a 25 % overlap grid, not the corners that barely touch."""
 
+PAIR_BOX_MARGIN_MM = 2.0
+"""Two measurements are looked at as a pair where their boxes overlap, each widened on every
+side by this: how far the cell may have put them wrong (the arm's error is at most 0.7-1.7 mm
+over the virtual cell's seeds). The box of a measurement on a flat lacquered panel is only
+as deep as its relief and noise, a few hundredths of a millimetre, so two of them the arm had
+put a tenth of a millimetre apart along the wall's normal were never paired, however much
+they overlap. On the bench's day of seed 2 (virtual cell, scale 0.3) seven pairs were
+missed so, 40 % overlaps among them, and the station ended 0.023 mm apart; with them, 0.0144
+mm (seed 7: one pair missed, 0.0098 and 0.0095 mm). 0.5, 1 and 2 mm found the same pairs."""
+
 MIN_FITNESS = 0.2
 """A result whose final stage matched fewer than this fraction of the source's points is
 flagged for the operator (too little overlap to trust)."""

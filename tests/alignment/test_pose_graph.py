@@ -60,3 +60,17 @@ def test_a_flat_pair_gives_the_graph_only_the_motions_it_holds() -> None:
     print(f"flat pair: off the wall {off_wall_before:.4f} -> {off_wall_after:.4f} mm, along it {np.mean(moved_by[:, 0]):.4f} mm")
     assert off_wall_after < 0.1 * off_wall_before  # off the wall: held (the arm's prior keeps a few per cent)
     assert abs(np.mean(moved_by[:, 0]) - 0.4) < 0.01  # along the wall: the cell's slide, untouched
+
+
+def test_flat_measurements_the_arm_left_apart_along_the_normal_are_still_paired() -> None:
+    """Two flat measurements overlapping by 40 %, the second left 0.3 mm off the wall: their
+    boxes are only as deep as the noise (hundredths of a millimetre), so without widening they
+    would not touch and the pair would never be registered."""
+    truth = [relief(0.0, 150.0, seed=1, flat=True), relief(90.0, 240.0, seed=2, flat=True)]
+    off = np.eye(4)
+    off[2, 3] = 0.3
+    believed = [truth[0], moved(truth[1], off)]
+    assert graph_pairs(believed) == [(0, 1)]
+    slid = np.eye(4)
+    slid[0, 3] = 200.0
+    assert graph_pairs([truth[0], moved(truth[1], slid)]) == []  # slid 200 mm along the wall: no longer overlapping
