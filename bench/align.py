@@ -10,7 +10,9 @@ that archive, once with a local cluster of one worker and once with two. ``align
 default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57; ``rms_after_mm`` is how far apart overlapping measurements put the
 same surface after alignment against the virtual truth (``rms_before_mm`` before), split
 into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
-``rms_after_along_surface_mm``). Prints
+``rms_after_along_surface_mm``), the true poses carried to the head frame of the
+calibration the measurements were taken with (``head_datum_mm``, ``head_datum_deg``: the
+virtual head's own, so nearly nil; :func:`cell.sim.alignment_scoring.head_datum`). Prints
 one JSON line. ``--stations P1:700 P1:1300`` measures both lift heights of P1 instead: a day
 of two stations, the second joined onto the first from where it was believed (the platform
 stayed); ``--stations P1:700 P2:700`` adds a second platform position P2, 300 mm further along
@@ -62,10 +64,10 @@ def with_second_position(site: Site) -> Site:
     return replace(site, walls=tuple(replace(w, sections=sections) if w.name == wall.name else w for w in site.walls))
 
 
-def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]) -> dict[str, list]:
+def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]) -> tuple[dict[str, list], object]:
     """Take the automatic measurements the plan gives each of ``stations`` ((platform
     position, lift height mm): 25 each, or 12 each where P1 and P2 share the section) into
-    ``archive``; the heads' true poses by id."""
+    ``archive``; the heads' true poses by id, and the section's true surface."""
     site = load_site(SITE)
     site = with_second_position(site) if any(name == "P2" for name, _ in stations) else site
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
@@ -83,7 +85,7 @@ def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, fl
         session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
     finally:
         devices.close()
-    return true_poses
+    return true_poses, truth.room.sections[SECTION]
 
 
 def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dict, dict[str, float]]:
@@ -113,16 +115,17 @@ def main() -> None:
     folder = Path(tempfile.mkdtemp(prefix="bench-align-")) if args.keep is None else args.keep
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        true_poses = measure(folder / "archive", args.scale, args.seed, args.stations)
+        true_poses, surface = measure(folder / "archive", args.scale, args.seed, args.stations)
         (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
         one_s = timed_alignment(folder / "archive", folder / "one-worker", 1)[0] if 1 in args.workers else None
         two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
-        figures = score_alignment(report, true_poses)
+        figures = score_alignment(report, true_poses, surface)
         points = [m for s in report["stations"] for m in s["measurements"]]
         print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": None if one_s is None else round(one_s, 1), "align_2_workers_s": round(two_s, 1),
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
                           "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
                           "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
+                          "head_datum_mm": figures["head_datum_mm"], "head_datum_deg": figures["head_datum_deg"],
                           "export_s": round(two_s - stage_starts.get("export", two_s), 1),
                           "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
                           "left_in_place": sum(m["left_in_place"] for m in points),

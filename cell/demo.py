@@ -184,7 +184,7 @@ def _align_section(archive: Path, truth, report: dict) -> None:  # type: ignore[
     day = next(iter(report["stages"]["run_section"]["virtual_cell_T_room_head"]))[:8]
     with AlignmentCluster() as cluster:
         aligned = align_day(archive, day, cluster=cluster, progress=AlignProgress())
-    figures = truth.alignment_scores(aligned, report["stages"]["run_section"]["virtual_cell_T_room_head"])
+    figures = truth.alignment_scores(aligned, report["stages"]["run_section"]["virtual_cell_T_room_head"], DEMO_SECTION)
     report.update({"rms_before_mm": figures["rms_before_mm"], "rms_after_mm": figures["rms_after_mm"], "model": aligned["model"]})
     report["stages"]["align"] = {"output": aligned["output"], "workers": aligned["workers"], "stations": [
         {k: v for k, v in station.items() if k != "measurements"} for station in aligned["stations"]], **figures,

@@ -59,49 +59,97 @@ def _split_by_direction(pairs: list[tuple[int, int, np.ndarray, np.ndarray]], no
     return off, along
 
 
-def scored_sample(folder: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(points, normals) (m, 3) float64, head frame: the seeded sample of at most 2,000 points
-    with a normal of the measurement in ``folder`` that alignment is scored on."""
+SCORED_POINTS = 2_000
+"""Points of each measurement (with a normal, a seeded sample) that alignment is scored on."""
+DATUM_POINTS = 20_000
+"""Points of each measurement :func:`head_datum` is fitted on: with 2,000 the turn about the
+head's axis wandered by a thousandth of a degree between samples of the demo's day."""
+
+
+def _samples(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(scored points, their normals, datum points) (m, 3) float64, head frame, of the measurement in ``folder``."""
     from cell.archive import POINTS
     from headdriver.scan import Scan
 
     scan = Scan.load_ply(Path(folder) / POINTS)
     usable = np.flatnonzero(np.isfinite(scan.normals).all(axis=1))
-    sample = usable[np.random.default_rng(0).choice(len(usable), min(len(usable), 2000), replace=False)]
-    return scan.points[sample].astype(np.float64), scan.normals[sample].astype(np.float64)
+    scored = usable[np.random.default_rng(0).choice(len(usable), min(len(usable), SCORED_POINTS), replace=False)]
+    datum = usable[np.random.default_rng(1).choice(len(usable), min(len(usable), DATUM_POINTS), replace=False)]
+    return scan.points[scored].astype(np.float64), scan.normals[scored].astype(np.float64), scan.points[datum].astype(np.float64)
 
 
-def score_alignment(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
+def scored_sample(folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(points, normals) (m, 3) float64, head frame: the seeded sample of at most
+    SCORED_POINTS points with a normal of the measurement in ``folder`` that alignment is scored on."""
+    return _samples(folder)[:2]
+
+
+def head_datum(surface, points_head: list[np.ndarray], T_room_head: list[np.ndarray], iterations: int = 4) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """T_head_calibrated (4, 4): where the head frame of the measurements' calibration lies in
+    the true head's frame, the one rigid motion that best puts every measurement's points
+    (``points_head`` (n_k, 3) each, in the head frame of its calibration) on the true
+    ``surface`` from its head's true pose ``T_room_head`` (4, 4 each) (Gauss-Newton on
+    point-to-surface distance, :func:`cell.sim.scoring.surface_rows`). An estimated head
+    calibration has such a datum (the demo's: 0.027 mm along the head's axis and 0.006 deg),
+    which the hand-eye calibration takes up; the virtual head's own calibration has none.
+    Views from many directions hold all six of its motions."""
+    from cell.sim.scoring import small_motion, surface_rows
+
+    centre, T = np.mean([p.mean(axis=0) for p in points_head], axis=0), np.eye(4)
+    for _ in range(iterations):
+        parts = [surface_rows(surface, p @ T[:3, :3].T + T[:3, 3], T_true, centre) for p, T_true in zip(points_head, T_room_head)]
+        step = np.linalg.lstsq(np.concatenate([rows for rows, _ in parts]), np.concatenate([misfit for _, misfit in parts]), rcond=None)[0]
+        T = small_motion(step, centre) @ T
+    return T
+
+
+def _scored_measurements(aligned: dict, true_T_room_head: dict[str, list]) -> tuple[list[dict], list[list[np.ndarray]]]:
+    """The report's measurements with a true pose, and per measurement its (scored points,
+    their normals, datum points, T_room_head believed, true, T_aligned_measured)."""
+    from cell.archive import read_record
+
+    entries = [m for station in aligned["stations"] for m in station["measurements"] if m["id"] in true_T_room_head]
+    rows = []
+    for entry in entries:
+        folder = Path(entry["folder"])
+        rows.append([*_samples(folder), np.asarray(read_record(folder)["pose"]["T_room_head"]),
+                     np.asarray(true_T_room_head[entry["id"]]), np.asarray(entry["T_aligned_measured"])])
+    return entries, rows
+
+
+def _rms(values: list[float]) -> float:
+    return round(float(np.sqrt(np.mean(np.square(values)))), 4) if values else float("nan")
+
+
+def score_alignment(aligned: dict, true_T_room_head: dict[str, list], surface=None) -> dict:  # type: ignore[no-untyped-def]
     """The alignment report ``aligned`` (:func:`cell.align_job.align_day`) scored against the
     heads' true poses (by measurement id): the RMS over overlapping pairs of
     :func:`overlap_registration_errors_mm` before and after, its largest pair after, the
     RMS after split off and along the surface (:func:`overlap_errors_by_direction_mm`), and the
-    number of pairs (2,000 points with a normal of each measurement, a seeded sample); on a
+    number of pairs (SCORED_POINTS of each measurement); on a
     day of several stations also the RMS before and after over the pairs across two stations
-    (what their join put right) and their number."""
-    from cell.archive import read_record
-
-    entries = [m for station in aligned["stations"] for m in station["measurements"] if m["id"] in true_T_room_head]
-    station_of = {m["id"]: k for k, station in enumerate(aligned["stations"]) for m in station["measurements"]}
-    points, normals, believed, true, corrections = [], [], [], [], []
-    for entry in entries:
-        folder = Path(entry["folder"])
-        sampled_points, sampled_normals = scored_sample(folder)
-        points.append(sampled_points)
-        normals.append(sampled_normals)
-        believed.append(np.asarray(read_record(folder)["pose"]["T_room_head"]))
-        true.append(np.asarray(true_T_room_head[entry["id"]]))
-        corrections.append(np.asarray(entry["T_aligned_measured"]))
+    (what their join put right) and their number. Given the true ``surface`` the measurements
+    lie on, each true pose is first carried to the head frame of the measurements' calibration
+    (:func:`head_datum`, whose size is reported: ``head_datum_mm``, ``head_datum_deg``), where
+    the points truly were: scored against the mechanical head, two measurements exactly
+    in place would be charged the datum turned by the motion between their views (the demo's
+    0.016 mm RMS off the surface)."""
+    entries, rows = _scored_measurements(aligned, true_T_room_head)
+    points, normals, datum_points, believed, true, corrections = (list(column) for column in zip(*rows))
+    figures: dict = {}
+    if surface is not None:
+        datum = head_datum(surface, datum_points, true)
+        true = [T @ datum for T in true]
+        figures.update(head_datum_mm=round(float(np.linalg.norm(datum[:3, 3])), 4),
+                       head_datum_deg=round(float(np.degrees(np.arccos(np.clip((np.trace(datum[:3, :3]) - 1) / 2, -1, 1)))), 5))
     pairs_after = _overlap_apart(points, believed, true, corrections)
     before, after = _pair_rms(_overlap_apart(points, believed, true, [np.eye(4)] * len(points))), _pair_rms(pairs_after)
     off_wall, along_wall = _split_by_direction(pairs_after, normals, true)
-    across = [station_of[entries[i]["id"]] != station_of[entries[j]["id"]] for i, j, _, _ in pairs_after]
-
-    def rms(values: list[float]) -> float:
-        return round(float(np.sqrt(np.mean(np.square(values)))), 4) if values else float("nan")
-    figures = {"rms_before_mm": rms(before), "rms_after_mm": rms(after), "max_pair_after_mm": round(max(after, default=float("nan")), 4),
-               "rms_after_off_surface_mm": rms(off_wall), "rms_after_along_surface_mm": rms(along_wall), "pairs": len(after)}
+    figures.update({"rms_before_mm": _rms(before), "rms_after_mm": _rms(after), "max_pair_after_mm": round(max(after, default=float("nan")), 4),
+                    "rms_after_off_surface_mm": _rms(off_wall), "rms_after_along_surface_mm": _rms(along_wall), "pairs": len(after)})
     if len(aligned["stations"]) > 1:
-        figures.update({"rms_across_stations_before_mm": rms([e for e, a in zip(before, across) if a]),
-                        "rms_across_stations_after_mm": rms([e for e, a in zip(after, across) if a]), "pairs_across_stations": sum(across)})
+        station_of = {m["id"]: k for k, station in enumerate(aligned["stations"]) for m in station["measurements"]}
+        across = [station_of[entries[i]["id"]] != station_of[entries[j]["id"]] for i, j, _, _ in pairs_after]
+        figures.update({"rms_across_stations_before_mm": _rms([e for e, a in zip(before, across) if a]),
+                        "rms_across_stations_after_mm": _rms([e for e, a in zip(after, across) if a]), "pairs_across_stations": sum(across)})
     return figures

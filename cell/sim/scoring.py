@@ -35,6 +35,26 @@ FIT_SAMPLE = 200_000
 FIT_INLIER_MM = 0.2
 
 
+def surface_rows(surface, points: np.ndarray, T_room_frame: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """Gauss-Newton rows (m, 6) and misfits (m,) of ``points`` (n, 3), in a frame that
+    ``T_room_frame`` (4, 4) puts in the room, against ``surface``: how their distance to it
+    changes with a small motion of that frame (rotation vector, then translation, mm) about
+    ``centre`` (3,, that frame), for the points within FIT_INLIER_MM of it."""
+    room = points @ T_room_frame[:3, :3].T + T_room_frame[:3, 3]
+    d = surface.surface_distance(room)
+    grad = np.stack([(surface.surface_distance(room + 0.01 * e) - d) / 0.01 for e in np.eye(3)], axis=1) @ T_room_frame[:3, :3]
+    near = np.abs(d) < FIT_INLIER_MM
+    return np.concatenate([np.cross(points - centre, grad), grad], axis=1)[near], -d[near]
+
+
+def small_motion(step: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """T (4, 4): the motion ``step`` (6,: rotation vector, translation mm) about ``centre`` (3,)."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(step[:3]).as_matrix()
+    T[:3, 3] = centre + step[3:] - T[:3, :3] @ centre
+    return T
+
+
 def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) -> np.ndarray:  # type: ignore[no-untyped-def]
     """T (4, 4), room frame: the small rigid motion that best puts ``points_room`` (n, 3) on
     ``surface`` (Gauss-Newton on point-to-surface distance, points within FIT_INLIER_MM). It
@@ -44,16 +64,8 @@ def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) 
     q = points_room[rng.choice(len(points_room), min(len(points_room), FIT_SAMPLE), replace=False)].astype(np.float64)
     centre, T = q.mean(axis=0), np.eye(4)
     for _ in range(iterations):
-        moved = q @ T[:3, :3].T + T[:3, 3]
-        d = surface.surface_distance(moved)
-        grad = np.stack([(surface.surface_distance(moved + 0.01 * e) - d) / 0.01 for e in np.eye(3)], axis=1)
-        near = np.abs(d) < FIT_INLIER_MM
-        J = np.concatenate([np.cross(moved - centre, grad), grad], axis=1)[near]
-        step = np.linalg.lstsq(J, -d[near], rcond=None)[0]
-        delta = np.eye(4)
-        delta[:3, :3] = Rotation.from_rotvec(step[:3]).as_matrix()
-        delta[:3, 3] = centre + step[3:] - delta[:3, :3] @ centre
-        T = delta @ T
+        rows, misfit = surface_rows(surface, q @ T[:3, :3].T + T[:3, 3], np.eye(4), centre)
+        T = small_motion(np.linalg.lstsq(rows, misfit, rcond=None)[0], centre) @ T
     return T
 
 

@@ -69,12 +69,12 @@ class SimTruth:
 
         return true_head_clearance_mm(self, site)
 
-    @staticmethod
-    def alignment_scores(aligned: dict, true_T_room_head: dict[str, list]) -> dict:
-        """An alignment report scored against the heads' true poses (cell.sim.alignment_scoring.score_alignment)."""
+    def alignment_scores(self, aligned: dict, true_T_room_head: dict[str, list], section: str) -> dict:
+        """An alignment report scored against the heads' true poses, carried to the head frame
+        of the measurements' calibration over ``section``'s true surface (cell.sim.alignment_scoring.score_alignment)."""
         from cell.sim.alignment_scoring import score_alignment
 
-        return score_alignment(aligned, true_T_room_head)
+        return score_alignment(aligned, true_T_room_head, self.room.sections[section])
 
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
