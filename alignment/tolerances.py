@@ -85,7 +85,7 @@ neighbours 0.0165 mm apart against 0.0171 mm (TEXTURE_POINTS 100,000), for 4 s m
 bench's 53 s; the demo's day did not change."""
 TEXTURE_MAX_MOVE_MM = 0.3
 """...and, for a pose-graph edge (from where the cell put the two measurements), only where it
-moved the source over the overlap by no more than the arm's own accuracy (ARM_PRIOR_MM): a
+moved the source over the overlap by no more than the arm's own accuracy (a few tenths of a millimetre): a
 larger move is a slide to where the texture merely resembles itself. (Elsewhere, as for a
 measurement started from a nominal hand-eye pose millimetres off, the move is not limited.) On the bench's day the texture stage moved the pairs it placed well by 0.02-0.14 mm
 and slid seven others 0.27-0.96 mm; with both rules the pose graph left neighbours
@@ -207,18 +207,20 @@ to 0.11 mm. Over the same edges 0.03, 0.02 and 0.015 mm left the bench's day 0.0
 and 0.0147 mm apart, an earlier bench day 0.0134, 0.0127 and 0.0126 mm, the demo's (scale
 0.25) 0.0257, 0.0253 and 0.0253 mm. (Before the detailed stage's biweight, the same study
 found 0.01-0.027 mm, and 0.03 mm was used.)"""
-ARM_PRIOR_MM = 1.0
+ARM_PRIOR_MM = 10.0
 """In the pose graph every measurement is also tied to where the cell put it, as if each of
-its points were known to 1 mm: it settles the motions no overlap holds (a slide along a
-straight moulding). The arm itself is good to a few tenths of a millimetre, but the edges'
-weights are cautious (PAIR_SIGMA_MM: most pairs place their two better than 0.02 mm), and a
-prior as strong as the arm pulls measurements back along what an overlap holds only weakly
-(a narrow overlap's hinge): on the flat painted panel of tests/alignment edges accurate to
-0.001 and 0.008 mm ended 0.011 and 0.017 mm off with 0.3 mm, 0.003 and 0.006 mm with 1 mm.
-Over the same edges (texture 0.04 mm), 0.3, 1, 3 and 10 mm left the demo's neighbours 0.037,
-0.025, 0.025 and 0.025 mm apart, the bench's 0.0146, 0.0146, 0.0144 and 0.0144 mm (off the
-surface 0.0058, 0.0041, 0.0023, 0.0020). In an older form of the graph, without the data
-layer's hold along the plane, 3 mm had left the demo station 0.20 mm apart."""
+its points were known to 10 mm: it settles the motions no overlap holds (a slide along a
+straight moulding, where an edge's information is nil), and must not compete with what the
+overlaps do hold. The arm itself is good to a few tenths of a millimetre to 1.7 mm, but
+tied that tight the measurements' arm errors, which disagree with each other, bent the
+station's soft shapes: over the same edges (in-process; bench days of seeds 2, 3 and 7 at
+scale 0.3, datum-scored demo's automatic measurements at 0.25), 1, 3, 10 and 100 mm left them
+0.0144, 0.0102, 0.0082, 0.0081 / 0.0163, 0.0107, 0.0102, 0.0102 / 0.0095, 0.0087, 0.0086,
+0.0086 / 0.0185, 0.0157, 0.0160, 0.0160 mm apart, off the surface 0.0051 -> 0.0010 mm on
+seed 2. (Earlier, without the data layer's hold along the plane, 3 mm had left the demo
+station 0.20 mm apart and 1 mm was chosen; and on the flat painted panel of
+tests/alignment, edges accurate to 0.001 and 0.008 mm had ended 0.011 and 0.017 mm off with
+0.3 mm, 0.003 and 0.006 mm with 1 mm.)"""
 GRAPH_MIN_SHARED = 0.1
 """The pose graph joins two measurements of a station when at least a tenth of one's points
 lie in the other's box: neighbours of a 25 % overlap grid, not the corners that barely touch."""
