@@ -244,8 +244,9 @@ def _align_lines(report: dict) -> list[str]:
     flagged, left = (sum(s[key] for s in align["stations"]) for key in ("flagged", "left_in_place"))
     return [f"alignment    {align['output']}: overlapping measurements {1000 * report['rms_before_mm']:.0f} um RMS apart before, "
             f"{1000 * report['rms_after_mm']:.0f} um after ({1000 * align['rms_after_off_surface_mm']:.0f} off the surface, "
-            f"{1000 * align['rms_after_along_surface_mm']:.0f} along it; {align['pairs']} pairs, virtual truth); {flagged} flagged, "
-            f"{left} of them left where the cell put them; in {align['duration_s']:.0f} s",
+            f"{1000 * align['rms_after_along_surface_mm']:.0f} along it; {align['pairs']} pairs, virtual truth, in the frame of the head "
+            f"calibration, {1000 * align['head_datum_mm']:.0f} um / {align['head_datum_deg']:.3f} deg off the mechanical head's); "
+            f"{flagged} flagged, {left} of them left where the cell put them; in {align['duration_s']:.0f} s",
             f"model        {report['model']['ply']}, {report['model']['e57']}"]
 
 
