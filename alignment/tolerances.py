@@ -136,7 +136,11 @@ and ./cellw demo, the demo's automatic measurements only), neighbours ended apar
 1.0 gave 0.0099-0.0100 mm on the bench, 0.032 mm on the demo). Summing the points'
 information instead (an overlap of more points weighs more) did as well at its best on each
 day, but its best scale differed between the two resolutions by ten times; the mean over the
-points, by about three. 0.45 is the bench's side of the middle: its target is 0.01 mm."""
+points, by about three. 0.45 is the bench's side of the middle: its target is 0.01 mm.
+With the graph's tie to the arm loosened to 10 mm (ARM_PRIOR_MM), the two resolutions agree:
+over the same edges 0.3, 0.38, 0.45, 0.55, 0.7 and 1.0 left the bench's days of seeds 7, 2
+and 3 0.0093-0.0083, 0.0090-0.0079 and 0.0107-0.0102 mm apart (best 0.55-0.7), the demo's
+(datum-scored) 0.0163, 0.0161, 0.0160, 0.0160, 0.0162 and 0.0169 mm; 0.45 was kept."""
 TEXTURE_MIN_MISFIT = 0.005
 """...the residual's standard deviation counted as at least this (the feature runs 0 to 1, 0.5
 where nothing changes; on the virtual cell its misfit is 0.015-0.07): two identical features
