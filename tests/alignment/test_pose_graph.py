@@ -1,7 +1,8 @@
 """The pose graph: four overlapping relief measurements, each left by the cell off by the
 arm's error (a quarter of a millimetre and three hundredths of a degree, independently), are
-brought together over their overlapping pairs: at least twice closer to where they belong,
-the first one held where it is, each pair weighed against the arm's accuracy."""
+brought together over their overlapping pairs to within the 0.01 mm the alignment is for,
+the first one held where it is. The tie to where the arm put them must not compete with
+the pairs: at the arm's own accuracy (1 mm) it left them 0.012-0.059 mm off."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def test_the_arms_errors_are_taken_out_over_the_pairs() -> None:
     before = [rms_error_mm(np.eye(4), T, c.points) for T, c in zip(arm, truth)]
     after = [rms_error_mm(C, T, c.points) for C, T, c in zip(corrections, arm, truth)]
     print("pose graph on synthetic relief: before", np.round(before, 4), "after", np.round(after, 4))
-    assert np.sqrt(np.mean(np.square(after))) < 0.5 * np.sqrt(np.mean(np.square(before))), (before, after)
+    assert np.sqrt(np.mean(np.square(after))) < 0.01 < 0.1 * np.sqrt(np.mean(np.square(before))), (before, after)
     assert np.array_equal(corrections[0], np.eye(4))
 
 
