@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from alignment.constraint import motion_about
+from cell.sim.scoring import surface_rows, transform_error
+
 
 def _overlap_apart(points_head: list[np.ndarray], T_believed: list[np.ndarray], T_true: list[np.ndarray],
                    corrections: list[np.ndarray]) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
@@ -93,13 +96,11 @@ def head_datum(surface, points_head: list[np.ndarray], T_room_head: list[np.ndar
     calibration has such a datum (the demo's: 0.027 mm along the head's axis and 0.006 deg),
     which the hand-eye calibration takes up; the virtual head's own calibration has none.
     Views from many directions hold all six of its motions."""
-    from cell.sim.scoring import small_motion, surface_rows
-
     centre, T = np.mean([p.mean(axis=0) for p in points_head], axis=0), np.eye(4)
     for _ in range(iterations):
         parts = [surface_rows(surface, p @ T[:3, :3].T + T[:3, 3], T_true, centre) for p, T_true in zip(points_head, T_room_head)]
         step = np.linalg.lstsq(np.concatenate([rows for rows, _ in parts]), np.concatenate([misfit for _, misfit in parts]), rcond=None)[0]
-        T = small_motion(step, centre) @ T
+        T = motion_about(step, centre) @ T
     return T
 
 
@@ -140,8 +141,8 @@ def score_alignment(aligned: dict, true_T_room_head: dict[str, list], surface=No
     if surface is not None:
         datum = head_datum(surface, datum_points, true)
         true = [T @ datum for T in true]
-        figures.update(head_datum_mm=round(float(np.linalg.norm(datum[:3, 3])), 4),
-                       head_datum_deg=round(float(np.degrees(np.arccos(np.clip((np.trace(datum[:3, :3]) - 1) / 2, -1, 1)))), 5))
+        datum_mm, datum_deg = transform_error(datum, np.eye(4))
+        figures.update(head_datum_mm=round(datum_mm, 4), head_datum_deg=round(datum_deg, 5))
     pairs_after = _overlap_apart(points, believed, true, corrections)
     before, after = _pair_rms(_overlap_apart(points, believed, true, [np.eye(4)] * len(points))), _pair_rms(pairs_after)
     off_wall, along_wall = _split_by_direction(pairs_after, normals, true)

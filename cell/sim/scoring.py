@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from alignment.constraint import motion_about
+
 from cell.sim.truth import SimTruth
 
 
@@ -47,14 +49,6 @@ def surface_rows(surface, points: np.ndarray, T_room_frame: np.ndarray, centre: 
     return np.concatenate([np.cross(points - centre, grad), grad], axis=1)[near], -d[near]
 
 
-def small_motion(step: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """T (4, 4): the motion ``step`` (6,: rotation vector, translation mm) about ``centre`` (3,)."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(step[:3]).as_matrix()
-    T[:3, 3] = centre + step[3:] - T[:3, :3] @ centre
-    return T
-
-
 def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) -> np.ndarray:  # type: ignore[no-untyped-def]
     """T (4, 4), room frame: the small rigid motion that best puts ``points_room`` (n, 3) on
     ``surface`` (Gauss-Newton on point-to-surface distance, points within FIT_INLIER_MM). It
@@ -65,7 +59,7 @@ def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) 
     centre, T = q.mean(axis=0), np.eye(4)
     for _ in range(iterations):
         rows, misfit = surface_rows(surface, q @ T[:3, :3].T + T[:3, 3], np.eye(4), centre)
-        T = small_motion(np.linalg.lstsq(rows, misfit, rcond=None)[0], centre) @ T
+        T = motion_about(np.linalg.lstsq(rows, misfit, rcond=None)[0], centre) @ T
     return T
 
 
