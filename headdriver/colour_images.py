@@ -148,6 +148,31 @@ def _reflect(index: np.ndarray, size: int) -> np.ndarray:
     return np.where(index < 0, -index, np.where(index >= size, 2 * (size - 1) - index, index))
 
 
+def chroma_at(chroma: np.ndarray, pixels: np.ndarray, bayer_pattern: str) -> np.ndarray:
+    """(n, 3) float64: the window means ``chroma`` (h2, w2, 3) of the Bayer cells at
+    ``pixels`` (n, 2) integer (x, y), each colour's bilinear between the cells nearest the
+    pixel, placed where that colour is seen in its cell (red and blue at their own pixels,
+    green at the cell's centre; the edge cells repeated beyond the frame). Read from the cell
+    alone, a pixel's chromaticity stepped with the 2 x 2 cell grid and its red and blue lay
+    half a pixel apart: colour edges moved with the camera rather than the surface
+    (docs/decisions/0027). Where a neighbouring cell is NaN (its window held a saturated
+    value), the pixel's own cell's."""
+    x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
+    row, column = y >> 1, x >> 1
+    row_beside = np.clip(row + np.where(y & 1, 1, -1), 0, chroma.shape[0] - 1)
+    column_beside = np.clip(column + np.where(x & 1, 1, -1), 0, chroma.shape[1] - 1)
+    own = chroma[row, column].astype(np.float64)
+    along, across, corner = (chroma[r, c].astype(np.float64) for r, c in ((row, column_beside), (row_beside, column), (row_beside, column_beside)))
+    mean = np.empty_like(own)
+    channels = bayer.cell_channels(bayer_pattern)
+    for colour in range(3):
+        site_y, site_x = (0.5, 0.5) if colour == 1 else np.argwhere(channels == colour)[0]
+        wy, wx = np.abs((y & 1) - site_y) / 2, np.abs((x & 1) - site_x) / 2
+        mean[:, colour] = (1 - wy) * ((1 - wx) * own[:, colour] + wx * along[:, colour]) + wy * ((1 - wx) * across[:, colour] + wx * corner[:, colour])
+    neighbours_finite = np.isfinite(along[:, 1]) & np.isfinite(across[:, 1]) & np.isfinite(corner[:, 1])
+    return np.where(neighbours_finite[:, None], mean, own)
+
+
 def rgb_at(raw: np.ndarray, chroma: np.ndarray | None, bayer_pattern: str, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Camera RGB (n, 3) float64 in DN of the light alone at ``pixels`` (n, 2) integer (x, y)
     of one exposure (``raw`` (h, w), ``chroma`` (h2, w2, 3) or None, as in an
@@ -161,7 +186,7 @@ def rgb_at(raw: np.ndarray, chroma: np.ndarray | None, bayer_pattern: str, pixel
     rgb, saturated = pixel_rgb(raw, bayer_pattern, pixels)
     if chroma is None:
         return rgb, saturated
-    mean = chroma[pixels[:, 1].astype(np.intp) >> 1, pixels[:, 0].astype(np.intp) >> 1].astype(np.float64)
+    mean = chroma_at(chroma, pixels, bayer_pattern)
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = np.where(mean[:, 1] > 0, rgb[:, 1] / mean[:, 1], np.nan)
     pooled = np.isfinite(mean[:, 1])

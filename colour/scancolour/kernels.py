@@ -228,15 +228,58 @@ def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
     return (np.float64(raw[e, up, x]) + np.float64(raw[e, down, x]) + np.float64(raw[e, y, left]) + np.float64(raw[e, y, right])) / 4.0
 
 
+@numba.njit(cache=True)
+def _reach(channels):  # pragma: no cover - compiled
+    """(2, 2, 3, 2) float64: for a pixel of each parity (y, x) and each colour c, how much
+    of the neighbouring cells' mean of c it takes along y and along x: how far the pixel lies
+    from where c is seen in its cell (green: the cell's centre), in cells."""
+    reach = np.empty((2, 2, 3, 2))
+    for c in range(3):
+        site_y, site_x = 0.5, 0.5
+        for sy in range(2):
+            for sx in range(2):
+                if c != 1 and channels[sy, sx] == c:
+                    site_y, site_x = np.float64(sy), np.float64(sx)
+        for py in range(2):
+            for px in range(2):
+                reach[py, px, c, 0], reach[py, px, c, 1] = abs(py - site_y) / 2.0, abs(px - site_x) / 2.0
+    return reach
+
+
+@numba.njit(cache=True, inline="always")
+def _between(own, along, across, corner, c, wy, wx):  # pragma: no cover - compiled
+    """Colour c of four cells' means (3,), bilinear: the neighbour along x weighs wx, along y wy."""
+    return ((1.0 - wy) * ((1.0 - wx) * np.float64(own[c]) + wx * np.float64(along[c]))
+            + wy * ((1.0 - wx) * np.float64(across[c]) + wx * np.float64(corner[c])))
+
+
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, saturated_dn, chart, settings, irradiance, cosine2,
+def _chroma_at(chroma, e, y, x, reach):  # pragma: no cover - compiled
+    """headdriver.colour_images.chroma_at at one pixel of chroma[e] (e, h2, w2, 3): (r, g, b); reach: :func:`_reach`.
+    Whether a cell is NaN is read from the cells themselves: the caller's fast-math lets LLVM
+    fold a NaN test of a sum away."""
+    row, column = y >> 1, x >> 1
+    row_beside = min(max(row + (1 if y & 1 else -1), 0), chroma.shape[1] - 1)
+    column_beside = min(max(column + (1 if x & 1 else -1), 0), chroma.shape[2] - 1)
+    own = chroma[e, row, column]
+    along, across, corner = chroma[e, row, column_beside], chroma[e, row_beside, column], chroma[e, row_beside, column_beside]
+    if not (np.isfinite(along[1]) and np.isfinite(across[1]) and np.isfinite(corner[1])):  # a cell is NaN in all three or none
+        return np.float64(own[0]), np.float64(own[1]), np.float64(own[2])
+    weights = reach[y & 1, x & 1]
+    return (_between(own, along, across, corner, 0, weights[0, 0], weights[0, 1]),
+            _between(own, along, across, corner, 1, weights[1, 0], weights[1, 1]),
+            _between(own, along, across, corner, 2, weights[2, 0], weights[2, 1]))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, reach, saturated_dn, chart, settings, irradiance, cosine2,
                   exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
     """For one light at the block's points: lit (B,) (unsaturated at some exposure, lit well
     enough, signal in every channel), outside (B,) (lit, outside the specular cone), rgb
     (3, B) corrected for the irradiance (headdriver ExposureStack.rgb_at: the longest exposure
     unsaturated, in DN of the first; red and blue from the window's chroma where pooled and
     the window held no saturated value) and, with keep_signals, signal (B,); exposure (B,)
-    scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled)."""
+    scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled), reach: :func:`_reach` of channels."""
     exposures, min_ratio, cos_cone2, cone_deg = exposure_scale.shape[0], settings[0], settings[1], settings[2]
     exposure[:m] = -1
     for e in range(exposures - 1, -1, -1):  # the longest exposure first
@@ -246,7 +289,7 @@ def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, satur
             x, y = where[0, i], where[1, i]
             mean_r, mean_g, mean_b = np.nan, np.nan, np.nan
             if pooled:
-                mean_r, mean_g, mean_b = np.float64(chroma[e, y >> 1, x >> 1, 0]), np.float64(chroma[e, y >> 1, x >> 1, 1]), np.float64(chroma[e, y >> 1, x >> 1, 2])
+                mean_r, mean_g, mean_b = _chroma_at(chroma, e, y, x, reach)
             if pooled == POOLED_COVERING and np.isfinite(mean_g):  # the window, and so the pixel's 3 x 3, held no saturated value
                 r, g, b = np.nan, _pixel_green(raw, e, y, x, channels), np.nan
             else:
@@ -378,6 +421,7 @@ def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale,
     """
     n, k = points.shape[0], light_position.shape[0]
     blocks = (n + BLOCK - 1) // BLOCK
+    reach = _reach(channels)
     for task in numba.prange((blocks + BLOCKS_PER_TASK - 1) // BLOCKS_PER_TASK):
         geometry, where, irradiance, cosine2 = np.empty((9, BLOCK)), np.empty((2, BLOCK), np.int64), np.empty((k, BLOCK)), np.empty((k, BLOCK))
         lit, usable, rows = np.empty((k, BLOCK), np.bool_), np.empty((k, BLOCK), np.bool_), np.empty(BLOCK, np.int64)
@@ -393,7 +437,7 @@ def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale,
             for j in range(k):
                 _light_at_points(geometry, m, light_position[j], light_axis[j], light_scalars[j, 0], light_scalars[j, 1],
                                  irradiance[j], cosine2[j], compact[0, 0])
-                _light_images(m, where, raws[j], chromas[j], exposure_scale, pooled, channels, saturated_dn, light_scalars[j, 2],
+                _light_images(m, where, raws[j], chromas[j], exposure_scale, pooled, channels, reach, saturated_dn, light_scalars[j, 2],
                               settings, irradiance[j], cosine2[j], exposure, lit[j], usable[j], rgb[j], keep_signals, signal[j])
             _keep_farthest(lit, usable, cosine2, m, int(settings[3]), counts)
             for j in range(k):  # each model only where its image is usable

@@ -134,7 +134,8 @@ def _assert_same(got: PointColour, expected: PointColour) -> None:
     assert got.lab.dtype == got.xyz.dtype == np.float32 and got.images.dtype == np.uint8 and got.image_signal.dtype == np.float32
     np.testing.assert_array_equal(got.images, expected.images)
     np.testing.assert_allclose(got.lab, expected.lab, rtol=0, atol=1e-4)
-    np.testing.assert_allclose(got.xyz, expected.xyz, rtol=1e-7, atol=1e-9)
+    # two float32 ulps: the kernel's fast-math division (arcp) may round a ratio differently from numpy's
+    np.testing.assert_allclose(got.xyz, expected.xyz, rtol=2 * float(np.finfo(np.float32).eps), atol=1e-9)
     np.testing.assert_allclose(got.image_signal, expected.image_signal, rtol=1e-6)
 
 

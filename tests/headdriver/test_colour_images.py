@@ -118,3 +118,18 @@ def test_sensors_past_15_bits_keep_their_range() -> None:
     stack = exposure_stack([_mosaic((60000.0, 40000.0, 20000.0))], [_mosaic((0.0, 0.0, 0.0))], deep, [150.0])
     assert stack.raw.dtype == np.int32
     np.testing.assert_array_equal(stack.rgb_at(np.array([[9, 9]]))[0], [[60000.0, 40000.0, 20000.0]])
+
+
+@pytest.mark.parametrize("pattern", ["RGGB", "BGGR", "GRBG", "GBRG"])
+def test_pooled_chroma_follows_a_colour_ramp_pixel_by_pixel_not_cell_by_cell(pattern: str) -> None:
+    # red ramps along x, blue along y, green flat: each pixel's red/green and blue/green must
+    # be the ramp at the pixel itself, not at the red or blue pixel of its 2 x 2 cell
+    info = SensorInfo(64, 48, 12, pattern, 64.0, 3.69, "test", "s1", 3.7, 2.4)
+    y, x = np.mgrid[0:48, 0:64]
+    red, green, blue = 1000.0 + 20.0 * x, np.full(x.shape, 1000.0), 500.0 + 10.0 * y
+    raw = (np.choose(channel_of_pixels(pattern, (48, 64)), [red, green, blue]) + 64.0).astype(np.uint16)
+    stack = exposure_stack([raw], [_mosaic((0.0, 0.0, 0.0), pattern=pattern)], info, [150.0], 3)
+    inside = EVERY_PIXEL[(EVERY_PIXEL[:, 0] >= 8) & (EVERY_PIXEL[:, 0] < 56) & (EVERY_PIXEL[:, 1] >= 8) & (EVERY_PIXEL[:, 1] < 40)]
+    rgb, _ = stack.rgb_at(inside)
+    np.testing.assert_allclose(rgb[:, 0] / rgb[:, 1], (1000.0 + 20.0 * inside[:, 0]) / 1000.0, rtol=1e-12)
+    np.testing.assert_allclose(rgb[:, 2] / rgb[:, 1], (500.0 + 10.0 * inside[:, 1]) / 1000.0, rtol=1e-12)
