@@ -5,14 +5,14 @@ The measurements are taken first (not timed) on the virtual cell: the demo secti
 station (P1, lift 700 mm) at ``--scale`` (0.3 gives about a million valid points a
 measurement), 25 automatic poses, through the virtual head's own calibration and its true
 hand-eye pose, so that the poses are off by the arm's own error only. Then `cell align`'s
-job (:func:`cell.align_job.align_day`, export included) runs on two hard-linked copies of
+job (:func:`cell.nightly.job.align_day`, export included) runs on two hard-linked copies of
 that archive, once with a local cluster of one worker and once with two. ``align_s`` is the
 default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57; ``rms_after_mm`` is how far apart overlapping measurements put the
 same surface after alignment against the virtual truth (``rms_before_mm`` before), split
 into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
 ``rms_after_along_surface_mm``), the true poses carried to the head frame of the
 calibration the measurements were taken with (``head_datum_mm``, ``head_datum_deg``: the
-virtual head's own, so nearly nil; :func:`cell.sim.alignment_scoring.head_datum`). Prints
+virtual head's own, so nearly nil; :func:`cell.sim.scoring.alignment.head_datum`). Prints
 one JSON line. ``--stations P1:700 P1:1300`` measures both lift heights of P1 instead: a day
 of two stations, the second joined onto the first from where it was believed (the platform
 stayed); ``--stations P1:700 P2:700`` adds a second platform position P2, 300 mm further along
@@ -37,17 +37,18 @@ from pathlib import Path
 
 import numpy as np
 
-from cell.align_job import align_day
-from cell.align_schedule import AlignmentCluster
-from cell.capture_job import settings_for
-from cell.colour_calibration import calibrate_colour_job
-from cell.hand_eye_file import HandEyeCalibration
-from cell.run_engine import RunHooks
-from cell.run_measurement import Processing
-from cell.run_session import RunSession
-from cell.sim.alignment_scoring import score_alignment
+from cell.nightly.job import align_day
+from cell.nightly.schedule import AlignmentCluster
+from cell.measure.capture import settings_for
+from cell.calibrate.colour import calibrate_colour_job
+from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.run.engine import RunHooks
+from cell.run.measurement import Processing
+from cell.run.session import RunSession
+from cell.sim.scoring.alignment import score_alignment
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import Site, load_site
+from cell.site.model import Site
+from cell.site.parse import load_site
 from headdriver.calibration import HeadCalibration
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
@@ -146,7 +147,7 @@ def _station(text: str) -> tuple[str, float]:
 
 
 def _mean_points(archive: Path) -> int:
-    from cell.archive import measurements, read_record
+    from cell.archive.store import measurements, read_record
 
     counts = [read_record(f)["points"] for f in measurements(archive)]
     return int(np.mean(counts)) if counts else 0

@@ -29,10 +29,10 @@ import numpy as np
 from alignment import tolerances as tol
 from alignment.icp import Cloud, align
 from alignment.station import graph_corrections, graph_pairs_of
-from cell import align_tasks
-from cell.align_inputs import measurement_cloud
-from cell.archive import POINTS, measurements, read_record
-from cell.sim.alignment_scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm, scored_sample
+from cell.nightly import tasks as align_tasks
+from cell.nightly.inputs import measurement_cloud
+from cell.archive.store import POINTS, measurements, read_record
+from cell.sim.scoring.alignment import overlap_errors_by_direction_mm, overlap_registration_errors_mm, scored_sample
 from headdriver.scan import Scan
 
 

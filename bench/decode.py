@@ -7,7 +7,7 @@ fresh process first decodes and colours a small capture (compiled code loaded, a
 running cell), then loads the whole capture's images into memory (not timed), as a cell
 holds a capture it has just taken. It decodes them (HDR, phase filter and triangulation of
 both cameras, stereo by default: ``decode_s``) and at once colours the decoded scan as the
-cell does (:func:`cell.point_colour.scan_colour`, making the colour frames included):
+cell does (:func:`cell.measure.point_colour.scan_colour`, making the colour frames included):
 ``colour_first_s`` is that first full-size colour of the process, which pays for touching
 its memory for the first time (on this virtual machine about 0.6 s per GB); ``colour_s``
 decodes and colours once more and times the colour, as every later measurement of a
@@ -48,8 +48,8 @@ from headdriver.decode_reference import decode_hdr_reference, discontinuity_filt
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
 folder, calibration_file, warmup, colour_file = sys.argv[1:5]
-from cell.colour_lights import lights_in_head
-from cell.point_colour import capture_colour_images, scan_colour
+from cell.measure.lights import lights_in_head
+from cell.measure.point_colour import capture_colour_images, scan_colour
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration
 from scancolour.lighting import mirror_angle_deg, relative_irradiance
@@ -124,9 +124,9 @@ print(json.dumps({"decode_s": decode_s, "decode_projector_s": projector_s, "refe
 
 
 def _write_capture(scale: float, out: Path, seed: int) -> Path:
-    from cell.capture_job import CaptureRequest, take_capture
+    from cell.measure.capture import CaptureRequest, take_capture
     from cell.sim.virtual_cell import build_virtual_cell
-    from cell.site import load_site
+    from cell.site.parse import load_site
     from headdriver.calibration import HeadCalibration
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
@@ -140,9 +140,9 @@ def _write_capture(scale: float, out: Path, seed: int) -> Path:
 
 def _write_colour_calibration(out: Path) -> Path:
     """A colour calibration made on a quarter-scale virtual cell (its models hold at any scale)."""
-    from cell.colour_calibration import calibrate_colour_job
+    from cell.calibrate.colour import calibrate_colour_job
     from cell.sim.virtual_cell import build_virtual_cell
-    from cell.site import load_site
+    from cell.site.parse import load_site
     from headdriver.calibration import HeadCalibration
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cell.positioning import Station
-from cell.site import load_site
-from cell.station_planning import plan_for
+from cell.pose.positioning import Station
+from cell.site.parse import load_site
+from cell.pose.stations import plan_for
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"

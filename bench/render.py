@@ -16,10 +16,10 @@ import json
 import time
 from pathlib import Path
 
-from cell.measure import MeasurementSettings, acquire
-from cell.positioning import Station, face_spot, set_up
+from cell.measure.acquire import MeasurementSettings, acquire
+from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site.parse import load_site
 
 TEST_SCALE = 0.2
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"

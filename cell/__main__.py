@@ -1,5 +1,5 @@
 import sys
 
-from cell.cli import main
+from cell.cli.main import main
 
 sys.exit(main())

@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from cell.devices.bundle import CellDevices
-from cell.site import Site
+from cell.site.model import Site
 
 
 class HardwareUnavailableError(RuntimeError):

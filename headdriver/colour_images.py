@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from headdriver import bayer
-from headdriver.colour_kernels import light_alone
+from headdriver.colour_images_kernels import light_alone
 from headdriver.interfaces import SensorInfo
 
 CHROMA_WINDOW_CELLS = 3

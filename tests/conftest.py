@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from cell.positioning import Station, face_spot, set_up
+from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import Site, load_site
+from cell.site.model import Site
+from cell.site.parse import load_site
 
 DEMO_SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
 DEMO_SCALE = 0.15
@@ -55,7 +56,7 @@ def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
     """A folder with ``head-calibration.json`` (the virtual head's own, scale 0.1, seed 4) and
     ``colour-calibration.json`` fitted through it (made once a session), for runs at that
     scale and seed."""
-    from cell.colour_calibration import calibrate_colour_job
+    from cell.calibrate.colour import calibrate_colour_job
     from headdriver.calibration import HeadCalibration
 
     folder = tmp_path_factory.mktemp("run-calibrations")

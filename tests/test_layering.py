@@ -51,7 +51,7 @@ def test_libraries_do_not_mention_truth() -> None:
 
 def test_processing_commands_do_not_load_the_simulator() -> None:
     probe = (
-        "import json, sys, cell.cli, cell.capture_job, cell.capture_check, cell.demo, headdriver.capture_io; "
+        "import json, sys, cell.cli.main, cell.measure.capture, cell.measure.capture_check, cell.demo.job, headdriver.capture_io; "
         "print(json.dumps(sorted(m for m in sys.modules if m.startswith('cell.sim'))))"
     )
     result = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=120)

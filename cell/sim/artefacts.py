@@ -1,7 +1,7 @@
 """Physical twins of the calibration artefacts, placed in the virtual room on request.
 
 Spheres are exact spheres; boards, charts and plates are exact boxes whose front face
-(z = 0 of the artefact frame, facing -z: OpenCV's board convention, see cell/artefacts.py)
+(z = 0 of the artefact frame, facing -z: OpenCV's board convention, see cell/calibrate/artefacts.py)
 carries the print. All are matte ceramic or matte print.
 Artefacts are free-standing: while one is in the room every shadow ray is cast.
 """
@@ -12,13 +12,13 @@ import cv2
 import numpy as np
 import trimesh
 
-from cell.artefacts import BallBarSpec, CharucoSpec, PatchChartSpec, PlaneSpec, SphereSpec
-from cell.sim.decoration import MaterialSample
-from cell.sim.pigments import Finish, Pigment, historic_finishes
-from cell.sim.raster import sample
-from cell.sim.spectral import WAVELENGTHS_NM
-from cell.sim.projection import CAMERA_PSF_PX
-from cell.sim.surfaces import Prepared, Surface, ViewRays
+from cell.calibrate.artefacts import BallBarSpec, CharucoSpec, PatchChartSpec, PlaneSpec, SphereSpec
+from cell.sim.decoration.wall_section import MaterialSample
+from cell.sim.room.pigments import Finish, Pigment, historic_finishes
+from cell.sim.render.raster import sample
+from cell.sim.room.spectral import WAVELENGTHS_NM
+from cell.sim.render.projection import CAMERA_PSF_PX
+from cell.sim.room.surfaces import Prepared, Surface, ViewRays
 
 PRINT_MM_PER_PX = 0.05
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cell.cell_design import CellDesign
+from cell.design import CellDesign
 from cell.devices.lift import Lift, LiftLimitError
 from cell.devices.platform import Platform, PlatformPosition
 from cell.sim.faults import FaultPlan

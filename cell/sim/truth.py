@@ -8,8 +8,8 @@ import numpy as np
 from cell.sim.arm import VirtualArm
 from cell.sim.carriers import VirtualLift, VirtualPlatform
 from cell.sim.head import VirtualHead
-from cell.sim.room import VirtualRoom
-from cell.sim.view import CameraView, RigPose
+from cell.sim.room.virtual_room import VirtualRoom
+from cell.sim.render.view import CameraView, RigPose
 from cell.sim.world import VirtualWorld
 
 
@@ -52,27 +52,27 @@ class SimTruth:
         return self._world.views()
 
     def pose_chain_report(self, pose_record: dict) -> dict[str, float]:
-        """Errors of a capture's believed pose chain against the truth (see cell.sim.scoring)."""
-        from cell.sim.scoring import pose_chain_report
+        """Errors of a capture's believed pose chain against the truth (see cell.sim.scoring.measurement)."""
+        from cell.sim.scoring.measurement import pose_chain_report
 
         return pose_chain_report(self, pose_record)
 
     def hand_eye_error(self, T_flange_head: np.ndarray) -> tuple[float, float]:
         """(translation mm, rotation deg) of an estimated ``T_flange_head`` from the head as mounted."""
-        from cell.sim.scoring import transform_error
+        from cell.sim.scoring.measurement import transform_error
 
         return transform_error(T_flange_head, self.head.T_flange_head)
 
     def head_clearance_mm(self, site) -> float:  # type: ignore[no-untyped-def]
-        """The head's true clearance from the site's walls and ceilings now (cell.sim.scoring)."""
-        from cell.sim.scoring import true_head_clearance_mm
+        """The head's true clearance from the site's walls and ceilings now (cell.sim.scoring.measurement)."""
+        from cell.sim.scoring.measurement import true_head_clearance_mm
 
         return true_head_clearance_mm(self, site)
 
     def alignment_scores(self, aligned: dict, true_T_room_head: dict[str, list], section: str) -> dict:
         """An alignment report scored against the heads' true poses, carried to the head frame
-        of the measurements' calibration over ``section``'s true surface (cell.sim.alignment_scoring.score_alignment)."""
-        from cell.sim.alignment_scoring import score_alignment
+        of the measurements' calibration over ``section``'s true surface (cell.sim.scoring.alignment.score_alignment)."""
+        from cell.sim.scoring.alignment import score_alignment
 
         return score_alignment(aligned, true_T_room_head, self.room.sections[section])
 
@@ -81,7 +81,7 @@ class SimTruth:
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection
         excluded (docs/decisions/0009): the pigments' mixed spectral reflectance times the
         finish's diffuse scale (1 for paint and lacquer, small for gilding)."""
-        from cell.sim.pigments import mixture_lab
+        from cell.sim.room.pigments import mixture_lab
 
         lab = np.full((len(points), 3), np.nan)
         for section in self.room.sections.values():
@@ -97,7 +97,7 @@ class SimTruth:
     def lights_in_head(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Where each measuring light really is now: name -> (position (3,), unit axis (3,)),
         head frame, mm."""
-        from cell.sim.view import place_sources
+        from cell.sim.render.view import place_sources
 
         pose = self.rig_pose()
         T_head_room = np.linalg.inv(pose.T_room_head)
@@ -107,7 +107,7 @@ class SimTruth:
 
     def place_charuco(self, T_room_board: np.ndarray, spec=None) -> None:  # type: ignore[no-untyped-def]
         """Put the virtual ChArUco board up at ``T_room_board`` (as an operator mounts it)."""
-        from cell.artefacts import CharucoSpec
+        from cell.calibrate.artefacts import CharucoSpec
         from cell.sim.artefacts import charuco_board
 
         self.room.place(charuco_board(T_room_board, spec or CharucoSpec()))
@@ -118,7 +118,7 @@ class SimTruth:
         pointers: relative to where the head really is, a few mm and about a degree off."""
         from scipy.spatial.transform import Rotation
 
-        from cell.artefacts import colorchecker_spec
+        from cell.calibrate.artefacts import colorchecker_spec
         from cell.sim.artefacts import PatchChart
 
         mounting = np.eye(4)
@@ -130,8 +130,8 @@ class SimTruth:
         self.room.remove(name)
 
     def relief_report(self, scan, section: str) -> dict[str, float]:  # type: ignore[no-untyped-def]
-        """A scan taken at the current pose against the section's true relief (cell.sim.scoring)."""
-        from cell.sim.scoring import relief_report
+        """A scan taken at the current pose against the section's true relief (cell.sim.scoring.measurement)."""
+        from cell.sim.scoring.measurement import relief_report
 
         return relief_report(self, scan, section)
 

@@ -2,19 +2,19 @@
 
 from __future__ import annotations
 
-from cell.cell_design import NOMINAL_CELL, CellDesign, LIGHT_NAMES
+from cell.design import NOMINAL_CELL, CellDesign, LIGHT_NAMES
 from cell.devices.bundle import CellDevices
 from cell.sim.arm import VirtualArm
 from cell.sim.carriers import VirtualLift, VirtualPlatform
 from cell.sim.head import build_virtual_head
 from cell.sim.head_devices import VirtualCamera, VirtualLights, VirtualProjector
-from cell.sim.room import build_room
-from cell.sim.sensor import SensorModel
-from cell.sim.sources import ambient_source, light_sources, projector_source
+from cell.sim.room.virtual_room import build_room
+from cell.sim.render.sensor import SensorModel
+from cell.sim.render.sources import ambient_source, light_sources, projector_source
 from cell.sim.truth import SimTruth
-from cell.sim.view import Illumination
+from cell.sim.render.view import Illumination
 from cell.sim.world import VirtualWorld
-from cell.site import Site
+from cell.site.model import Site
 from headdriver.head_design import NOMINAL_HEAD, HeadDesign
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 

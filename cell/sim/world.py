@@ -9,11 +9,11 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from cell.sim.head import VirtualHead
-from cell.sim.projection import FrameRadiance
-from cell.sim.room import VirtualRoom
-from cell.sim.kernels import expose_view
-from cell.sim.sensor import FixedPattern, SensorModel, fixed_pattern
-from cell.sim.view import CameraView, Illumination, RigPose, render_views
+from cell.sim.render.projection import FrameRadiance
+from cell.sim.room.virtual_room import VirtualRoom
+from cell.sim.render.kernels import expose_view
+from cell.sim.render.sensor import FixedPattern, SensorModel, fixed_pattern
+from cell.sim.render.view import CameraView, Illumination, RigPose, render_views
 
 
 class VirtualWorld:

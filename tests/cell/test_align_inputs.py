@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.align_inputs import measurement_cloud
-from cell.archive import ArchiveError, write_measurement
-from cell.sim.alignment_scoring import overlap_errors_by_direction_mm, overlap_registration_errors_mm
+from cell.nightly.inputs import measurement_cloud
+from cell.archive.store import ArchiveError, write_measurement
+from cell.sim.scoring.alignment import overlap_errors_by_direction_mm, overlap_registration_errors_mm
 from headdriver.scan import Scan
 
 WHEN = datetime(2026, 12, 18, 14, 5, 9, tzinfo=timezone.utc)

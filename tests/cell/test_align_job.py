@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.align_job import align_day
-from cell.align_schedule import AlignmentCluster
-from cell.archive import read_record, verify_measurement, write_measurement
-from cell.export import read_ply_export
+from cell.nightly.job import align_day
+from cell.nightly.schedule import AlignmentCluster
+from cell.archive.store import read_record, verify_measurement, write_measurement
+from cell.archive.export import read_ply_export
 from headdriver.scan import Scan
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "alignment"))

@@ -8,7 +8,7 @@ from datetime import datetime, timezone
 import numpy as np
 import pytest
 
-from cell.archive import ArchiveError, measurements, read_record, verify_measurement, write_measurement
+from cell.archive.store import ArchiveError, measurements, read_record, verify_measurement, write_measurement
 from headdriver.scan import Scan
 
 WHEN = datetime(2026, 12, 18, 14, 5, 9, tzinfo=timezone.utc)
@@ -77,7 +77,7 @@ def test_unknown_folders_are_errors(tmp_path) -> None:
 
 
 def test_cli_lists_and_shows(tmp_path, capsys) -> None:
-    from cell.cli import main
+    from cell.cli.main import main
 
     run = {"id": "r1", "section": "north-panel-A", "label": "P1 lift 700 auto 1"}
     folder = write_measurement(tmp_path, WHEN, "P1", 700.0, "auto", {"run": run}, _scan())

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from cell.campaign import CampaignAssumptions, plan_campaign
-from cell.cli import main
-from cell.site import load_site
-from cell.station_planning import head_field
+from cell.run.campaign import CampaignAssumptions, plan_campaign
+from cell.cli.main import main
+from cell.site.parse import load_site
+from cell.pose.stations import head_field
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 from planning.view_plan import PlanSettings
 

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cell.archive import measurements, read_record
-from cell.cli import main
-from cell.export import read_ply_export
-from cell.hand_eye_file import HandEyeCalibration
-from cell.pose_chain import T_room_head_of
+from cell.archive.store import measurements, read_record
+from cell.cli.main import main
+from cell.archive.export import read_ply_export
+from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.pose.chain import T_room_head_of
 from headdriver.capture_io import read_capture
 from headdriver.patterns import sequence_from_list
 from headdriver.scan import Scan
@@ -106,8 +106,8 @@ def test_demo_writes_its_report(demo_output) -> None:
 def test_decode_a_capture_folder_from_disk(tmp_path: Path, capsys) -> None:
     """`cell decode` needs only the folder and a calibration file (here the virtual head's own)."""
     from cell.backends import open_cell
-    from cell.capture_job import CaptureRequest, take_capture
-    from cell.site import load_site
+    from cell.measure.capture import CaptureRequest, take_capture
+    from cell.site.parse import load_site
     from headdriver.calibration import HeadCalibration
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")

@@ -10,10 +10,10 @@ import pytest
 
 from cell.devices.lift import LiftLimitError
 from cell.devices.platform import PlatformPosition
-from cell.measure import MeasurementSettings, acquire
-from cell.positioning import Station, face_spot, set_up
+from cell.measure.acquire import MeasurementSettings, acquire
+from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site.parse import load_site
 from headdriver.device import DeviceNotConnectedError, DeviceTimeoutError
 from planning.safety import PoseRejected
 

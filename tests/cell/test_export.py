@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.archive import ArchiveError, write_measurement
-from cell.cli import main
-import cell.export as cell_export
-from cell.export import export_e57, export_ply, read_ply_export
+from cell.archive.store import ArchiveError, write_measurement
+from cell.cli.main import main
+import cell.archive.export as cell_export
+from cell.archive.export import export_e57, export_ply, read_ply_export
 from headdriver.scan import Scan
 from scancolour.srgb import lab_to_srgb8
 

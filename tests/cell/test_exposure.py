@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cell.exposure import BRIGHT_PERCENTILE, TARGET_FRACTION, auto_exposures
+from cell.measure.exposure import BRIGHT_PERCENTILE, TARGET_FRACTION, auto_exposures
 from headdriver.interfaces import SensorInfo
 
 INFO = SensorInfo(64, 48, 12, "RGGB", 64.0, 3.69, "linear test camera", "T-1", 3.6, 10.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.hand_eye_file import HandEyeCalibration
+from cell.calibrate.hand_eye.file import HandEyeCalibration
 from headdriver.calibration import CalibrationFileError
 
 

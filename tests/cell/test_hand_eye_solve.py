@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.artefacts import CharucoSpec
-from cell.calibration_views import head_looking_at
-from cell.hand_eye_board import HandEyeView, HeadOptics, board_in_head
-from cell.hand_eye_motion import HandEyeError, rotation_spans_deg
-from cell.hand_eye_plan import hand_eye_plan
-from cell.hand_eye_solve import difference, solve_hand_eye
+from cell.calibrate.artefacts import CharucoSpec
+from cell.calibrate.views import head_looking_at
+from cell.calibrate.hand_eye.board import HandEyeView, HeadOptics, board_in_head
+from cell.calibrate.hand_eye.motion import HandEyeError, rotation_spans_deg
+from cell.calibrate.hand_eye.poses import hand_eye_plan
+from cell.calibrate.hand_eye.solve import difference, solve_hand_eye
 from headdriver.board_points import CornerSet
 from headdriver.head_design import NOMINAL_HEAD
 

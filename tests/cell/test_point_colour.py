@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.point_colour import ColourCaptureError, colour_images
+from cell.measure.point_colour import ColourCaptureError, colour_images
 from headdriver.capture_io import FrameRecord, RawCapture
 
 CAMERA = {"name": "cam0", "width": 16, "height": 12, "bit_depth": 12, "bayer_pattern": "RGGB",

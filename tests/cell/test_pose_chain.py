@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cell.cell_design import NOMINAL_CELL
-from cell.hand_eye_file import HandEyeCalibration
-from cell.pose_chain import NOMINAL_SOURCE, T_room_head_of, chain_record, head_facing
-from cell.pose_chain_check import misalignment_mm, neighbour_spots
-from cell.positioning import Station, spot_on_section
+from cell.design import NOMINAL_CELL
+from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.pose.chain import NOMINAL_SOURCE, T_room_head_of, chain_record, head_facing
+from cell.checks.neighbours import misalignment_mm, neighbour_spots
+from cell.pose.positioning import Station, spot_on_section
 from headdriver.head_design import NOMINAL_HEAD
 
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.archive import ArchiveError
-from cell.run_plan import PlannedPose, RunPlan
+from cell.archive.store import ArchiveError
+from cell.run.plan import PlannedPose, RunPlan
 
 
 def _pose(index: int, kind: str = "auto") -> PlannedPose:

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cell.site import load_site
-from cell.site_schema import SiteFileError
+from cell.site.parse import load_site
+from cell.site.schema import SiteFileError
 
 REPO = Path(__file__).resolve().parents[2]
 DEMO = REPO / "sites" / "demo-cabinet.toml"
@@ -87,8 +87,8 @@ def test_unknown_section_lists_the_known_ones() -> None:
 def test_the_sites_colour_lights_reach_every_measurement(tmp_path: Path) -> None:
     """A site that leaves two lights out: its lights in the design's order, and the
     measurement settings of runs and captures take colour under those only."""
-    from cell.capture_job import settings_for
-    from cell.colour_calibration import colour_settings
+    from cell.measure.capture import settings_for
+    from cell.calibrate.colour import colour_settings
 
     site = load_site(_write(tmp_path, _demo_with(
         'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',

@@ -116,7 +116,7 @@ def _chart_irradiance() -> np.ndarray:
 
 def _numpy_colour(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, measured: list[tuple[np.ndarray, np.ndarray]],
                   models: list[ColourModel], settings: ColourSettings) -> PointColour:
-    """The reference: the inputs built as cell.point_colour did before the kernel; measured:
+    """The reference: the inputs built as cell.measure.point_colour did before the kernel; measured:
     each light's (rgb (n, 3), saturated (n,)) from headdriver's ExposureStack.rgb_at."""
     points = points.astype(np.float64)
     normals = normals.astype(np.float64)

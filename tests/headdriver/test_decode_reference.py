@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cell.measure import MeasurementSettings, acquire
+from cell.measure.acquire import MeasurementSettings, acquire
 from headdriver.decode import DecodeSettings, _camera_info, decode_pixels, load_stack
 from headdriver.decode_kernels import discontinuity_filter
 from headdriver.decode_reference import decode_hdr_reference, discontinuity_filter_reference, triangulate_reference

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.positioning import Station
-from cell.station_planning import head_field, nominal_T_room_base, section_patch, station_context
+from cell.pose.positioning import Station
+from cell.pose.stations import head_field, nominal_T_room_base, section_patch, station_context
 from planning.footprint import aim
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics, JointLimits
 from planning.manual_pose import manual_pose

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.pose_chain import T_flange_head_of
-from cell.positioning import Station
-from cell.station_planning import head_field, nominal_T_room_base, plan_for, section_patch
+from cell.pose.chain import T_flange_head_of
+from cell.pose.positioning import Station
+from cell.pose.stations import head_field, nominal_T_room_base, plan_for, section_patch
 from planning.footprint import HeadField, SurfacePatch, footprint, footprints, overlap
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 from planning.safety import CheckedPose, PoseRejected

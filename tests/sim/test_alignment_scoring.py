@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cell.sim.alignment_scoring import head_datum, overlap_registration_errors_mm
+from cell.sim.scoring.alignment import head_datum, overlap_registration_errors_mm
 
 WAVE_MM, WAVE_LENGTH_MM = 2.0, 12.0
 

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from cell.artefacts import CharucoSpec, SphereSpec, colorchecker_spec
+from cell.calibrate.artefacts import CharucoSpec, SphereSpec, colorchecker_spec
 from cell.sim.artefacts import PatchChart, charuco_board, sphere
 
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cell.cli import main
-from cell.measure import MeasurementSettings, acquire
-from cell.positioning import Station, face_spot
+from cell.cli.main import main
+from cell.measure.acquire import MeasurementSettings, acquire
+from cell.pose.positioning import Station, face_spot
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site.parse import load_site
 from headdriver.calibration import HeadCalibration
 from headdriver.decode import decode_capture
 
@@ -49,7 +49,7 @@ def test_calibrated_head_is_close_to_the_head_as_built(calibrated) -> None:
     # the calibration's noise; tests/sim/test_decode_virtual.py checks the decoder itself)
     devices.connect()
     station = Station.first_of(site, "north-panel-A")
-    from cell.positioning import set_up
+    from cell.pose.positioning import set_up
     set_up(devices, station)
     face_spot(devices, station, 600.0, 500.0)
     scan, _ = decode_capture(acquire(devices, MeasurementSettings(colour_lights=())), calibration)

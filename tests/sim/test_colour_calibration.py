@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import cell.colour_calibration as job
-from cell.cli import main
+import cell.calibrate.colour as job
+from cell.cli.main import main
 from headdriver.calibration import HeadCalibration
 from scancolour.calibration_file import ColourCalibration
 

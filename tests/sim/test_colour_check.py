@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import cell.colour_check as check
-from cell.colour_calibration import calibrate_colour_job
-from cell.colour_check_section import measure_section_colour
+import cell.checks.colour as check
+from cell.calibrate.colour import calibrate_colour_job
+from cell.checks.colour_section import measure_section_colour
 from headdriver.calibration import HeadCalibration
 from scancolour.per_point import ColourSettings
 
@@ -42,7 +42,7 @@ def _lacquer_lightness_error(section, settings_lab: np.ndarray) -> float:
 def test_highlights_on_lacquer_are_kept_out_of_the_colour(colour_cell, monkeypatch) -> None:
     devices, truth, station, head, calibration = colour_cell
     screened = measure_section_colour(devices, truth, station, head, calibration, (600.0, 500.0))
-    monkeypatch.setattr("cell.colour_check_section.scan_colour",
+    monkeypatch.setattr("cell.checks.colour_section.scan_colour",
                         lambda *a, **k: check.scan_colour(*a, **{**k, "settings": ColourSettings(specular_cone_deg=0.0)}))
     unscreened = measure_section_colour(devices, truth, station, head, calibration, (600.0, 500.0))
     with_cone, without = _lacquer_lightness_error(screened, screened.lab), _lacquer_lightness_error(unscreened, unscreened.lab)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.colour_lights import lights_in_head
+from cell.measure.lights import lights_in_head
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.lighting import LightGeometry, relative_irradiance
 

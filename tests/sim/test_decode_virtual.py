@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.measure import MeasurementSettings, acquire
+from cell.measure.acquire import MeasurementSettings, acquire
 from cell.sim.artefacts import Plate, flat_pigment
 from headdriver.calibration import HeadCalibration
 from headdriver.decode import decode_capture

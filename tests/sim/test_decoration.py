@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.interpolate import RectBivariateSpline
 
-from cell.sim.decoration import Decoration
-from cell.sim.decoration_shapes import inset_distance
-from cell.sim.pigments import FINISH_INDEX, mixture_lab
+from cell.sim.decoration.wall_section import Decoration
+from cell.sim.decoration.shapes import inset_distance
+from cell.sim.room.pigments import FINISH_INDEX, mixture_lab
 
 
 @pytest.fixture(scope="module")

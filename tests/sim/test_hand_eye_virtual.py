@@ -9,8 +9,8 @@ import json
 
 import numpy as np
 
-from cell.cli import main
-from cell.hand_eye_file import HandEyeCalibration
+from cell.cli.main import main
+from cell.calibrate.hand_eye.file import HandEyeCalibration
 
 
 def test_without_a_head_calibration_it_says_what_to_run(tmp_path, capsys) -> None:

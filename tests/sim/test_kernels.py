@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cell.sim.kernels import FACING_NEEDS_RAY, FACING_SAFE, FACING_UNSEEN, _normal_pair, shade_source
-from cell.sim.shading import beckmann_specular
+from cell.sim.render.kernels import FACING_NEEDS_RAY, FACING_SAFE, FACING_UNSEEN, _normal_pair, shade_source
+from cell.sim.render.shading import beckmann_specular
 
 
 def test_shade_source_is_lambert_plus_beckmann() -> None:

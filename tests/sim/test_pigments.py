@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from colour.quality.cfi2017 import load_TCS_CIE2017
 
-from cell.sim.pigments import (GOLD_NM, GOLD_R, PIGMENT_TARGETS_LAB, gold_reflectance,
+from cell.sim.room.pigments import (GOLD_NM, GOLD_R, PIGMENT_TARGETS_LAB, gold_reflectance,
                                historic_finishes, historic_pigments, mixture_lab,
                                reflectance_matrix, reflectance_to_lab)
-from cell.sim.spectral import SPECTRAL_SHAPE, WAVELENGTHS_NM, resampled
+from cell.sim.room.spectral import SPECTRAL_SHAPE, WAVELENGTHS_NM, resampled
 
 
 def test_pigment_lab_near_targets() -> None:
@@ -90,7 +90,7 @@ def test_truth_gives_the_painted_colour_of_the_section() -> None:
     from pathlib import Path
 
     from cell.sim.virtual_cell import build_virtual_cell
-    from cell.site import load_site
+    from cell.site.parse import load_site
 
     site = load_site(Path(__file__).resolve().parents[2] / "sites" / "demo-cabinet.toml")
     _, truth = build_virtual_cell(site, scale=0.1)
@@ -112,9 +112,9 @@ def test_truth_of_gilding_is_its_body_colour_without_the_specular() -> None:
     far darker than the same pigment painted matte."""
     from pathlib import Path
 
-    from cell.sim.pigments import FINISH_INDEX, mixture_lab
+    from cell.sim.room.pigments import FINISH_INDEX, mixture_lab
     from cell.sim.virtual_cell import build_virtual_cell
-    from cell.site import load_site
+    from cell.site.parse import load_site
 
     site = load_site(Path(__file__).resolve().parents[2] / "sites" / "demo-cabinet.toml")
     _, truth = build_virtual_cell(site, scale=0.1)

@@ -17,17 +17,17 @@ import pytest
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
-from cell.cell_design import NOMINAL_CELL
+from cell.design import NOMINAL_CELL
 from cell.devices.bundle import CellDevices
-from cell.positioning import Station, face_spot, set_up
+from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.artefacts import Plate, flat_pigment
-from cell.sim.projection import CAMERA_PSF_PX, FrameRadiance
-from cell.sim.radiometry import camera_sensitivities
-from cell.sim.sensor import SensorModel
-from cell.sim.sources import PROJECTOR_E_PER_MS, projector_source
+from cell.sim.render.projection import CAMERA_PSF_PX, FrameRadiance
+from cell.sim.render.radiometry import camera_sensitivities
+from cell.sim.render.sensor import SensorModel
+from cell.sim.render.sources import PROJECTOR_E_PER_MS, projector_source
 from cell.sim.truth import SimTruth
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site.parse import load_site
 from headdriver.camera_model import CameraModel
 from headdriver.head_design import NOMINAL_HEAD
 from headdriver.patterns import SequenceSpec, standard_sequence

@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cell.archive import measurements, verify_measurement
+from cell.archive.store import measurements, verify_measurement
 from cell.devices.arm import ArmState
-from cell.run_engine import RunHooks, RunPaused, recorded_poses
-from cell.run_job import events, unfinished_runs
-from cell.run_plan import RunPlan
-from cell.run_session import RunSession, load_processing
+from cell.run.engine import RunHooks, RunPaused, recorded_poses
+from cell.run.job import events, unfinished_runs
+from cell.run.plan import RunPlan
+from cell.run.session import RunSession, load_processing
 from cell.sim.virtual_cell import build_virtual_cell
 from planning.view_plan import PlanSettings
 
@@ -140,7 +140,7 @@ def test_without_an_operator_the_run_refuses_to_start(tmp_path: Path, run_calibr
 
 
 def test_a_calibration_of_other_cameras_is_refused_before_anything_moves(tmp_path: Path, run_calibrations: Path, capsys) -> None:
-    from cell.cli import main
+    from cell.cli.main import main
 
     archive = tmp_path / "archive"
     assert main([*RUN[:8], "5", *RUN[9:], "--archive", str(archive), "--calibration", str(run_calibrations / "head-calibration.json")]) == 2
@@ -169,10 +169,10 @@ def test_a_site_with_four_colour_lights_calibrates_and_colours_with_those(tmp_pa
     camera-light pairs) and a run's points get colour from them."""
     from dataclasses import replace
 
-    from cell.colour_calibration import calibrate_colour_job
-    from cell.run_measurement import Processing
-    from cell.capture_job import settings_for
-    from cell.site import LightSettings
+    from cell.calibrate.colour import calibrate_colour_job
+    from cell.run.measurement import Processing
+    from cell.measure.capture import settings_for
+    from cell.site.model import LightSettings
     from headdriver.calibration import HeadCalibration
     from headdriver.scan import Scan
 

@@ -6,13 +6,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cell.cell_design import COLUMN_LIGHTS, NOMINAL_CELL
-from cell.positioning import Station, face_spot, set_up
-from cell.sim.radiometry import correlated_colour_temperature
-from cell.sim.sources import light_sources
-from cell.sim.view import place_sources
+from cell.design import COLUMN_LIGHTS, NOMINAL_CELL
+from cell.pose.positioning import Station, face_spot, set_up
+from cell.sim.render.radiometry import correlated_colour_temperature
+from cell.sim.render.sources import light_sources
+from cell.sim.render.view import place_sources
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.site import load_site
+from cell.site.parse import load_site
 
 
 def test_light_spectra_are_distinct_and_near_5650_k() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.verify import PLACEMENTS, run_verify
+from cell.checks.verify import PLACEMENTS, run_verify
 from headdriver.calibration import HeadCalibration
 
 

@@ -1,0 +1,160 @@
+"""Running the nightly alignment's tasks (:mod:`cell.nightly.tasks`) on Dask: a local cluster
+on this machine by default, an existing one by its scheduler's address. Every station's
+pose-graph edges (each from where the cell put its two measurements) start at once, spread
+over the workers; each station's graph and manual measurements follow; the
+join waits for all stations, then the model's pose graph over all of them (:mod:`cell.nightly.model`). A finished station is kept in the work folder, so that a resumed job skips it.
+
+Workers read the archive by path: on a cluster of several machines the archive must be
+mounted at the same path on each, and scancell installed there.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+from collections.abc import Callable
+from concurrent.futures import Executor
+from pathlib import Path
+
+import numpy as np
+
+from alignment.station import StationAlignment, graph_pairs_of
+from cell.nightly import tasks as align_tasks
+from cell.nightly.inputs import StationInputs
+from cell.nightly.model import model_graph
+
+logger = logging.getLogger("scancell.cell")
+CACHE_VERSION = 4
+LOCAL_WORKER_SETTINGS = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+"""Dask settings for the local cluster's workers (a cluster started elsewhere keeps its own).
+
+- Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which hands freed memory back to
+  the system at once; glibc then also stops raising its threshold for serving large arrays
+  from fresh pages, and every array of a task is faulted in anew. Left unset: a pose-graph
+  edge took 0.89 s with it and 0.65 s without (one process, the bench's measurements).
+- A worker's own periodic work (its statistical profiler every 10 ms, the event loop's health
+  check every 20 ms, the memory and system monitors) slows a task's thread of many short
+  numpy calls: the bench's 68 edges took 39-40 s as one task on one worker with Dask's
+  defaults, 36-38 s without the profiler, 28 s with these settings, and 23-25 s in a plain
+  process. Only the dashboard's figures get coarser."""
+
+
+class AlignmentCluster:
+    """A Dask client: ``scheduler`` (an address such as tcp://10.0.0.5:8786) or, when None,
+    a local cluster of ``workers`` processes, each with its share of the cores for Open3D
+    (and :data:`LOCAL_WORKER_SETTINGS`).
+    Nothing starts until :meth:`connect` (or ``with``)."""
+
+    def __init__(self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0) -> None:
+        self.scheduler, self.timeout_s = scheduler, timeout_s
+        self.requested_workers = workers or min(2, os.cpu_count() or 1)
+        self.client, self._cluster = None, None
+
+    def connect(self) -> AlignmentCluster:
+        import dask
+        from distributed import Client, LocalCluster
+
+        logging.getLogger("distributed").setLevel(logging.WARNING)
+        try:
+            if self.scheduler:
+                self.client = Client(self.scheduler, timeout=self.timeout_s)
+            else:
+                threads = str(max(1, (os.cpu_count() or 1) // self.requested_workers))
+                with dask.config.set(LOCAL_WORKER_SETTINGS):
+                    self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
+                                                 dashboard_address=None, silence_logs=logging.ERROR,
+                                                 env={"OMP_NUM_THREADS": threads})
+                self.client = Client(self._cluster, timeout=self.timeout_s)
+        except (OSError, TimeoutError) as error:
+            raise ConnectionError(f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
+                                  f"({error}); start it (dask scheduler), check the address, or leave --scheduler out") from error
+        return self
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info()["workers"]) if self.client else 0
+
+    def executor(self) -> Executor | None:
+        """The workers as a :class:`concurrent.futures.Executor` (None before :meth:`connect`)."""
+        return self.client.get_executor(pure=False) if self.client else None
+
+    def close(self) -> None:
+        for part in (self.client, self._cluster):
+            if part is not None:
+                part.close()
+        self.client, self._cluster = None, None
+
+    def __enter__(self) -> AlignmentCluster:
+        return self.connect()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _cached(path: Path) -> StationAlignment | None:
+    if path.is_file():
+        with open(path, "rb") as handle:
+            saved = pickle.load(handle)
+        if saved.get("version") == CACHE_VERSION:
+            return saved["result"]
+    return None
+
+
+def _keep(path: Path, result: StationAlignment) -> None:
+    partial = path.with_name(path.name + ".partial")
+    with open(partial, "wb") as handle:
+        pickle.dump({"version": CACHE_VERSION, "result": result}, handle)
+    partial.replace(path)
+
+
+def platform_moves(stations: list[StationInputs]) -> list[bool]:
+    """Per station (in the order measured), whether the platform was moved to it: the first,
+    and each at another platform position than the station before (the next lift height of
+    the same position stands where it stood; a position left and returned to is entered anew)."""
+    return [k == 0 or s.platform_position != stations[k - 1].platform_position for k, s in enumerate(stations)]
+
+
+def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
+                   progress: Callable[[str, int, int, str], None] | None = None
+                   ) -> tuple[list[StationAlignment], list[dict | None], dict[str, np.ndarray]]:
+    """Every station's alignment, the joins of stations into the model, and (on a day of
+    several stations) each joined measurement's correction in the model by its folder (see the module)."""
+    from distributed import as_completed
+
+    client, say = cluster.client, progress or (lambda *args: None)
+    work, cache = Path(work), Path(work) / "stations"
+    cache.mkdir(parents=True, exist_ok=True)
+    paths = {s.key: cache / f"{s.key.replace('/', '_')}.pickle" for s in stations}
+    results = {s.key: _cached(paths[s.key]) for s in stations}
+    todo = [s for s in stations if results[s.key] is None]
+    folders = {s.key: ([str(f) for f in s.auto], [str(f) for f in s.manual]) for s in stations}
+    prepared = {str(f): client.submit(align_tasks.prepare_task, str(f), str(work), pure=False) for s in todo for f in s.folders}
+    for k, future in enumerate(as_completed(list(prepared.values())), start=1):
+        future.result()  # a measurement that cannot be read stops the job here, with its error
+        say("prepare", k, len(prepared), "texture features")
+    edges = {}
+    for station in todo:  # every station's edges at once: each starts from where the cell put its two measurements
+        auto = folders[station.key][0]
+        pairs = graph_pairs_of([prepared[f].result() for f in auto])
+        edges[station.key] = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False) for i, j in pairs]
+    for done, station in enumerate(todo, start=1):
+        auto, manual = folders[station.key]
+        say("align", done - 1, len(todo), f"{station.key}: {len(edges[station.key])} pose-graph pairs")
+        result = client.submit(align_tasks.finish_task, auto, manual, str(work), edges[station.key],
+                               pure=False).result()
+        _keep(paths[station.key], result)
+        results[station.key] = result
+        say("align", done, len(todo), f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged")
+    if len(stations) == 1:
+        return [results[stations[0].key]], [None], {}
+    joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations],
+                          [list(results[s.key].corrections) for s in stations], platform_moves(stations), pure=False).result()
+    ordered = [results[s.key] for s in stations]
+    return (ordered, *model_graph(client, stations, ordered, joins, work, say))

@@ -1,0 +1,1 @@
+"""cell.sim.decoration.wall_section."""
