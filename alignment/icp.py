@@ -19,130 +19,14 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds
+from alignment.cloud import bounds
+from alignment.cloud import Cloud, thinned, to_open3d
 from alignment.constraint import Constraint, constraint_of, held_information, held_to_geometry
+from alignment.results import AlignmentResult, StageResult
+from alignment.texture_fit import fit_texture
 
 logger = logging.getLogger("scancell.alignment")
 REGISTRATION = o3d.pipelines.registration
-
-
-@dataclass(frozen=True)
-class Cloud:
-    """A measurement's points to align: ``points`` (n, 3) float64 mm, ``normals`` (n, 3) unit,
-    ``feature`` (n,) float in [0, 1] (the data layer's texture feature) or None, and
-    ``spacing_mm``, the typical distance between neighbouring points (estimated from the
-    points when not given). Arrays are read-only copies."""
-
-    points: np.ndarray
-    normals: np.ndarray
-    feature: np.ndarray | None = None
-    spacing_mm: float | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("points", "normals", "feature"):
-            value = getattr(self, name)
-            if value is None:
-                continue
-            value = np.array(value, dtype=np.float64)
-            value.flags.writeable = False
-            object.__setattr__(self, name, value)
-        if self.points.shape != self.normals.shape or self.points.ndim != 2 or self.points.shape[1] != 3:
-            raise ValueError(f"points and normals must both be (n, 3), got {self.points.shape} and {self.normals.shape}")
-        if self.feature is not None and self.feature.shape != (len(self.points),):
-            raise ValueError(f"feature must be ({len(self.points)},), got {self.feature.shape}")
-        if self.spacing_mm is None and len(self.points) > 1:
-            object.__setattr__(self, "spacing_mm", estimate_spacing_mm(self.points))
-
-
-def estimate_spacing_mm(points: np.ndarray) -> float:
-    """The median distance (mm) from a point to its nearest neighbour, over up to 2,000 points
-    of ``points`` (n, 3) (a seeded sample)."""
-    sample = np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)
-    distances, _ = cKDTree(points).query(points[sample], k=2)
-    return float(np.median(distances[:, 1]))
-
-
-@dataclass(frozen=True)
-class StageResult:
-    """One stage: ``fitness`` the fraction of source points with a correspondence, ``rmse_mm``
-    the point-to-plane RMS over those correspondences, and the correction after it."""
-
-    name: str
-    fitness: float
-    rmse_mm: float
-    T_target_source: np.ndarray = field(repr=False)
-    weak_directions: int = 0
-    """How many of the six motions the overlap's geometry could not hold (:mod:`alignment.constraint`);
-    a geometric stage leaves them where it started."""
-    feature_agreement: float | None = None
-    """Data layer: the correlation of the two measurements' texture features over the overlap
-    once registered (1: they see the same texture there; near 0: the feature is noise)."""
-    information: np.ndarray | None = field(default=None, repr=False)
-    """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`;
-    the data layer adds what the texture says along the plane)."""
-    constraint: Constraint | None = field(default=None, repr=False)
-    """What the final matches' geometry holds (:func:`alignment.constraint.constraint_of`)."""
-
-
-@dataclass(frozen=True)
-class AlignmentResult:
-    """The correction ``T_target_source`` (4, 4), the final ``fitness`` and ``rmse_mm``,
-    whether the main ICP ``converged`` under its threshold, the last ``stage`` run, every
-    stage's result, and ``flagged``: why the operator should look ("" when fine)."""
-
-    T_target_source: np.ndarray
-    fitness: float
-    rmse_mm: float
-    converged: bool
-    stage: str
-    stages: tuple[StageResult, ...]
-    flagged: str = ""
-    held_in_part: bool = False
-    """Flagged only because the overlap holds too few of the six motions: along those it holds
-    the result is sound (a pose graph may use them), along the others it stayed where it started."""
-
-    def to_dict(self) -> dict:
-        """JSON-ready, for a node's metadata."""
-        return {"T_target_source": self.T_target_source.tolist(), "fitness": round(self.fitness, 4), "rmse_mm": round(self.rmse_mm, 5),
-                "converged": self.converged, "stage": self.stage, "flagged": self.flagged, "held_in_part": self.held_in_part,
-                "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5),
-                            "weak_directions": s.weak_directions} for s in self.stages]}
-
-
-def to_open3d(cloud: Cloud, voxel_mm: float | None, max_points: int | None = None) -> o3d.geometry.PointCloud:
-    """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point;
-    :func:`thinned`) and then to at most ``max_points`` (a seeded random subset); the feature
-    rides in all three colour channels (FACTS.md)."""
-    cloud = thinned(cloud, voxel_mm) if voxel_mm else cloud
-    keep = slice(None)
-    if max_points is not None and len(cloud.points) > max_points:
-        keep = np.sort(np.random.default_rng(0).choice(len(cloud.points), max_points, replace=False))
-    result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points[keep])))  # Open3D takes writable buffers only
-    result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals[keep]))
-    if cloud.feature is not None:
-        result.colors = o3d.utility.Vector3dVector(np.repeat(cloud.feature[keep][:, None], 3, axis=1))
-    return result
-
-
-def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
-    """``cloud`` thinned to ``voxel_mm`` voxels (or its spacing, if coarser; the grid starts at
-    its lowest corner): points, unit normals and feature averaged per voxel; the spacing stays
-    the cloud's. (numpy, column by column: 0.17 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
-    voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
-    low = bounds(cloud.points)[0]
-    cells = [np.floor((cloud.points[:, k] - low[k]) / voxel).astype(np.int64) for k in range(3)]  # column by column: no (n, 3) temporaries
-    size = [int(c.max()) + 1 for c in cells]
-    _, which, count = np.unique((cells[0] * size[1] + cells[1]) * size[2] + cells[2], return_inverse=True, return_counts=True)
-
-    def mean(values: np.ndarray) -> np.ndarray:
-        return np.bincount(which, values, len(count)) / count
-    points, normals = np.empty((len(count), 3)), np.empty((len(count), 3))
-    for k in range(3):
-        points[:, k], normals[:, k] = mean(cloud.points[:, k]), mean(cloud.normals[:, k])
-    feature = mean(cloud.feature) if cloud.feature is not None else None
-    length = np.sqrt(normals[:, 0]**2 + normals[:, 1]**2 + normals[:, 2]**2)[:, None]
-    length = np.maximum(length, 1e-12)  # opposite normals in one voxel cancel: no direction
-    return Cloud(points, normals / length, feature, cloud.spacing_mm)
 
 
 def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
@@ -225,8 +109,6 @@ def data_layer_stage(pair: ThinnedPair, last: StageResult, max_move_mm: float | 
     enough to be used (:data:`tol.MIN_FEATURE_AGREEMENT`), or moved the source over the
     overlap by more than ``max_move_mm``; where the move is not limited (None), also when it
     agrees no better than where the geometry left it (:data:`tol.MIN_AGREEMENT_GAIN`)."""
-    from alignment.texture_fit import fit_texture
-
     source, target = pair.clouds_at(tol.DATA_LAYER_VOXEL_MM)
     pixel = max(tol.TEXTURE_PIXEL_MM, tol.TEXTURE_PIXEL_SPACINGS * max(pair.source.spacing_mm or 0.0, pair.target.spacing_mm or 0.0))
     fit = fit_texture(source, target, last.T_target_source, last.constraint, pixel_mm=pixel)

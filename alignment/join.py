@@ -10,7 +10,7 @@ platform can be; the search tries only the shifts and turns a platform can make,
 a place that is not distinct.
 
 ``join_station`` returns the correction ``T_model_station`` (4, 4) in an
-:class:`~alignment.icp.AlignmentResult`, flagged when it should not be trusted.
+:class:`~alignment.results.AlignmentResult`, flagged when it should not be trusted.
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds
-from alignment.icp import AlignmentResult, Cloud
+from alignment.cloud import bounds
+from alignment.results import AlignmentResult
+from alignment.cloud import Cloud
 from alignment.plane_search import search_in_plane
 from alignment.sequence import align_to, cropped, merged, moved
 

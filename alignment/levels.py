@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.icp import Cloud, thinned
+from alignment.cloud import Cloud, thinned
 from alignment.sequence import cropped, moved
 
 PAIR_VOXELS_MM = (tol.MAIN_VOXEL_MM, tol.DETAILED_VOXEL_MM, tol.DATA_LAYER_VOXEL_MM)
@@ -28,7 +28,7 @@ thins the finest of them further."""
 @dataclass(frozen=True)
 class ThinnedCloud:
     """One measurement as the pair stages see it: ``levels`` maps a voxel size (mm) to the
-    measurement thinned to it (:func:`alignment.icp.thinned`); 0.0 stands for every point."""
+    measurement thinned to it (:func:`alignment.cloud.thinned`); 0.0 stands for every point."""
 
     levels: Mapping[float, Cloud]
 

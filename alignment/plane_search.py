@@ -23,9 +23,9 @@ import cv2
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds
+from alignment.cloud import bounds
 from alignment.correlation import masked_ncc, pixel_means, rasters
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.sequence import moved
 
 logger = logging.getLogger("scancell.alignment")

@@ -23,9 +23,11 @@ from itertools import combinations
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds, inside
+from alignment.cloud import bounds, inside
 from alignment.constraint import cross_matrix, motion_about, placement_information, twist_about
-from alignment.icp import AlignmentResult, Cloud, align
+from alignment.icp import align
+from alignment.results import AlignmentResult
+from alignment.cloud import Cloud
 from alignment.levels import ThinnedCloud
 from alignment.sequence import source_box, target_box
 

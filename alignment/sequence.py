@@ -16,8 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds, inside
-from alignment.icp import AlignmentResult, Cloud, align
+from alignment.cloud import bounds, inside
+from alignment.icp import align
+from alignment.results import AlignmentResult
+from alignment.cloud import Cloud
 
 logger = logging.getLogger("scancell.alignment")
 

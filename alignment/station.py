@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.icp import AlignmentResult, Cloud
+from alignment.results import AlignmentResult
+from alignment.cloud import Cloud
 from alignment.pose_graph import PairEdge, arm_prior, optimise, overlapping_pairs, pair_edge, pairs_of_summaries
 from alignment.sequence import attach_each, moved
 

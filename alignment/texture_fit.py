@@ -24,9 +24,9 @@ import numpy as np
 from scipy import ndimage
 
 from alignment import tolerances as tol
-from alignment.boxes import bounds
+from alignment.cloud import bounds
 from alignment.constraint import Constraint, motion_about, twist_about
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.texture import gaussian_blur
 
 

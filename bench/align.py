@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from record import publish
+from cell.sim.stagehand import VirtualStagehand
 from cell.nightly.job import align_day
 from cell.nightly.schedule import AlignmentCluster
 from cell.measure.capture import settings_for
@@ -49,7 +51,7 @@ from cell.sim.scoring.alignment import score_alignment
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site.model import Site
 from cell.site.parse import load_site
-from headdriver.calibration import HeadCalibration
+from headdriver.calibration.file import HeadCalibration
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
 SECTION = "north-panel-A"
@@ -78,8 +80,8 @@ def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, fl
     true_poses: dict[str, list] = {}
     devices.connect()
     try:
-        colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=truth.place_colour_chart, hand_eye=hand_eye)
-        truth.remove_artefact(colour.chart)
+        colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=VirtualStagehand(truth).place_colour_chart, hand_eye=hand_eye)
+        VirtualStagehand(truth).remove_artefact(colour.chart)
         session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=stations, fill_holes=0)
         hooks = RunHooks(confirm_platform=lambda name, where: True,
                          after_pose=lambda pose, folder, record: true_poses.__setitem__(folder.name, truth.rig_pose().T_room_head.tolist()))
@@ -122,7 +124,7 @@ def main() -> None:
         two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
         figures = score_alignment(report, true_poses, surface)
         points = [m for s in report["stations"] for m in s["measurements"]]
-        print(json.dumps({"align_s": round(two_s, 1), "align_1_worker_s": None if one_s is None else round(one_s, 1), "align_2_workers_s": round(two_s, 1),
+        publish(_result_name(args), {"align_s": round(two_s, 1), "align_1_worker_s": None if one_s is None else round(one_s, 1), "align_2_workers_s": round(two_s, 1),
                           "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
                           "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
                           "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
@@ -133,10 +135,19 @@ def main() -> None:
                           "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale,
                           "stations": len(report["stations"]), "joins_flagged": sum(bool(s["join"] and s["join"]["result"]["flagged"])
                                                                                     for s in report["stations"]),
-                          **{k: v for k, v in figures.items() if "across_stations" in k}}))
+                          **{k: v for k, v in figures.items() if "across_stations" in k}}, scale=args.scale)
     finally:
         if args.keep is None:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+def _result_name(args: argparse.Namespace) -> str:
+    """align, or align-seedN-... where the day measured is not the default one."""
+    parts = ["align"]
+    parts += [f"seed{args.seed}"] if args.seed != 7 else []
+    parts += [f"scale{args.scale:g}"] if args.scale != 0.3 else []
+    parts += ["-".join(f"{name}_{lift:.0f}" for name, lift in args.stations)] if args.stations != [("P1", 700.0)] else []
+    return "-".join(parts)
 
 
 def _station(text: str) -> tuple[str, float]:

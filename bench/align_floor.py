@@ -26,8 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from record import publish
 from alignment import tolerances as tol
-from alignment.icp import Cloud, align
+from alignment.icp import align
+from alignment.cloud import Cloud
 from alignment.station import graph_corrections, graph_pairs_of
 from cell.nightly import tasks as align_tasks
 from cell.nightly.inputs import measurement_cloud
@@ -100,7 +102,7 @@ def main() -> None:
     parser.add_argument("kept", type=Path, help="a folder bench/align.py --keep wrote (one station)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="align-floor-") as work:
-        print(json.dumps(study(args.kept, Path(work))))
+        publish("align_floor", study(args.kept, Path(work)))
 
 
 if __name__ == "__main__":

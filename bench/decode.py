@@ -41,10 +41,12 @@ REPO = Path(__file__).resolve().parents[1]
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
-from headdriver.calibration import HeadCalibration
+from record import publish
+from cell.sim.stagehand import VirtualStagehand
+from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import read_capture
-from headdriver.decode import DecodeSettings, _camera_info, decode_capture
-from headdriver.decode_reference import decode_hdr_reference, discontinuity_filter_reference, triangulate_reference
+from headdriver.decoding.decode import DecodeSettings, _camera_info, decode_capture
+from headdriver.decoding.decode_reference import decode_hdr_reference, discontinuity_filter_reference, triangulate_reference
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
 folder, calibration_file, warmup, colour_file = sys.argv[1:5]
@@ -53,7 +55,7 @@ from cell.measure.point_colour import capture_colour_images, scan_colour
 from headdriver.head_design import NOMINAL_HEAD
 from scancolour.calibration_file import ColourCalibration
 from scancolour.lighting import mirror_angle_deg, relative_irradiance
-from scancolour.per_point import point_colour
+from scancolour.point_colour_reference import point_colour
 calibration = HeadCalibration.load(calibration_file)
 colour_calibration = ColourCalibration.load(colour_file)
 warm = read_capture(warmup)
@@ -127,7 +129,7 @@ def _write_capture(scale: float, out: Path, seed: int) -> Path:
     from cell.measure.capture import CaptureRequest, take_capture
     from cell.sim.virtual_cell import build_virtual_cell
     from cell.site.parse import load_site
-    from headdriver.calibration import HeadCalibration
+    from headdriver.calibration.file import HeadCalibration
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
@@ -143,15 +145,15 @@ def _write_colour_calibration(out: Path) -> Path:
     from cell.calibrate.colour import calibrate_colour_job
     from cell.sim.virtual_cell import build_virtual_cell
     from cell.site.parse import load_site
-    from headdriver.calibration import HeadCalibration
+    from headdriver.calibration.file import HeadCalibration
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=0.25, seed=5)
     devices.connect()
     head = truth.head
     calibration = HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector)
-    colour = calibrate_colour_job(devices, site, calibration, section="north-panel-A", place_chart=truth.place_colour_chart)
-    truth.remove_artefact(colour.chart)
+    colour = calibrate_colour_job(devices, site, calibration, section="north-panel-A", place_chart=VirtualStagehand(truth).place_colour_chart)
+    VirtualStagehand(truth).remove_artefact(colour.chart)
     colour.save(out)
     return out
 
@@ -168,7 +170,8 @@ def main() -> None:
                                cwd=REPO, capture_output=True, text=True, check=True)
     result = json.loads(child.stdout.strip().splitlines()[-1])
     result["speedup"] = result["reference_s"] / result["decode_projector_s"]
-    print(json.dumps({"decode_s": round(result["decode_s"], 2), "decode_projector_s": round(result["decode_projector_s"], 2),
+    name = "decode" if args.scale == 1.0 else f"decode-scale{args.scale:g}"
+    publish(name, {"decode_s": round(result["decode_s"], 2), "decode_projector_s": round(result["decode_projector_s"], 2),
                       "reference_s": round(result["reference_s"], 2),
                       "speedup": round(result["speedup"], 1), "colour_s": round(result["colour_s"], 2),
                       "colour_first_s": round(result["colour_first_s"], 2),
@@ -177,7 +180,7 @@ def main() -> None:
                       "colour_agrees_with_numpy": result["colour_agrees_with_numpy"],
                       "coloured_fraction": round(result["coloured_fraction"], 4), "peak_rss_gb": round(result["peak_rss_gb"], 2),
                       "colour_peak_rss_gb": round(result["colour_peak_rss_gb"], 2),
-                      "points": result["points"], "scale": args.scale}))
+                      "points": result["points"], "scale": args.scale}, scale=args.scale)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from record import publish
 from cell.pose.positioning import Station
 from cell.site.parse import load_site
 from cell.pose.stations import plan_for
@@ -38,9 +39,9 @@ def main() -> None:
         started = time.perf_counter()
         plan = plan_for(station, kinematics, start_joints_rad=HOME)
         times.append(time.perf_counter() - started)
-    print(json.dumps({"plan_s": round(statistics.median(times), 3), "plan_max_s": round(max(times), 3), "poses": len(plan.poses),
+    publish("plan", {"plan_s": round(statistics.median(times), 3), "plan_max_s": round(max(times), 3), "poses": len(plan.poses),
                       "refused": len(plan.refused), "coverage": round(plan.coverage, 4),
-                      "neighbour_overlap": round(plan.neighbour_overlap, 3), "duration_s": round(plan.duration_s, 1)}))
+                      "neighbour_overlap": round(plan.neighbour_overlap, 3), "duration_s": round(plan.duration_s, 1)})
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ import json
 import time
 from pathlib import Path
 
+from record import publish
 from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
@@ -49,7 +50,7 @@ def main() -> None:
     result = {"render_test_s": round(test["seconds"], 2), "test_scale": TEST_SCALE, "frames": test["frames"]}
     if not args.skip_full:
         result["render_full_s"] = round(render_once(1.0)["seconds"], 2)
-    print(json.dumps(result))
+    publish("render" if not args.skip_full else "render_test_scale", result, scale=TEST_SCALE if args.skip_full else 1.0)
 
 
 if __name__ == "__main__":

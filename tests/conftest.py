@@ -1,4 +1,8 @@
-"""Shared helpers for tests that need the virtual cell."""
+"""Shared helpers for tests that need the virtual cell.
+
+Tests mirror the package tree; end-to-end tests (jobs and commands run on the virtual cell)
+live in tests/virtual_cell/ and carry the ``virtual_cell`` marker, so that
+``pytest -m "not virtual_cell"`` runs the unit tests alone."""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from cell.sim.stagehand import VirtualStagehand
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site.model import Site
@@ -16,6 +21,13 @@ from cell.site.parse import load_site
 
 DEMO_SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
 DEMO_SCALE = 0.15
+END_TO_END = Path(__file__).resolve().parent / "virtual_cell"
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if END_TO_END in Path(str(item.fspath)).parents:
+            item.add_marker(pytest.mark.virtual_cell)
 
 
 @pytest.fixture(scope="session")
@@ -57,7 +69,7 @@ def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
     ``colour-calibration.json`` fitted through it (made once a session), for runs at that
     scale and seed."""
     from cell.calibrate.colour import calibrate_colour_job
-    from headdriver.calibration import HeadCalibration
+    from headdriver.calibration.file import HeadCalibration
 
     folder = tmp_path_factory.mktemp("run-calibrations")
     devices, truth = build_virtual_cell(demo_site, scale=0.1, seed=4)
@@ -66,7 +78,7 @@ def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
     head.save(folder / "head-calibration.json")
     devices.connect()
     try:
-        colour = calibrate_colour_job(devices, demo_site, head, section="north-panel-A", place_chart=truth.place_colour_chart)
+        colour = calibrate_colour_job(devices, demo_site, head, section="north-panel-A", place_chart=VirtualStagehand(truth).place_colour_chart)
     finally:
         devices.close()
     colour.save(folder / "colour-calibration.json")

@@ -29,14 +29,14 @@ from cell.measure.acquire import MeasurementSettings, acquire
 from cell.measure.point_colour import CameraImages, capture_colour_images
 from cell.pose.positioning import Station, move_head, set_up
 from cell.site.model import Site
-from headdriver.calibration import HeadCalibration
+from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import RawCapture
 from headdriver.colour_images import ExposureStack
-from headdriver.decode import decode_capture
+from headdriver.decoding.decode import decode_capture
 from scancolour.calibration_file import ColourCalibration, PairCalibration
 from scancolour.lighting import LightGeometry, relative_irradiance
 from scancolour.models import select_colour_model
-from scancolour.reference import ILLUMINANT, OBSERVER, reference_xyz, white_xy
+from scancolour.reflectance import ILLUMINANT, OBSERVER, reference_xyz, white_xy
 
 logger = logging.getLogger("scancell.cell")
 
@@ -136,3 +136,14 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     return ColourCalibration(f"colour-{stamp}", head_calibration.id, spec.name, ILLUMINANT, OBSERVER,
                              REFERENCE_DISTANCE_MM, pairs)
+
+
+def pair_summary(calibration: ColourCalibration) -> list[dict]:
+    """Per camera-light pair: the selected form, training and leave-one-out dE2000."""
+    out = []
+    for pair in calibration.pairs:
+        report = pair.selected
+        out.append({"camera": pair.camera, "light": pair.light, "form": pair.model.form.name,
+                    "train_mean_de2000": round(report.train_mean_de2000, 3), "train_max_de2000": round(report.train_max_de2000, 3),
+                    "loo_mean_de2000": round(report.loo_mean_de2000, 3), "loo_max_de2000": round(report.loo_max_de2000, 3)})
+    return out

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from cell.calibrate.artefacts import PatchChartSpec
-from headdriver.artefact_fits import find_plane
+from headdriver.calibration.artefact_fits import find_plane
 
 RASTER_MM = 1.0
 """Cell size of the chart-plane raster the layout is matched in."""

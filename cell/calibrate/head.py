@@ -22,11 +22,11 @@ from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
 from cell.site.model import Site
-from headdriver.board_points import dense_samples, detect_corners, grey_image, projector_corners
-from headdriver.calibration import HeadCalibration
+from headdriver.calibration.board_points import dense_samples, detect_corners, grey_image, projector_corners
+from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import RawCapture
-from headdriver.decode import DecodeSettings, _camera_info, decode_pixels, frame_images
-from headdriver.head_calibration import BoardView, calibrate_head
+from headdriver.decoding.decode import DecodeSettings, _camera_info, decode_pixels, frame_images
+from headdriver.calibration.solve import BoardView, calibrate_head
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
 from planning.safety import PoseRejected

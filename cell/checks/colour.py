@@ -17,6 +17,7 @@ import colour
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from cell.backends import Referee, Stagehand
 from cell.calibrate.artefacts import PatchChartSpec, cie2017_sample_specs
 from cell.calibrate.views import head_looking_at, target_frame
 from cell.calibrate.colour import CHART_SHAPE, CHART_STANDOFF_MM, locate, patch_rgb
@@ -32,15 +33,15 @@ from cell.measure.point_colour import CameraImages, capture_colour_images, scan_
 from cell.pose.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
 from cell.site.model import Site
-from headdriver.calibration import HeadCalibration
-from headdriver.decode import decode_capture
+from headdriver.calibration.file import HeadCalibration
+from headdriver.decoding.decode import decode_capture
 from headdriver.head_design import NOMINAL_HEAD
 from headdriver.scan import Scan
 from scancolour.calibration_file import ColourCalibration
 from scancolour.combine import combine_lab
 from scancolour.model_forms import ModelForm
 from scancolour.models import fit_colour_model
-from scancolour.reference import reference_xyz, white_xy
+from scancolour.reflectance import reference_xyz, white_xy
 
 HELD_OUT_TILTS_DEG = ((12.0, 0.0), (0.0, -15.0))
 """Each held-out chart's tilt about its x and y axes, degrees."""
@@ -102,7 +103,7 @@ def floor_labs(camera_images: list[CameraImages], located: LocatedChart, lights:
     return out
 
 
-def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCalibration,  # type: ignore[no-untyped-def]
+def measure_held_out(devices: CellDevices, stagehand: Stagehand, station: Station, head: HeadCalibration,
                      calibration: ColourCalibration, spec: PatchChartSpec, tilt_deg: tuple[float, float],
                      hand_eye: HandEyeCalibration | None = None) -> ChartResult:
     """Put one held-out chart up in front of the head, measure it and score its patches."""
@@ -111,11 +112,11 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     move_head(devices, station, head_looking_at(T_room_target, centre, (0.0, 0.0, 0.0, 1.0)), label=spec.name,
               T_flange_head=T_flange_head_of(hand_eye))
     T_head_chart = _tilted_chart(spec, tilt_deg)
-    truth.place_colour_chart(T_head_chart, spec)
+    stagehand.place_colour_chart(T_head_chart, spec)
     try:
         capture = acquire(devices, colour_settings(station.site))
     finally:
-        truth.remove_artefact(spec.name)
+        stagehand.remove_artefact(spec.name)
     scan, maps = decode_capture(capture, head)
     images = capture_colour_images(capture)
     located = locate(images, maps, T_head_chart, spec)
@@ -128,7 +129,7 @@ def measure_held_out(devices: CellDevices, truth, station: Station, head: HeadCa
     return ChartResult(measured, reference, colour.delta_E(measured, reference, method="CIE 2000"), floor)
 
 
-def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibration,  # type: ignore[no-untyped-def]
+def run_colour_check(devices: CellDevices, stagehand: Stagehand, referee: Referee, site: Site, head: HeadCalibration,
                      calibration: ColourCalibration, *, section: str, hand_eye: HandEyeCalibration | None = None) -> dict:
     """The figures of `cell colour-check` (one JSON object); ``hand_eye`` aims the head and
     places the lights (None: the nominal design)."""
@@ -137,13 +138,13 @@ def run_colour_check(devices: CellDevices, truth, site: Site, head: HeadCalibrat
     progress, total = ProgressLine("colour check"), len(HELD_OUT_TILTS_DEG) + len(OVERLAP_SPOTS_MM)
     charts = []
     for spec, tilt in zip(cie2017_sample_specs(), HELD_OUT_TILTS_DEG):
-        charts.append(measure_held_out(devices, truth, station, head, calibration, spec, tilt, hand_eye))
+        charts.append(measure_held_out(devices, stagehand, station, head, calibration, spec, tilt, hand_eye))
         progress(len(charts), total, spec.name)
     de = np.concatenate([c.de2000 for c in charts])
     floor = np.concatenate([c.floor_de2000 for c in charts])
     sections = []
     for spot in OVERLAP_SPOTS_MM:
-        sections.append(measure_section_colour(devices, truth, station, head, calibration, spot, hand_eye))
+        sections.append(measure_section_colour(devices, referee, station, head, calibration, spot, hand_eye))
         progress(len(charts) + len(sections), total, f"{station.section.name} at {spot}")
     specular, highlighted_points = specular_de2000(sections[0])
     consistency, same_points = consistency_de2000(*sections)

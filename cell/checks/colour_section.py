@@ -12,6 +12,7 @@ import colour
 import numpy as np
 from scipy.spatial import cKDTree
 
+from cell.backends import Referee
 from cell.measure.lights import lights_in_head
 from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.pose.chain import T_flange_head_of
@@ -21,8 +22,8 @@ from cell.measure.acquire import acquire
 from cell.measure.point_colour import scan_colour
 from cell.pose.positioning import Station, face_spot
 from cell.checks.verify import point_spacing_mm
-from headdriver.calibration import HeadCalibration
-from headdriver.decode import decode_capture
+from headdriver.calibration.file import HeadCalibration
+from headdriver.decoding.decode import decode_capture
 from scancolour.calibration_file import ColourCalibration
 
 HIGHLIGHT_RATIO = 1.5
@@ -83,12 +84,12 @@ def _highlight_lift(image_signal: np.ndarray, camera: np.ndarray, green_per_y: n
         return (np.nanmax(luminance, axis=1) / np.nanmedian(luminance, axis=1)).astype(np.float32)
 
 
-def _true_lab(truth, room_points: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
-    return np.concatenate([truth.surface_lab(room_points[k:k + TRUTH_CHUNK]).astype(np.float32)
+def _true_lab(referee: Referee, room_points: np.ndarray) -> np.ndarray:
+    return np.concatenate([referee.surface_lab(room_points[k:k + TRUTH_CHUNK]).astype(np.float32)
                            for k in range(0, len(room_points), TRUTH_CHUNK)])
 
 
-def measure_section_colour(devices: CellDevices, truth, station: Station, head: HeadCalibration,  # type: ignore[no-untyped-def]
+def measure_section_colour(devices: CellDevices, referee: Referee, station: Station, head: HeadCalibration,
                            calibration: ColourCalibration, spot_mm: tuple[float, float],
                            hand_eye: HandEyeCalibration | None = None) -> SectionColour:
     """Measure the section at ``spot_mm`` and colour every point (``hand_eye``: as in
@@ -101,14 +102,14 @@ def measure_section_colour(devices: CellDevices, truth, station: Station, head: 
     cameras = [c["name"] for c in capture.metadata["cameras"]]
     del capture
     lift = _highlight_lift(point.image_signal, scan.camera, green_per_luminance(calibration, cameras))
-    T = truth.rig_pose().T_room_head
+    T = referee.true_T_room_head()
     room = (scan.points.astype(np.float64) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
     finish = np.full(len(scan), -1, dtype=np.int8)
     for camera in range(len(maps)):
         rows = np.flatnonzero(scan.camera == camera)
-        finish[rows] = truth.finish_pixels(camera, station.section.name)[scan.pixel[rows, 1], scan.pixel[rows, 0]]
-    return SectionColour(room, point.lab.astype(np.float32), lift, _true_lab(truth, room), finish,
-                         truth.finish_names(station.section.name), point_spacing_mm(scan))
+        finish[rows] = referee.finish_pixels(camera, station.section.name)[scan.pixel[rows, 1], scan.pixel[rows, 0]]
+    return SectionColour(room, point.lab.astype(np.float32), lift, _true_lab(referee, room), finish,
+                         referee.finish_names(station.section.name), point_spacing_mm(scan))
 
 
 def _de2000(a: np.ndarray, b: np.ndarray) -> np.ndarray:

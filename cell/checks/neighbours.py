@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cell.backends import Referee
 from cell.devices.bundle import CellDevices
 from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.pose.chain import T_flange_head_of, chain_T_room_head
@@ -61,7 +62,7 @@ def misalignment_mm(station: Station, believed: list[np.ndarray], true: list[np.
     return out
 
 
-def run_pose_chain_check(devices: CellDevices, truth, station: Station, hand_eye: HandEyeCalibration | None) -> dict:  # type: ignore[no-untyped-def]
+def run_pose_chain_check(devices: CellDevices, referee: Referee, station: Station, hand_eye: HandEyeCalibration | None) -> dict:
     """The pre-ICP misalignment of the GRID's neighbours (the cell set up at ``station``) with
     ``hand_eye``, and for comparison from the same reported poses with the nominal design and
     with the true head pose on the flange (what is left is the arm's own error)."""
@@ -69,7 +70,7 @@ def run_pose_chain_check(devices: CellDevices, truth, station: Station, hand_eye
     for u, v in neighbour_spots(station):
         face_spot(devices, station, u, v, T_flange_head=T_flange_head_of(hand_eye))
         links.append((devices.platform.position().T_room_platform, devices.lift.height_mm(), devices.arm.reported_pose()))
-        true.append(truth.rig_pose().T_room_head)
+        true.append(referee.true_T_room_head())
 
     def rms(T_flange_head: np.ndarray) -> list[float]:
         believed = [chain_T_room_head(*link, T_flange_head) for link in links]
@@ -77,6 +78,6 @@ def run_pose_chain_check(devices: CellDevices, truth, station: Station, hand_eye
     pairs = rms(T_flange_head_of(hand_eye))
     figures = {"pre_icp_misalignment_rms_mm": float(np.sqrt(np.mean(np.square(pairs)))), "pre_icp_misalignment_max_pair_mm": max(pairs),
                "pre_icp_misalignment_nominal_hand_eye_rms_mm": float(np.sqrt(np.mean(np.square(rms(T_flange_head_of(None)))))),
-               "pre_icp_misalignment_true_hand_eye_rms_mm": float(np.sqrt(np.mean(np.square(rms(truth.head.T_flange_head)))))}
+               "pre_icp_misalignment_true_hand_eye_rms_mm": float(np.sqrt(np.mean(np.square(rms(referee.true_T_flange_head())))))}
     return {**{k: round(v, 4) for k, v in figures.items()}, "neighbour_pairs": len(pairs), "measurements": len(true),
             "hand_eye_calibration_id": None if hand_eye is None else hand_eye.id}

@@ -15,14 +15,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from cell.backends import Referee, Stagehand
 from cell.calibrate.artefacts import BallBarSpec, PlaneSpec, SphereSpec
+from cell.devices.bundle import CellDevices
 from cell.measure.exposure import auto_exposures
 from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.progress import ProgressLine
-from headdriver.artefact_fits import INLIER_TOLERANCE_MM, find_plane, find_spheres, trimmed, trimmed_range
-from headdriver.calibration import HeadCalibration
-from headdriver.decode import decode_capture
+from cell.site.model import Site
+from headdriver.calibration.artefact_fits import INLIER_TOLERANCE_MM, find_plane, find_spheres, trimmed, trimmed_range
+from headdriver.calibration.file import HeadCalibration
+from headdriver.decoding.decode import decode_capture
 from headdriver.scan import Scan
 
 logger = logging.getLogger("scancell.cell")
@@ -62,15 +65,15 @@ def _pose(placement: Placement) -> np.ndarray:
     return T
 
 
-def _measure_artefact(devices, truth, placement: Placement, calibration: HeadCalibration) -> Scan:  # type: ignore[no-untyped-def]
+def _measure_artefact(devices: CellDevices, stagehand: Stagehand, placement: Placement, calibration: HeadCalibration) -> Scan:
     """The artefact placed, measured with exposures fitted to it, and taken away again."""
-    name = truth.place_verification_artefact(placement.kind, truth.rig_pose().T_room_head @ _pose(placement))
+    name = stagehand.place_verification_artefact(placement.kind, _pose(placement))
     try:
         regions = [_image_region(placement, calibration, camera.info, index) for index, camera in enumerate(devices.cameras)]
         settings = replace(FRINGES_ONLY, exposures_ms=auto_exposures(devices, regions=regions))
         scan, _ = decode_capture(acquire(devices, settings), calibration)
     finally:
-        truth.remove_artefact(name)
+        stagehand.remove_artefact(name)
     return scan
 
 
@@ -146,40 +149,42 @@ def point_spacing_mm(scan: Scan) -> float:
 FIGURES = {"sphere": sphere_figures, "ball-bar": ball_bar_figures, "plane": plane_figures}
 
 
-def measure_artefacts(devices, truth, station: Station, calibration: HeadCalibration, progress) -> list[dict]:  # type: ignore[no-untyped-def]
+def measure_artefacts(devices: CellDevices, stagehand: Stagehand, station: Station, calibration: HeadCalibration,
+                      progress: ProgressLine) -> list[dict]:
     """Every placement measured and evaluated; the head stands ARTEFACT_STANDOFF_MM from the wall."""
     width, height = station.section.size_mm
     face_spot(devices, station, width / 2, height / 2, distance_mm=ARTEFACT_STANDOFF_MM)
     results = []
     for k, placement in enumerate(PLACEMENTS):
-        scan = _measure_artefact(devices, truth, placement, calibration)
+        scan = _measure_artefact(devices, stagehand, placement, calibration)
         figures = FIGURES[placement.kind](scan, calibration)
         results.append({"kind": placement.kind, "centre_mm": placement.centre_mm, **{k2: float(v) for k2, v in figures.items()}})
         progress(k + 1, len(PLACEMENTS) + 1, placement.kind)
     return results
 
 
-def measure_section(devices, truth, station: Station, calibration: HeadCalibration) -> dict:  # type: ignore[no-untyped-def]
+def measure_section(devices: CellDevices, referee: Referee, station: Station, calibration: HeadCalibration) -> dict:
     """The demo section: relief against the truth, spacing, and HDR against single exposures on
     the glossy (lacquer, gilt) pixels."""
     width, height = station.section.size_mm
     face_spot(devices, station, width / 2, height / 2)
     scan, maps = decode_capture(acquire(devices, FRINGES_ONLY), calibration)
-    glossy = [truth.glossy_pixels(c, station.section.name) for c in range(len(maps))]
+    glossy = [referee.glossy_pixels(c, station.section.name) for c in range(len(maps))]
     hdr = np.mean([np.isfinite(m.position)[g].mean() for m, g in zip(maps, glossy)])
     single = np.mean([max(((m.usable >> e) & 1)[g].mean() for e in range(len(m.usable_per_exposure))) for m, g in zip(maps, glossy)])
-    return {**truth.relief_report(scan, station.section.name), "point_spacing_mm": point_spacing_mm(scan),
+    return {**referee.relief_report(scan, station.section.name), "point_spacing_mm": point_spacing_mm(scan),
             "valid_fraction_hdr": float(hdr), "valid_fraction_best_single": float(single), "points": len(scan)}
 
 
-def run_verify(devices, truth, site, calibration: HeadCalibration, *, section: str, scale: float) -> dict:  # type: ignore[no-untyped-def]
+def run_verify(devices: CellDevices, stagehand: Stagehand, referee: Referee, site: Site, calibration: HeadCalibration, *,
+               section: str, scale: float) -> dict:
     """The whole test; returns the figures (JSON-ready)."""
     calibration.check_cameras(tuple(camera.info.serial for camera in devices.cameras))
     station = Station.first_of(site, section)
     set_up(devices, station)
     progress = ProgressLine("verify")
-    artefacts = measure_artefacts(devices, truth, station, calibration, progress)
-    relief = measure_section(devices, truth, station, calibration)
+    artefacts = measure_artefacts(devices, stagehand, station, calibration, progress)
+    relief = measure_section(devices, referee, station, calibration)
     progress(len(PLACEMENTS) + 1, len(PLACEMENTS) + 1, "demo section")
 
     def worst(kind: str, key: str) -> float:

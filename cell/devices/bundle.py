@@ -1,9 +1,14 @@
-"""All devices of one cell, connected and put in their safe state together."""
+"""All devices of one cell, connected and put in their safe state together.
+
+``with devices:`` connects them all and, however the block ends, leaves lights and projector
+off, the arm and lift stopped and every device closed."""
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
+from types import TracebackType
 
 from cell.devices.arm import Arm
 from cell.devices.lift import Lift
@@ -54,8 +59,17 @@ class CellDevices:
         for device in reversed(self.all()):
             _quietly(device.close)
 
+    def __enter__(self) -> CellDevices:
+        self.connect()
+        return self
 
-def _quietly(action) -> None:  # type: ignore[no-untyped-def]
+    def __exit__(
+        self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+def _quietly(action: Callable[[], object]) -> None:
     try:
         action()
     except Exception as exc:  # noqa: BLE001 - safe-state actions must all be tried

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from headdriver.capture_io import RawCapture, read_capture
-from headdriver.fringe_stats import fringe_statistics
+from headdriver.decoding.fringe_stats import fringe_statistics
 from headdriver.interfaces import SensorInfo
 from headdriver.patterns import sequence_from_list
 

@@ -1,6 +1,6 @@
 """Per-point colour of a decoded measurement: every point gets XYZ and CIELab from the six
-lights' images of the camera that measured it (see :mod:`scancolour.per_point`; computed
-by the compiled :func:`scancolour.fast_colour.colour_points`)."""
+lights' images of the camera that measured it (see :mod:`scancolour.point_colour_reference`; computed
+by the compiled :func:`scancolour.point_colour.colour_points`)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,13 @@ import numpy as np
 
 from headdriver.capture_io import FrameRecord, RawCapture
 from headdriver.colour_images import CHROMA_WINDOW_CELLS, ExposureStack, exposure_stack
-from headdriver.decode import _camera_info
+from headdriver.decoding.decode import _camera_info
 from headdriver.scan import Scan
 from scancolour.calibration_file import ColourCalibration
-from headdriver.calibration import HeadCalibration
-from scancolour.fast_colour import colour_points
+from headdriver.calibration.file import HeadCalibration
+from scancolour.point_colour import colour_points
 from scancolour.lighting import LightGeometry
-from scancolour.per_point import ColourSettings, PointColour
+from scancolour.point_colour import ColourSettings, PointColour
 
 
 class ColourCaptureError(ValueError):

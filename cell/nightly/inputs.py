@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.texture import grid_spacing_mm, texture_feature
 from cell.archive.store import POINTS, ArchiveError, measurements, read_record
 from headdriver.scan import Scan

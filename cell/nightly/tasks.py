@@ -22,7 +22,7 @@ from typing import TypeVar
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.join import join_stations
 from alignment.levels import ThinnedCloud, thin
 from alignment.pose_graph import PairEdge, overlap_summary, pair_edge

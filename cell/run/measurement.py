@@ -27,8 +27,8 @@ from cell.measure.acquire import MeasurementSettings, acquire
 from cell.measure.point_colour import ColourCaptureError, scan_colour
 from cell.pose.positioning import Station, T_room_base_now
 from cell.run.plan import PlannedPose, RunPlan
-from headdriver.calibration import HeadCalibration
-from headdriver.decode import decode_capture
+from headdriver.calibration.file import HeadCalibration
+from headdriver.decoding.decode import decode_capture
 from headdriver.scan import Scan
 from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, check_pose
 from scancolour.calibration_file import ColourCalibration

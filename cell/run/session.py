@@ -4,7 +4,6 @@ Used by the command line and by `cell demo` (which brings its own connected devi
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import sys
@@ -26,7 +25,7 @@ from cell.run.planner import clicked_pose, plan_run, station_of
 from cell.site.model import Site
 from cell.site.parse import load_site
 from cell.pose.stations import nominal_T_room_base
-from headdriver.calibration import HeadCalibration
+from headdriver.calibration.file import HeadCalibration
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 from planning.safety import PoseRejected
 from planning.view_plan import PlanSettings
@@ -46,15 +45,6 @@ class RunSession:
     archive: Path
     hand_eye: HandEyeCalibration | None
     resumed: bool
-
-    @classmethod
-    def open(cls, args: argparse.Namespace, stations: list[tuple[str, float]] | None) -> RunSession:
-        from cell.cli.main import default_site, hand_eye_calibration
-
-        site = load_site(args.site or default_site())
-        hand_eye = hand_eye_calibration(args.hand_eye, default=Path(args.calibration).parent / HAND_EYE_NAME)
-        return cls.start(site, args.section, args.archive, hand_eye, resume=args.resume, new=args.new or args.dry_run,
-                         stations=stations, manual=args.manual, settings=PlanSettings(max_poses=args.poses), fill_holes=args.fill_holes)
 
     @classmethod
     def start(cls, site: Site, section: str, archive: Path, hand_eye: HandEyeCalibration | None, *, resume: bool = False,
@@ -84,12 +74,8 @@ class RunSession:
         from cell.backends import open_cell
 
         processing = load_processing(self.site, head, colour, self.hand_eye, source="virtual" if sim else "hardware")
-        devices, _ = open_cell(self.site, sim=sim, scale=scale, seed=seed)
-        devices.connect()
-        try:
+        with open_cell(self.site, sim=sim, scale=scale, seed=seed).devices as devices:
             return self.execute_on(devices, processing, hooks)
-        finally:
-            devices.close()
 
     def execute_on(self, devices, processing: Processing, hooks: RunHooks, *, at_least: int = 0) -> dict:  # type: ignore[no-untyped-def]
         """Run on ``devices`` (connected); journal it; return and save the report. A head

@@ -1,5 +1,7 @@
 """The simulator's truth: what real hardware would never tell, for tests, benchmarks and
-verification reports only. Nothing on the processing path may hold one of these."""
+verification reports only. Nothing on the processing path may hold one of these; jobs see
+it only through the stagehand (:mod:`cell.sim.stagehand`) and the referee
+(:mod:`cell.sim.scoring.referee`)."""
 
 from __future__ import annotations
 
@@ -51,31 +53,6 @@ class SimTruth:
         """Both cameras' per-pixel views (true surface points, normals, shading) now."""
         return self._world.views()
 
-    def pose_chain_report(self, pose_record: dict) -> dict[str, float]:
-        """Errors of a capture's believed pose chain against the truth (see cell.sim.scoring.measurement)."""
-        from cell.sim.scoring.measurement import pose_chain_report
-
-        return pose_chain_report(self, pose_record)
-
-    def hand_eye_error(self, T_flange_head: np.ndarray) -> tuple[float, float]:
-        """(translation mm, rotation deg) of an estimated ``T_flange_head`` from the head as mounted."""
-        from cell.sim.scoring.measurement import transform_error
-
-        return transform_error(T_flange_head, self.head.T_flange_head)
-
-    def head_clearance_mm(self, site) -> float:  # type: ignore[no-untyped-def]
-        """The head's true clearance from the site's walls and ceilings now (cell.sim.scoring.measurement)."""
-        from cell.sim.scoring.measurement import true_head_clearance_mm
-
-        return true_head_clearance_mm(self, site)
-
-    def alignment_scores(self, aligned: dict, true_T_room_head: dict[str, list], section: str) -> dict:
-        """An alignment report scored against the heads' true poses, carried to the head frame
-        of the measurements' calibration over ``section``'s true surface (cell.sim.scoring.alignment.score_alignment)."""
-        from cell.sim.scoring.alignment import score_alignment
-
-        return score_alignment(aligned, true_T_room_head, self.room.sections[section])
-
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection
@@ -104,45 +81,6 @@ class SimTruth:
         placed = place_sources(self._world.illumination, pose, self._world.head)
         return {name: (T_head_room[:3, :3] @ p.position + T_head_room[:3, 3], T_head_room[:3, :3] @ p.axis)
                 for name, p in placed.items() if name != "projector"}
-
-    def place_charuco(self, T_room_board: np.ndarray, spec=None) -> None:  # type: ignore[no-untyped-def]
-        """Put the virtual ChArUco board up at ``T_room_board`` (as an operator mounts it)."""
-        from cell.calibrate.artefacts import CharucoSpec
-        from cell.sim.artefacts import charuco_board
-
-        self.room.place(charuco_board(T_room_board, spec or CharucoSpec()))
-
-    def place_colour_chart(self, T_head_chart: np.ndarray, spec=None) -> None:  # type: ignore[no-untyped-def]
-        """Put the virtual ColorChecker (or another chart ``spec``) up in front of the head
-        where ``T_head_chart`` (4, 4) asks, as an operator mounts it by the head's laser
-        pointers: relative to where the head really is, a few mm and about a degree off."""
-        from scipy.spatial.transform import Rotation
-
-        from cell.calibrate.artefacts import colorchecker_spec
-        from cell.sim.artefacts import PatchChart
-
-        mounting = np.eye(4)
-        mounting[:3, :3] = Rotation.from_euler("xyz", [0.8, -0.6, 1.2], degrees=True).as_matrix()
-        mounting[:3, 3] = [3.5, -2.5, 2.0]
-        self.room.place(PatchChart(self.rig_pose().T_room_head @ T_head_chart @ mounting, spec or colorchecker_spec()))
-
-    def remove_artefact(self, name: str) -> None:
-        self.room.remove(name)
-
-    def relief_report(self, scan, section: str) -> dict[str, float]:  # type: ignore[no-untyped-def]
-        """A scan taken at the current pose against the section's true relief (cell.sim.scoring.measurement)."""
-        from cell.sim.scoring.measurement import relief_report
-
-        return relief_report(self, scan, section)
-
-    def place_verification_artefact(self, kind: str, T_room_artefact: np.ndarray) -> str:
-        """Put a VDI/VDE 2634-2 artefact (``sphere``, ``ball-bar`` or ``plane``, with its
-        certified dimensions) at ``T_room_artefact``; returns the name to remove it by."""
-        from cell.sim.artefacts import ball_bar, flat_plane, sphere
-
-        surface = {"sphere": sphere, "ball-bar": ball_bar, "plane": flat_plane}[kind](T_room_artefact)
-        self.room.place(surface)
-        return surface.name
 
     def glossy_pixels(self, camera: int, section: str) -> np.ndarray:
         """(h, w) bool: pixels of camera ``camera`` that see a glossy (lacquer or gilt) part of

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cell.design import LIGHT_NAMES
-from cell.site.schema import Fields, SiteFileError
+from cell.site.schema import UnknownSiteName
 
 SCHEMA_VERSION = 1
 DEFAULT_LIFT_HEIGHTS_MM = (500.0, 1500.0, 2500.0)
@@ -149,7 +149,7 @@ class Site:
         for wall in self.walls:
             if wall.name == name:
                 return wall
-        raise KeyError(f"{self.path}: no wall named {name!r} (walls: {', '.join(w.name for w in self.walls)})")
+        raise UnknownSiteName(f"{self.path}: no wall named {name!r} (walls: {', '.join(w.name for w in self.walls)})")
 
     def section(self, name: str) -> tuple[Wall, Section]:
         for wall in self.planes:
@@ -157,4 +157,4 @@ class Site:
                 if section.name == name:
                     return wall, section
         names = [s.name for w in self.planes for s in w.sections]
-        raise KeyError(f"{self.path}: no section named {name!r} (sections: {', '.join(names)})")
+        raise UnknownSiteName(f"{self.path}: no section named {name!r} (sections: {', '.join(names)})")

@@ -23,6 +23,15 @@ from cell.site.model import (
 )
 from cell.site.schema import Fields, SiteFileError
 
+REPO_SITES = Path(__file__).resolve().parents[2] / "sites"
+DEFAULT_SITE = "demo-cabinet.toml"
+
+
+def default_site_path() -> Path:
+    """sites/demo-cabinet.toml of the working directory, else of the source tree."""
+    local = Path("sites") / DEFAULT_SITE
+    return local if local.is_file() else REPO_SITES / DEFAULT_SITE
+
 
 def load_site(path: Path | str) -> Site:
     """Read and validate a site file; raise :class:`SiteFileError` naming file and field."""

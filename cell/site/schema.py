@@ -18,6 +18,14 @@ class SiteFileError(ValueError):
         self.field = field
 
 
+class UnknownSiteName(KeyError):
+    """A wall, section, platform position or lift height that the site file does not have;
+    the message names the file and what it does have."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
 class Fields:
     """A table of a site file with its dotted location, for precise error messages."""
 

@@ -41,7 +41,7 @@ class PairCalibration:
     report. ``patch_rgb`` (k, 3): corrected linear RGB of the chart's k patches;
     ``patch_xyz`` (k, 3) their reference XYZ (D65, 2 deg, 0-1); ``chart_irradiance`` the
     light's median relative irradiance on the chart (how well it reaches where it was
-    calibrated; see :mod:`scancolour.per_point`)."""
+    calibrated; see :mod:`scancolour.point_colour_reference`)."""
 
     camera: str
     light: str

@@ -5,7 +5,7 @@ other lights kept). A viewer may show their average so that seams between measur
 not distract. That average is *not* a measurement: it mixes points of several
 measurements, so it is returned as a :class:`DisplayColour`, never as a plain array, and
 nothing in scancell writes it into a measurement's data or its PLY file. Documentary colour
-is the per-measurement CIELab of :mod:`scancolour.per_point`.
+is the per-measurement CIELab of :mod:`scancolour.point_colour_reference`.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """CIELab to 8-bit sRGB, for exchange formats that hold only RGB (E57 viewers) and for the
-alignment's texture feature; the documentary colour stays the CIELab (:mod:`scancolour.per_point`).
+alignment's texture feature; the documentary colour stays the CIELab (:mod:`scancolour.point_colour_reference`).
 
 The conversion is CIE 1976 L*a*b* -> XYZ (relative to the given white), chromatic adaptation
 to D65 and the sRGB primaries (one 3 x 3 matrix, taken from colour-science's own

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 
 BOSSES = np.random.default_rng(3).uniform([0, 0, 1.0, 4.0], [420, 120, 4.0, 12.0], (70, 4))
 """(x, y, height, width) mm of the relief's bosses."""

@@ -11,7 +11,9 @@ from scipy.spatial.transform import Rotation
 
 import open3d as o3d
 
-from alignment.icp import Cloud, align, is_flat, to_open3d
+from alignment.icp import align, is_flat
+
+from alignment.cloud import Cloud, to_open3d
 from alignment.texture import hsl_saturation, texture_feature
 from relief import painted_panel
 

@@ -9,7 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from alignment import tolerances as tol
-from alignment.icp import Cloud, align, is_flat
+from alignment.icp import align, is_flat
+from alignment.cloud import Cloud
 
 from relief import misalignment, relief as _relief, rms_error_mm as _rms_error_mm
 

@@ -10,7 +10,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from alignment import tolerances as tol
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.correlation import masked_ncc
 from alignment.plane_search import search_in_plane
 from alignment.sequence import moved

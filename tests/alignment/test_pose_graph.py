@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.pose_graph import overlapping_pairs
 from alignment.sequence import moved
 from alignment.station import graph_corrections, graph_pairs, in_process_edges

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from alignment.constraint import constraint_of
-from alignment.icp import Cloud
+from alignment.cloud import Cloud
 from alignment.texture_fit import fit_texture
 
 SPOTS = np.random.default_rng(5).uniform([-5, -5, -0.4, 0.4], [95, 45, 0.4, 1.5], (900, 4))

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from headdriver.board_points import CornerSet
+from headdriver.calibration.board_points import CornerSet
 from headdriver.camera_model import CameraModel
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from headdriver.calibration import CalibrationFileError, new_calibration_id
+from headdriver.calibration.file import CalibrationFileError, new_calibration_id
 from headdriver.json_files import read_json, write_json_atomic
 
 FORMAT_NAME = "scancell-hand-eye-calibration"

@@ -28,10 +28,10 @@ from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
 from cell.site.model import Site
-from headdriver.board_points import CornerSet, detect_corners, grey_image
-from headdriver.calibration import HeadCalibration
+from headdriver.calibration.board_points import CornerSet, detect_corners, grey_image
+from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import RawCapture
-from headdriver.decode import _camera_info
+from headdriver.decoding.decode import _camera_info
 from planning.safety import PoseRejected
 
 logger = logging.getLogger("scancell.cell")

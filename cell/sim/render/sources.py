@@ -3,7 +3,7 @@
 Levels are set on the 18 % grey reference of :mod:`cell.sim.render.radiometry`, green channel:
 - projector white at 500 mm: 22.5 e-/ms, i.e. 30 % of the 15 ke- full well at the nominal
   200 ms exposure; a mid-grey matte surface then shows B / sigma_I of about 47 there
-  (40-52 by Bayer channel; tests/sim/test_render_physics.py measures it), about 20 at 50 ms
+  (40-52 by Bayer channel; tests/cell/sim/render/test_render_physics.py measures it), about 20 at 50 ms
   and 70 at 500 ms, where white pigments saturate;
 - each measuring light on its axis at its reference distance: 12 e-/ms (12 % of full well at
   150 ms, so that white pigments stay below saturation in the colour images);

@@ -1,0 +1,1 @@
+"""headdriver.calibration.file."""

@@ -1,0 +1,1 @@
+"""headdriver.decoding."""
