@@ -48,8 +48,14 @@ class Cloud:
             value = np.array(value, dtype=np.float64)
             value.flags.writeable = False
             object.__setattr__(self, name, value)
-        if self.points.shape != self.normals.shape or self.points.ndim != 2 or self.points.shape[1] != 3:
-            raise ValueError(f"points and normals must both be (n, 3), got {self.points.shape} and {self.normals.shape}")
+        if (
+            self.points.shape != self.normals.shape
+            or self.points.ndim != 2
+            or self.points.shape[1] != 3
+        ):
+            raise ValueError(
+                f"points and normals must both be (n, 3), got {self.points.shape} and {self.normals.shape}"
+            )
         if self.feature is not None and self.feature.shape != (len(self.points),):
             raise ValueError(f"feature must be ({len(self.points)},), got {self.feature.shape}")
         if self.spacing_mm is None and len(self.points) > 1:
@@ -64,18 +70,26 @@ def estimate_spacing_mm(points: np.ndarray) -> float:
     return float(np.median(distances[:, 1]))
 
 
-def to_open3d(cloud: Cloud, voxel_mm: float | None, max_points: int | None = None) -> o3d.geometry.PointCloud:
+def to_open3d(
+    cloud: Cloud, voxel_mm: float | None, max_points: int | None = None
+) -> o3d.geometry.PointCloud:
     """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point;
     :func:`thinned`) and then to at most ``max_points`` (a seeded random subset); the feature
     rides in all three colour channels (FACTS.md)."""
     cloud = thinned(cloud, voxel_mm) if voxel_mm else cloud
     keep = slice(None)
     if max_points is not None and len(cloud.points) > max_points:
-        keep = np.sort(np.random.default_rng(0).choice(len(cloud.points), max_points, replace=False))
-    result = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(cloud.points[keep])))  # Open3D takes writable buffers only
+        keep = np.sort(
+            np.random.default_rng(0).choice(len(cloud.points), max_points, replace=False)
+        )
+    result = o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(np.array(cloud.points[keep]))
+    )  # Open3D takes writable buffers only
     result.normals = o3d.utility.Vector3dVector(np.array(cloud.normals[keep]))
     if cloud.feature is not None:
-        result.colors = o3d.utility.Vector3dVector(np.repeat(cloud.feature[keep][:, None], 3, axis=1))
+        result.colors = o3d.utility.Vector3dVector(
+            np.repeat(cloud.feature[keep][:, None], 3, axis=1)
+        )
     return result
 
 
@@ -85,16 +99,23 @@ def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
     the cloud's. (numpy, column by column: 0.17 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
     voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
     low = bounds(cloud.points)[0]
-    cells = [np.floor((cloud.points[:, k] - low[k]) / voxel).astype(np.int64) for k in range(3)]  # column by column: no (n, 3) temporaries
+    cells = [
+        np.floor((cloud.points[:, k] - low[k]) / voxel).astype(np.int64) for k in range(3)
+    ]  # column by column: no (n, 3) temporaries
     size = [int(c.max()) + 1 for c in cells]
-    _, which, count = np.unique((cells[0] * size[1] + cells[1]) * size[2] + cells[2], return_inverse=True, return_counts=True)
+    _, which, count = np.unique(
+        (cells[0] * size[1] + cells[1]) * size[2] + cells[2],
+        return_inverse=True,
+        return_counts=True,
+    )
 
     def mean(values: np.ndarray) -> np.ndarray:
         return np.bincount(which, values, len(count)) / count
+
     points, normals = np.empty((len(count), 3)), np.empty((len(count), 3))
     for k in range(3):
         points[:, k], normals[:, k] = mean(cloud.points[:, k]), mean(cloud.normals[:, k])
     feature = mean(cloud.feature) if cloud.feature is not None else None
-    length = np.sqrt(normals[:, 0]**2 + normals[:, 1]**2 + normals[:, 2]**2)[:, None]
+    length = np.sqrt(normals[:, 0] ** 2 + normals[:, 1] ** 2 + normals[:, 2] ** 2)[:, None]
     length = np.maximum(length, 1e-12)  # opposite normals in one voxel cancel: no direction
     return Cloud(points, normals / length, feature, cloud.spacing_mm)

@@ -71,7 +71,9 @@ def motion_about(twist: np.ndarray, centre: np.ndarray, radius: float = 1.0) -> 
     return T
 
 
-def held_to_geometry(T_start: np.ndarray, T_result: np.ndarray, constraint: Constraint) -> np.ndarray:
+def held_to_geometry(
+    T_start: np.ndarray, T_result: np.ndarray, constraint: Constraint
+) -> np.ndarray:
     """``T_result`` (4, 4) with its motion from ``T_start`` kept only along the directions the
     geometry holds (``constraint`` taken at the result, in the target's frame)."""
     if not constraint.weak.any():
@@ -90,7 +92,9 @@ def held_information(constraint: Constraint, sigma_mm: float) -> np.ndarray:
     fully (a plane facing it). Its errors are those of the two measurements' shapes, common
     to all the matched points, so their number does not make it any surer."""
     strong = ~constraint.weak
-    about_centre = (constraint.directions[:, strong] * constraint.strengths[strong]) @ constraint.directions[:, strong].T
+    about_centre = (
+        constraint.directions[:, strong] * constraint.strengths[strong]
+    ) @ constraint.directions[:, strong].T
     to_centre = np.zeros((6, 6))
     to_centre[:3, :3] = constraint.radius_mm * np.eye(3)
     to_centre[3:, 3:] = np.eye(3)

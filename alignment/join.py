@@ -21,10 +21,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.cloud import bounds
-from alignment.results import AlignmentResult
-from alignment.cloud import Cloud
+from alignment.cloud import Cloud, bounds
 from alignment.plane_search import search_in_plane
+from alignment.results import AlignmentResult
 from alignment.sequence import align_to, cropped, merged, moved
 
 logger = logging.getLogger("scancell.alignment")
@@ -44,13 +43,32 @@ def _searched(station: Cloud, model: Cloud, direct: AlignmentResult | None) -> A
     found = None if near is None else search_in_plane(station, near)
     if found is None or found.flagged:
         why = "overlaps nothing joined before it" if found is None else found.flagged
-        return AlignmentResult(np.eye(4) if found is None else found.T_target_source, 0.0, float("inf"), False, "plane_search", (),
-                               why if direct is None else f"{direct.flagged} where it was believed, and {why}")
-    logger.info("station placed by the plane search (correlation %.2f, next %.2f): %.1f mm off", found.score, found.runner_up,
-                np.linalg.norm(found.T_target_source[:3, 3]))
+        return AlignmentResult(
+            np.eye(4) if found is None else found.T_target_source,
+            0.0,
+            float("inf"),
+            False,
+            "plane_search",
+            (),
+            why if direct is None else f"{direct.flagged} where it was believed, and {why}",
+        )
+    logger.info(
+        "station placed by the plane search (correlation %.2f, next %.2f): %.1f mm off",
+        found.score,
+        found.runner_up,
+        np.linalg.norm(found.T_target_source[:3, 3]),
+    )
     refined = align_to(moved(station, found.T_target_source), [model])
     T = refined.T_target_source @ found.T_target_source
-    return AlignmentResult(T, refined.fitness, refined.rmse_mm, refined.converged, refined.stage, refined.stages, refined.flagged)
+    return AlignmentResult(
+        T,
+        refined.fitness,
+        refined.rmse_mm,
+        refined.converged,
+        refined.stage,
+        refined.stages,
+        refined.flagged,
+    )
 
 
 def join_station(station: Cloud, model: Cloud, *, platform_moved: bool = True) -> AlignmentResult:
@@ -65,14 +83,16 @@ def join_station(station: Cloud, model: Cloud, *, platform_moved: bool = True) -
     return direct if not direct.flagged else _searched(station, model, direct)
 
 
-def join_stations(stations: Sequence[Cloud], platform_moved: Sequence[bool] | None = None) -> tuple[AlignmentResult | None, ...]:
+def join_stations(
+    stations: Sequence[Cloud], platform_moved: Sequence[bool] | None = None
+) -> tuple[AlignmentResult | None, ...]:
     """Each station after the first (the anchor) joined onto those before it; None for the
     anchor. ``platform_moved``: per station, whether the platform was moved to it from the
     station before (default: always). A flagged join is recorded and not applied
     (docs/decisions/0015)."""
     moved_to = list(platform_moved) if platform_moved is not None else [True] * len(stations)
     placed, results = [stations[0]], [None]
-    for station, platform in zip(stations[1:], moved_to[1:]):
+    for station, platform in zip(stations[1:], moved_to[1:], strict=True):
         result = join_station(station, merged(placed), platform_moved=platform)
         results.append(result)
         placed.append(station if result.flagged else moved(station, result.T_target_source))

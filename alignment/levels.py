@@ -39,7 +39,11 @@ class ThinnedCloud:
 
     def moved(self, T: np.ndarray) -> ThinnedCloud:
         """Every level with ``T`` (4, 4) applied (this one itself for the identity: the nightly job's edges start there)."""
-        return self if np.array_equal(T, np.eye(4)) else ThinnedCloud({v: moved(c, T) for v, c in self.levels.items()})
+        return (
+            self
+            if np.array_equal(T, np.eye(4))
+            else ThinnedCloud({v: moved(c, T) for v, c in self.levels.items()})
+        )
 
     def cropped(self, low: np.ndarray, high: np.ndarray) -> ThinnedCloud | None:
         """Every level cut to the box [``low``, ``high``] (mm); None where a level has no point there."""

@@ -37,23 +37,41 @@ from alignment.pose_graph import PairEdge, optimise
 logger = logging.getLogger("scancell.alignment")
 
 
-def _delta_edge(edge: PairEdge, placements: Sequence[np.ndarray], corrections: Sequence[np.ndarray]) -> PairEdge:
+def _delta_edge(
+    edge: PairEdge, placements: Sequence[np.ndarray], corrections: Sequence[np.ndarray]
+) -> PairEdge:
     i, j = edge.i, edge.j
-    T = placements[j] @ corrections[j] @ edge.T_j_i @ np.linalg.inv(corrections[i]) @ np.linalg.inv(placements[i])
+    T = (
+        placements[j]
+        @ corrections[j]
+        @ edge.T_j_i
+        @ np.linalg.inv(corrections[i])
+        @ np.linalg.inv(placements[i])
+    )
     return PairEdge(i, j, T, edge.information, edge.fitness, edge.result)
 
 
-def model_corrections(placements: Sequence[np.ndarray], corrections: Sequence[np.ndarray], edges: Sequence[PairEdge],
-                      samples: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
+def model_corrections(
+    placements: Sequence[np.ndarray],
+    corrections: Sequence[np.ndarray],
+    edges: Sequence[PairEdge],
+    samples: Sequence[np.ndarray],
+) -> tuple[np.ndarray, ...]:
     """Per node, ``F_k`` (4, 4): its measurement's correction in the model (see the module).
     ``placements``: each node's station join ``J`` (4, 4); ``corrections``: its correction
     ``C`` (4, 4) within the station; ``edges``: between nodes (``T_j_i`` as the pose graph's
     edges have it, from the measurements as believed); ``samples``: each node's points
     (n, 3) mm, believed room frame, for the arm's prior."""
     usable = [_delta_edge(e, placements, corrections) for e in edges if e.usable]
-    targets = [J @ np.linalg.inv(C) @ np.linalg.inv(J) for J, C in zip(placements, corrections)]
-    placed = [s @ (J @ C)[:3, :3].T + (J @ C)[:3, 3] for s, J, C in zip(samples, placements, corrections)]
+    targets = [
+        J @ np.linalg.inv(C) @ np.linalg.inv(J)
+        for J, C in zip(placements, corrections, strict=True)
+    ]
+    placed = [
+        s @ (J @ C)[:3, :3].T + (J @ C)[:3, 3]
+        for s, J, C in zip(samples, placements, corrections, strict=True)
+    ]
     priors = [placement_information(p, np.eye(3), tol.ARM_PRIOR_MM) for p in placed]
     about = np.mean(np.concatenate(placed), axis=0)
     deltas = optimise(targets, usable, priors, about=about) if usable else targets
-    return tuple(delta @ J @ C for delta, J, C in zip(deltas, placements, corrections))
+    return tuple(delta @ J @ C for delta, J, C in zip(deltas, placements, corrections, strict=True))

@@ -51,7 +51,21 @@ class AlignmentResult:
 
     def to_dict(self) -> dict:
         """JSON-ready, for a node's metadata."""
-        return {"T_target_source": self.T_target_source.tolist(), "fitness": round(self.fitness, 4), "rmse_mm": round(self.rmse_mm, 5),
-                "converged": self.converged, "stage": self.stage, "flagged": self.flagged, "held_in_part": self.held_in_part,
-                "stages": [{"name": s.name, "fitness": round(s.fitness, 4), "rmse_mm": round(s.rmse_mm, 5),
-                            "weak_directions": s.weak_directions} for s in self.stages]}
+        return {
+            "T_target_source": self.T_target_source.tolist(),
+            "fitness": round(self.fitness, 4),
+            "rmse_mm": round(self.rmse_mm, 5),
+            "converged": self.converged,
+            "stage": self.stage,
+            "flagged": self.flagged,
+            "held_in_part": self.held_in_part,
+            "stages": [
+                {
+                    "name": s.name,
+                    "fitness": round(s.fitness, 4),
+                    "rmse_mm": round(s.rmse_mm, 5),
+                    "weak_directions": s.weak_directions,
+                }
+                for s in self.stages
+            ],
+        }

@@ -16,10 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.cloud import bounds, inside
+from alignment.cloud import Cloud, bounds, inside
 from alignment.icp import align
 from alignment.results import AlignmentResult
-from alignment.cloud import Cloud
 
 logger = logging.getLogger("scancell.alignment")
 
@@ -40,7 +39,12 @@ class SequenceResult:
 
 def moved(cloud: Cloud, T: np.ndarray) -> Cloud:
     """``cloud`` with ``T`` (4, 4) applied (points and normals; the feature travels along)."""
-    return Cloud(cloud.points @ T[:3, :3].T + T[:3, 3], cloud.normals @ T[:3, :3].T, cloud.feature, cloud.spacing_mm)
+    return Cloud(
+        cloud.points @ T[:3, :3].T + T[:3, 3],
+        cloud.normals @ T[:3, :3].T,
+        cloud.feature,
+        cloud.spacing_mm,
+    )
 
 
 def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud | None:
@@ -49,12 +53,23 @@ def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud
     parts = [(c, within) for c, within in parts if within.any()]
     if not parts:
         return None
-    feature = None if any(c.feature is None for c, _ in parts) else np.concatenate([c.feature[i] for c, i in parts])
+    feature = (
+        None
+        if any(c.feature is None for c, _ in parts)
+        else np.concatenate([c.feature[i] for c, i in parts])
+    )
     spacing = max(c.spacing_mm or 0.0 for c, _ in parts) or None
-    return Cloud(np.concatenate([c.points[i] for c, i in parts]), np.concatenate([c.normals[i] for c, i in parts]), feature, spacing)
+    return Cloud(
+        np.concatenate([c.points[i] for c, i in parts]),
+        np.concatenate([c.normals[i] for c, i in parts]),
+        feature,
+        spacing,
+    )
 
 
-def align_sequence(clouds: Sequence[Cloud], *, progress: Callable[[int, int, str], None] | None = None) -> SequenceResult:
+def align_sequence(
+    clouds: Sequence[Cloud], *, progress: Callable[[int, int, str], None] | None = None
+) -> SequenceResult:
     """Align ``clouds`` (room frame, as believed) in order, each against those before it; the
     first is the anchor. A flagged alignment is recorded but not applied: that measurement
     stays where the cell put it (its correction is the identity) until an operator has looked."""
@@ -64,8 +79,12 @@ def align_sequence(clouds: Sequence[Cloud], *, progress: Callable[[int, int, str
     return SequenceResult((np.eye(4), *rest.corrections), (None, *rest.results))
 
 
-def attach_each(clouds: Sequence[Cloud], aligned: Sequence[Cloud], *,
-                progress: Callable[[int, int, str], None] | None = None) -> SequenceResult:
+def attach_each(
+    clouds: Sequence[Cloud],
+    aligned: Sequence[Cloud],
+    *,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> SequenceResult:
     """Attach ``clouds`` one by one to ``aligned`` (already in place) and to those attached
     before them (as manual measurements join their aligned automatic node). Flagged results
     are recorded, not applied."""
@@ -77,15 +96,28 @@ def attach_each(clouds: Sequence[Cloud], aligned: Sequence[Cloud], *,
         results.append(result)
         aligned.append(moved(cloud, correction))
         if progress:
-            progress(k + 1, len(clouds), f"{result.rmse_mm * 1000:.0f} um RMS" + (f", {result.flagged}" if result.flagged else ""))
+            progress(
+                k + 1,
+                len(clouds),
+                f"{result.rmse_mm * 1000:.0f} um RMS"
+                + (f", {result.flagged}" if result.flagged else ""),
+            )
     return SequenceResult(tuple(corrections), tuple(results))
 
 
 def merged(clouds: Sequence[Cloud]) -> Cloud:
     """``clouds`` as one cloud (their spacing the largest of theirs)."""
-    feature = None if any(c.feature is None for c in clouds) else np.concatenate([c.feature for c in clouds])
-    return Cloud(np.concatenate([c.points for c in clouds]), np.concatenate([c.normals for c in clouds]), feature,
-                 max(c.spacing_mm or 0.0 for c in clouds) or None)
+    feature = (
+        None
+        if any(c.feature is None for c in clouds)
+        else np.concatenate([c.feature for c in clouds])
+    )
+    return Cloud(
+        np.concatenate([c.points for c in clouds]),
+        np.concatenate([c.normals for c in clouds]),
+        feature,
+        max(c.spacing_mm or 0.0 for c in clouds) or None,
+    )
 
 
 def _inner_box(points: np.ndarray, margin_mm: float) -> tuple[np.ndarray, np.ndarray]:
@@ -129,5 +161,7 @@ def align_to(cloud: Cloud, aligned: Sequence[Cloud]) -> AlignmentResult:
     measurement ended 0.011 mm off instead of 0.003."""
     source, target = overlap_of(cloud, aligned)
     if target is None or source is None:
-        return AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (), "overlaps nothing aligned before it")
+        return AlignmentResult(
+            np.eye(4), 0.0, float("inf"), False, "none", (), "overlaps nothing aligned before it"
+        )
     return align(source, target)

@@ -31,9 +31,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from alignment import tolerances as tol
-from alignment.results import AlignmentResult
 from alignment.cloud import Cloud
-from alignment.pose_graph import PairEdge, arm_prior, optimise, overlapping_pairs, pair_edge, pairs_of_summaries
+from alignment.pose_graph import (
+    PairEdge,
+    arm_prior,
+    optimise,
+    overlapping_pairs,
+    pair_edge,
+    pairs_of_summaries,
+)
+from alignment.results import AlignmentResult
 from alignment.sequence import attach_each, moved
 
 logger = logging.getLogger("scancell.alignment")
@@ -63,8 +70,14 @@ class StationAlignment:
 
 def in_process_edges(clouds: Sequence[Cloud]) -> EdgeMap:
     """An :data:`EdgeMap` computing every edge here, one after the other."""
-    def edges(pairs: Sequence[tuple[int, int]], corrections: Sequence[np.ndarray]) -> list[PairEdge | None]:
-        return [pair_edge(clouds[i], clouds[j], corrections[i], corrections[j], i, j) for i, j in pairs]
+
+    def edges(
+        pairs: Sequence[tuple[int, int]], corrections: Sequence[np.ndarray]
+    ) -> list[PairEdge | None]:
+        return [
+            pair_edge(clouds[i], clouds[j], corrections[i], corrections[j], i, j) for i, j in pairs
+        ]
+
     return edges
 
 
@@ -74,7 +87,9 @@ def graph_pairs(auto: Sequence[Cloud]) -> list[tuple[int, int]]:
     return overlapping_pairs(auto, [np.eye(4)] * len(auto), min_shared=tol.GRAPH_MIN_SHARED)
 
 
-def graph_pairs_of(summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[tuple[int, int]]:
+def graph_pairs_of(
+    summaries: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+) -> list[tuple[int, int]]:
     """:func:`graph_pairs` from each measurement's :func:`alignment.pose_graph.overlap_summary`
     (where the cell put it), without its points."""
     return pairs_of_summaries(summaries, min_shared=tol.GRAPH_MIN_SHARED)
@@ -91,10 +106,16 @@ def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge]) -> tuple
         return tuple(result)
     used = sorted({k for e in edges for k in (e.i, e.j)} | {0})
     index = {k: n for n, k in enumerate(used)}
-    renumbered = [PairEdge(index[e.i], index[e.j], e.T_j_i, e.information, e.fitness) for e in edges]
-    refined = optimise([np.eye(4)] * len(used), renumbered, [arm_prior(auto[k], np.eye(4)) for k in used],
-                       about=np.mean([auto[k].points.mean(axis=0) for k in used], axis=0))
-    for k, T in zip(used, refined):
+    renumbered = [
+        PairEdge(index[e.i], index[e.j], e.T_j_i, e.information, e.fitness) for e in edges
+    ]
+    refined = optimise(
+        [np.eye(4)] * len(used),
+        renumbered,
+        [arm_prior(auto[k], np.eye(4)) for k in used],
+        about=np.mean([auto[k].points.mean(axis=0) for k in used], axis=0),
+    )
+    for k, T in zip(used, refined, strict=True):
         result[k] = T
     return tuple(result)
 
@@ -107,27 +128,60 @@ def sequence_results(count: int, edges: Sequence[PairEdge]) -> tuple[AlignmentRe
     results: list[AlignmentResult | None] = [None]
     for k in range(1, count):
         touching = [e for e in edges if k in (e.i, e.j) and e.result is not None]
-        ranked = sorted(touching, key=lambda e: (e.usable, not e.result.flagged, min(e.i, e.j) < k, e.fitness), reverse=True)
-        results.append(ranked[0].result if ranked else AlignmentResult(np.eye(4), 0.0, float("inf"), False, "none", (),
-                                                                        "overlaps no other measurement of its station"))
+        ranked = sorted(
+            touching,
+            key=lambda e: (e.usable, not e.result.flagged, min(e.i, e.j) < k, e.fitness),
+            reverse=True,
+        )
+        results.append(
+            ranked[0].result
+            if ranked
+            else AlignmentResult(
+                np.eye(4),
+                0.0,
+                float("inf"),
+                False,
+                "none",
+                (),
+                "overlaps no other measurement of its station",
+            )
+        )
     return tuple(results)
 
 
-def finish_station(auto: Sequence[Cloud], manual: Sequence[Cloud], edges: Sequence[PairEdge | None], *,
-                   progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
+def finish_station(
+    auto: Sequence[Cloud],
+    manual: Sequence[Cloud],
+    edges: Sequence[PairEdge | None],
+    *,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> StationAlignment:
     """The station's alignment: the pose graph's corrections over its ``edges`` (None: a pair
     that did not overlap after all), then ``manual`` attached one by one to the automatic
     measurements as corrected; each automatic measurement's result from its edges
     (:func:`sequence_results`)."""
     found = [e for e in edges if e is not None]
     corrections = graph_corrections(auto, found)
-    attached = attach_each(manual, [moved(c, T) for c, T in zip(auto, corrections)] if manual else [], progress=progress)
-    return StationAlignment((*corrections, *attached.corrections), (*sequence_results(len(auto), found), *attached.results),
-                            sum(e.usable for e in found), tuple(e for e in found if e.usable))
+    attached = attach_each(
+        manual,
+        [moved(c, T) for c, T in zip(auto, corrections, strict=True)] if manual else [],
+        progress=progress,
+    )
+    return StationAlignment(
+        (*corrections, *attached.corrections),
+        (*sequence_results(len(auto), found), *attached.results),
+        sum(e.usable for e in found),
+        tuple(e for e in found if e.usable),
+    )
 
 
-def align_station(auto: Sequence[Cloud], manual: Sequence[Cloud] = (), *, edge_map: EdgeMap | None = None,
-                  progress: Callable[[int, int, str], None] | None = None) -> StationAlignment:
+def align_station(
+    auto: Sequence[Cloud],
+    manual: Sequence[Cloud] = (),
+    *,
+    edge_map: EdgeMap | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> StationAlignment:
     """Align a station here: ``auto`` (room frame as believed, in the order taken; the first
     is the anchor) over every overlapping pair, then ``manual`` attached."""
     edges = (edge_map or in_process_edges(auto))(graph_pairs(auto), [np.eye(4)] * len(auto))

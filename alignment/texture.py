@@ -24,11 +24,16 @@ from scancolour.srgb import D65_2DEG_XY, lab_to_srgb
 def hsl_saturation(rgb: np.ndarray) -> np.ndarray:
     """(n,) HSL saturation in [0, 1] of ``rgb`` (n, 3) in [0, 1]; 0 for greys, NaN for NaN rows."""
     red, green, blue = rgb[:, 0], rgb[:, 1], rgb[:, 2]
-    high, low = np.maximum(np.maximum(red, green), blue), np.minimum(np.minimum(red, green), blue)  # 5x faster than max(axis=1)
+    high, low = (
+        np.maximum(np.maximum(red, green), blue),
+        np.minimum(np.minimum(red, green), blue),
+    )  # 5x faster than max(axis=1)
     lightness = (high + low) / 2
     denominator = 1.0 - np.abs(2 * lightness - 1.0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(denominator > 1e-9, (high - low) / np.where(denominator > 1e-9, denominator, 1.0), 0.0)
+        return np.where(
+            denominator > 1e-9, (high - low) / np.where(denominator > 1e-9, denominator, 1.0), 0.0
+        )
 
 
 def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
@@ -42,8 +47,12 @@ def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
         points, key = points[order], key[order]
     neighbours = np.flatnonzero(key[1:] == key[:-1] + 1)
     if not len(neighbours):
-        raise ValueError("no two points lie on neighbouring pixels: the texture feature needs an organised measurement")
-    squared = sum((points[1:, k] - points[:-1, k]) ** 2 for k in range(3))  # every two consecutive points, column by column
+        raise ValueError(
+            "no two points lie on neighbouring pixels: the texture feature needs an organised measurement"
+        )
+    squared = sum(
+        (points[1:, k] - points[:-1, k]) ** 2 for k in range(3)
+    )  # every two consecutive points, column by column
     return float(np.median(np.sqrt(squared[neighbours])))
 
 
@@ -61,9 +70,16 @@ def _blurred(values: np.ndarray, weight: np.ndarray, sigma_px: float) -> np.ndar
         return gaussian_blur(values * weight, sigma_px, outside_zero=True) / total
 
 
-def texture_feature(points: np.ndarray, lab: np.ndarray, camera: np.ndarray, pixel: np.ndarray, *,
-                    illuminant_xy: np.ndarray = D65_2DEG_XY, radii_mm: tuple[float, float] = tol.FEATURE_RADII_MM,
-                    spacings_mm: Mapping[int, float] | None = None) -> np.ndarray:
+def texture_feature(
+    points: np.ndarray,
+    lab: np.ndarray,
+    camera: np.ndarray,
+    pixel: np.ndarray,
+    *,
+    illuminant_xy: np.ndarray = D65_2DEG_XY,
+    radii_mm: tuple[float, float] = tol.FEATURE_RADII_MM,
+    spacings_mm: Mapping[int, float] | None = None,
+) -> np.ndarray:
     """(n,) float64 in [0, 1]: the difference of Gaussians (``radii_mm`` inner, outer) of the
     HSL saturation of each point's colour. ``points`` (n, 3) mm, ``lab`` (n, 3) CIELab
     relative to ``illuminant_xy``, ``camera`` (n,) and ``pixel`` (n, 2) (x, y) the grid the

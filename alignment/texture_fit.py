@@ -24,9 +24,8 @@ import numpy as np
 from scipy import ndimage
 
 from alignment import tolerances as tol
-from alignment.cloud import bounds
+from alignment.cloud import Cloud, bounds
 from alignment.constraint import Constraint, motion_about, twist_about
-from alignment.cloud import Cloud
 from alignment.texture import gaussian_blur
 
 
@@ -49,10 +48,14 @@ class _Raster:
     ``centre`` (3,) with axes ``u``, ``v`` (u x v = normal): the plane of its ``points`` (n, 3),
     or that of the raster ``like``."""
 
-    def __init__(self, points: np.ndarray, feature: np.ndarray, pixel_mm: float, like: _Raster | None = None) -> None:
+    def __init__(
+        self, points: np.ndarray, feature: np.ndarray, pixel_mm: float, like: _Raster | None = None
+    ) -> None:
         if like is None:
             self.centre = points.mean(axis=0)
-            _, _, axes = np.linalg.svd(points[:: max(1, len(points) // 20000)] - self.centre, full_matrices=False)
+            _, _, axes = np.linalg.svd(
+                points[:: max(1, len(points) // 20000)] - self.centre, full_matrices=False
+            )
             self.u, self.v = axes[0], np.cross(np.cross(axes[0], axes[1]), axes[0])
         else:
             self.centre, self.u, self.v = like.centre, like.u, like.v
@@ -63,8 +66,15 @@ class _Raster:
         corner = np.floor(at).astype(np.int64)
         shape = tuple(bounds(corner)[1][::-1] + 4)
         total, count = np.zeros(shape[0] * shape[1]), np.zeros(shape[0] * shape[1])
-        for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):  # each point shared among its four nearest pixel centres
-            share = np.abs(1 - dx - (at[:, 0] - corner[:, 0])) * np.abs(1 - dy - (at[:, 1] - corner[:, 1]))
+        for dx, dy in (
+            (0, 0),
+            (1, 0),
+            (0, 1),
+            (1, 1),
+        ):  # each point shared among its four nearest pixel centres
+            share = np.abs(1 - dx - (at[:, 0] - corner[:, 0])) * np.abs(
+                1 - dy - (at[:, 1] - corner[:, 1])
+            )
             index = (corner[:, 1] + dy) * shape[1] + corner[:, 0] + dx
             total += np.bincount(index, share * feature, len(total))
             count += np.bincount(index, share, len(count))
@@ -73,11 +83,15 @@ class _Raster:
         with np.errstate(invalid="ignore", divide="ignore"):
             self.image = np.nan_to_num(gaussian_blur(total, 1.0) / weight)
         held = gaussian_blur((count > 0.05).astype(float), 1.0) > 0.5
-        valid = ndimage.binary_erosion(held, iterations=2)  # the derivatives next to the edge would look across it
+        valid = ndimage.binary_erosion(
+            held, iterations=2
+        )  # the derivatives next to the edge would look across it
         gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
         # (4, rows x columns): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
         self.shape = self.image.shape
-        self.planes = np.stack([self.image, gradient_u, gradient_v, valid.astype(float)]).reshape(4, -1)
+        self.planes = np.stack([self.image, gradient_u, gradient_v, valid.astype(float)]).reshape(
+            4, -1
+        )
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """(n, 2) mm: ``points`` (n, 3) in the plane's axes."""
@@ -107,15 +121,23 @@ class _Raster:
 def _gain_offset(feature: np.ndarray, value: np.ndarray) -> tuple[float, float]:
     """(gain, offset) of the least-squares line ``value`` = gain ``feature`` + offset."""
     spread = float(np.var(feature)) if len(feature) > 10 else 0.0
-    gain = float(np.mean((feature - feature.mean()) * (value - value.mean())) / spread) if spread > 1e-12 else 1.0
+    gain = (
+        float(np.mean((feature - feature.mean()) * (value - value.mean())) / spread)
+        if spread > 1e-12
+        else 1.0
+    )
     return gain, float(value.mean() - gain * feature.mean()) if len(feature) else 0.0
 
 
 def _agreement(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
+    return (
+        float(np.corrcoef(a, b)[0, 1]) if len(a) > 10 and a.std() > 1e-9 and b.std() > 1e-9 else 0.0
+    )
 
 
-def _misfit(uv: np.ndarray, feature: np.ndarray, sampled: tuple[np.ndarray, ...], pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _misfit(
+    uv: np.ndarray, feature: np.ndarray, sampled: tuple[np.ndarray, ...], pivot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(jacobian (m, 3), residual (m,)) of the points at ``uv`` (n, 2) mm that fall on the
     raster and misfit by at most :data:`tol.TEXTURE_OUTLIER_SIGMAS`: the raster's feature less
     the points' own (a gain and an offset between the two solved first), and its derivatives
@@ -123,15 +145,25 @@ def _misfit(uv: np.ndarray, feature: np.ndarray, sampled: tuple[np.ndarray, ...]
     inside, value, du, dv = sampled
     gain, offset = _gain_offset(feature[inside], value[inside])
     residual = value - gain * feature - offset
-    used = inside & (np.abs(residual) <= tol.TEXTURE_OUTLIER_SIGMAS * max(float(np.std(residual[inside])) if inside.any() else 0.0, 1e-12))
+    used = inside & (
+        np.abs(residual)
+        <= tol.TEXTURE_OUTLIER_SIGMAS
+        * max(float(np.std(residual[inside])) if inside.any() else 0.0, 1e-12)
+    )
     arm = uv[used] - pivot
-    return np.column_stack([du[used], dv[used], du[used] * -arm[:, 1] + dv[used] * arm[:, 0]]), residual[used]
+    return np.column_stack(
+        [du[used], dv[used], du[used] * -arm[:, 1] + dv[used] * arm[:, 0]]
+    ), residual[used]
 
 
 def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
     """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
     jacobian, residual = _misfit(uv, feature, raster.sample(uv), pivot)
-    return np.linalg.lstsq(jacobian, -residual, rcond=tol.TEXTURE_UNHELD)[0] if len(residual) > 10 else np.zeros(3)
+    return (
+        np.linalg.lstsq(jacobian, -residual, rcond=tol.TEXTURE_UNHELD)[0]
+        if len(residual) > 10
+        else np.zeros(3)
+    )
 
 
 def _precision(jacobian: np.ndarray, residual: np.ndarray) -> np.ndarray:
@@ -145,7 +177,9 @@ def _precision(jacobian: np.ndarray, residual: np.ndarray) -> np.ndarray:
     return jacobian.T @ jacobian / (len(residual) * variance * tol.TEXTURE_MISFIT_FRACTION**2)
 
 
-def _room_information(precision: np.ndarray, pivot_room: np.ndarray, u: np.ndarray, v: np.ndarray, normal: np.ndarray) -> np.ndarray:
+def _room_information(
+    precision: np.ndarray, pivot_room: np.ndarray, u: np.ndarray, v: np.ndarray, normal: np.ndarray
+) -> np.ndarray:
     """(6, 6) about the frame's origin (twist (rx, ry, rz, tx, ty, tz)): ``precision`` (3, 3)
     of the slides along ``u``, ``v`` (3,) of the point ``pivot_room`` (3,) mm and the turn
     about ``normal`` (u x v)."""
@@ -162,8 +196,14 @@ def _moved(uv: np.ndarray, pivot: np.ndarray, motion: np.ndarray) -> np.ndarray:
     return (uv - pivot) @ np.array([[c, -s], [s, c]]).T + pivot + motion[:2]
 
 
-def _settle(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray, motion: np.ndarray,
-            step_mm: float) -> np.ndarray:
+def _settle(
+    uv: np.ndarray,
+    feature: np.ndarray,
+    raster: _Raster,
+    pivot: np.ndarray,
+    motion: np.ndarray,
+    step_mm: float,
+) -> np.ndarray:
     """Gauss-Newton from ``motion`` until a step moves the points less than ``step_mm``."""
     extent = float(np.ptp(uv, axis=0).max())
     for _ in range(tol.TEXTURE_ITERATIONS):
@@ -186,10 +226,17 @@ def _raster_order(uv: np.ndarray, raster: _Raster, first: int) -> np.ndarray:
     and runs along the raster's rows within each part, so that sampling reads it in order."""
     cell = np.floor((uv - raster.low) / raster.pixel_mm)
     key = cell[:, 1] * raster.shape[1] + cell[:, 0]
-    return np.concatenate([part[np.argsort(key[part], kind="stable")] for part in (np.arange(min(first, len(uv))), np.arange(first, len(uv)))])
+    return np.concatenate(
+        [
+            part[np.argsort(key[part], kind="stable")]
+            for part in (np.arange(min(first, len(uv))), np.arange(first, len(uv)))
+        ]
+    )
 
 
-def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float) -> TextureFit:
+def fit_texture(
+    source: Cloud, target: Cloud, T: np.ndarray, constraint: Constraint, *, pixel_mm: float
+) -> TextureFit:
     """The texture stage from the correction ``T`` (4, 4): ``source`` and ``target`` (same
     frame, both with a feature) registered along the plane, kept only along the motions the
     geometry (``constraint``, at ``T``, in the target's frame) leaves weak. The first steps
@@ -197,7 +244,9 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     :data:`tol.TEXTURE_POINTS`. Its information is what the final misfit says about the
     three motions in the plane (:func:`_precision`), wherever the geometry holds them or not."""
     raster = _Raster(target.points, target.feature, pixel_mm)
-    sample = np.random.default_rng(0).choice(len(source.points), min(len(source.points), tol.TEXTURE_POINTS), replace=False)
+    sample = np.random.default_rng(0).choice(
+        len(source.points), min(len(source.points), tol.TEXTURE_POINTS), replace=False
+    )
     points = source.points[sample] @ T[:3, :3].T + T[:3, 3]
     uv, normal = raster.project(points), np.cross(raster.u, raster.v)
     own = _Raster(source.points @ T[:3, :3].T + T[:3, 3], source.feature, pixel_mm, like=raster)
@@ -206,17 +255,35 @@ def fit_texture(source: Cloud, target: Cloud, T: np.ndarray, constraint: Constra
     uv, feature = uv[on_own][order], feature[on_own][order]
     if len(uv) <= 10:
         return TextureFit(np.array(T, dtype=float), 0.0, 0.0, 0.0, np.zeros((6, 6)))
-    pivot, coarse = uv.mean(axis=0), slice(0, tol.TEXTURE_COARSE_POINTS)  # the first of a random sample: a random subset
-    motion = _settle(uv[coarse], feature[coarse], raster, pivot, np.zeros(3), tol.TEXTURE_COARSE_STEP_MM)
+    pivot, coarse = (
+        uv.mean(axis=0),
+        slice(0, tol.TEXTURE_COARSE_POINTS),
+    )  # the first of a random sample: a random subset
+    motion = _settle(
+        uv[coarse], feature[coarse], raster, pivot, np.zeros(3), tol.TEXTURE_COARSE_STEP_MM
+    )
     motion = _settle(uv, feature, raster, pivot, motion, tol.TEXTURE_STEP_MM)
     pivot_room = raster.centre + pivot[0] * raster.u + pivot[1] * raster.v
-    in_plane = motion_about(np.concatenate([motion[2] * normal, motion[0] * raster.u + motion[1] * raster.v]), pivot_room)
+    in_plane = motion_about(
+        np.concatenate([motion[2] * normal, motion[0] * raster.u + motion[1] * raster.v]),
+        pivot_room,
+    )
     weak = constraint.directions[:, constraint.weak]
     along_weak = weak @ (weak.T @ twist_about(in_plane, constraint.centre, constraint.radius_mm))
     moved, pivot_moved = _moved(uv, pivot, motion), pivot + motion[:2]
     sampled = raster.sample(moved)  # once, for the agreement and the misfit
     agreement, coverage = _agreement_at(sampled, feature)
-    information = _room_information(_precision(*_misfit(moved, feature, sampled, pivot_moved)),
-                                    raster.centre + pivot_moved[0] * raster.u + pivot_moved[1] * raster.v, raster.u, raster.v, normal)
-    return TextureFit(motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T, agreement,
-                      _agreement_at(raster.sample(uv), feature)[0], coverage, information)
+    information = _room_information(
+        _precision(*_misfit(moved, feature, sampled, pivot_moved)),
+        raster.centre + pivot_moved[0] * raster.u + pivot_moved[1] * raster.v,
+        raster.u,
+        raster.v,
+        normal,
+    )
+    return TextureFit(
+        motion_about(along_weak, constraint.centre, constraint.radius_mm) @ T,
+        agreement,
+        _agreement_at(raster.sample(uv), feature)[0],
+        coverage,
+        information,
+    )

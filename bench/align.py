@@ -37,21 +37,22 @@ from pathlib import Path
 
 import numpy as np
 
-from record import publish
-from cell.sim.stagehand import VirtualStagehand
-from cell.nightly.job import align_day
-from cell.nightly.schedule import AlignmentCluster
-from cell.measure.capture import settings_for
 from cell.calibrate.colour import calibrate_colour_job
 from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.measure.capture import settings_for
+from cell.nightly.job import align_day
+from cell.nightly.schedule import AlignmentCluster
 from cell.run.engine import RunHooks
 from cell.run.measurement import Processing
 from cell.run.session import RunSession
 from cell.sim.scoring.alignment import score_alignment
+from cell.sim.stagehand import VirtualStagehand
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site.model import Site
 from cell.site.parse import load_site
 from headdriver.calibration.file import HeadCalibration
+
+from record import publish
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
 SECTION = "north-panel-A"
@@ -63,35 +64,67 @@ def with_second_position(site: Site) -> Site:
     wall, section = site.section(SECTION)
     first = section.platform_positions[0]
     second = replace(first, name="P2", along_mm=first.along_mm + SECOND_POSITION_ALONG_MM)
-    sections = tuple(replace(s, platform_positions=(first, second)) if s.name == SECTION else s for s in wall.sections)
-    return replace(site, walls=tuple(replace(w, sections=sections) if w.name == wall.name else w for w in site.walls))
+    sections = tuple(
+        replace(s, platform_positions=(first, second)) if s.name == SECTION else s
+        for s in wall.sections
+    )
+    return replace(
+        site,
+        walls=tuple(
+            replace(w, sections=sections) if w.name == wall.name else w for w in site.walls
+        ),
+    )
 
 
-def measure(archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]) -> tuple[dict[str, list], object]:
+def measure(
+    archive: Path, scale: float, seed: int, stations: list[tuple[str, float]]
+) -> tuple[dict[str, list], object]:
     """Take the automatic measurements the plan gives each of ``stations`` ((platform
     position, lift height mm): 25 each, or 12 each where P1 and P2 share the section) into
     ``archive``; the heads' true poses by id, and the section's true surface."""
     site = load_site(SITE)
     site = with_second_position(site) if any(name == "P2" for name, _ in stations) else site
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
-    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
-                           camera_serials=tuple(truth.head.serials))
-    hand_eye = HandEyeCalibration.new(truth.head.T_flange_head, head.id, np.eye(4), {"source": "virtual truth"})
+    head = HeadCalibration(
+        "virtual-truth",
+        truth.head.cameras,
+        truth.head.T_head_cams,
+        truth.head.projector,
+        camera_serials=tuple(truth.head.serials),
+    )
+    hand_eye = HandEyeCalibration.new(
+        truth.head.T_flange_head, head.id, np.eye(4), {"source": "virtual truth"}
+    )
     true_poses: dict[str, list] = {}
     devices.connect()
     try:
-        colour = calibrate_colour_job(devices, site, head, section=SECTION, place_chart=VirtualStagehand(truth).place_colour_chart, hand_eye=hand_eye)
+        colour = calibrate_colour_job(
+            devices,
+            site,
+            head,
+            section=SECTION,
+            place_chart=VirtualStagehand(truth).place_colour_chart,
+            hand_eye=hand_eye,
+        )
         VirtualStagehand(truth).remove_artefact(colour.chart)
-        session = RunSession.start(site, SECTION, archive, hand_eye, new=True, stations=stations, fill_holes=0)
-        hooks = RunHooks(confirm_platform=lambda name, where: True,
-                         after_pose=lambda pose, folder, record: true_poses.__setitem__(folder.name, truth.rig_pose().T_room_head.tolist()))
+        session = RunSession.start(
+            site, SECTION, archive, hand_eye, new=True, stations=stations, fill_holes=0
+        )
+        hooks = RunHooks(
+            confirm_platform=lambda name, where: True,
+            after_pose=lambda pose, folder, record: true_poses.__setitem__(
+                folder.name, truth.rig_pose().T_room_head.tolist()
+            ),
+        )
         session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
     finally:
         devices.close()
     return true_poses, truth.room.sections[SECTION]
 
 
-def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dict, dict[str, float]]:
+def timed_alignment(
+    archive: Path, copy: Path, workers: int
+) -> tuple[float, dict, dict[str, float]]:
     """Seconds for the whole job on a hard-linked copy of ``archive`` with ``workers`` workers
     (cluster start included), its report, and the seconds from the start to where each of its
     stages (prepare, align, write, export) began."""
@@ -101,6 +134,7 @@ def timed_alignment(archive: Path, copy: Path, workers: int) -> tuple[float, dic
 
     def note(stage: str, done: int, total: int, text: str) -> None:
         stage_starts.setdefault(stage, time.perf_counter() - started)
+
     with AlignmentCluster(workers=workers) as cluster:
         report = align_day(copy, day, cluster=cluster, progress=note)
     return time.perf_counter() - started, report, stage_starts
@@ -110,32 +144,67 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", type=float, default=0.3)
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--keep", type=Path, default=None, help="keep the archives in this new folder")
-    parser.add_argument("--stations", type=_station, nargs="+", default=[("P1", 700.0)],
-                        help="stations to measure, POSITION:LIFT_MM (P1 or P2, 700 or 1300); two make a day of two stations, joined")
-    parser.add_argument("--workers", type=int, nargs="+", choices=(1, 2), default=[1, 2], help="the worker counts to time")
+    parser.add_argument(
+        "--keep", type=Path, default=None, help="keep the archives in this new folder"
+    )
+    parser.add_argument(
+        "--stations",
+        type=_station,
+        nargs="+",
+        default=[("P1", 700.0)],
+        help="stations to measure, POSITION:LIFT_MM (P1 or P2, 700 or 1300); two make a day of two stations, joined",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        nargs="+",
+        choices=(1, 2),
+        default=[1, 2],
+        help="the worker counts to time",
+    )
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-align-")) if args.keep is None else args.keep
     folder.mkdir(parents=True, exist_ok=True)
     try:
         true_poses, surface = measure(folder / "archive", args.scale, args.seed, args.stations)
-        (folder / "virtual-truth.json").write_text(json.dumps(true_poses))  # for studies on a kept archive
-        one_s = timed_alignment(folder / "archive", folder / "one-worker", 1)[0] if 1 in args.workers else None
+        (folder / "virtual-truth.json").write_text(
+            json.dumps(true_poses)
+        )  # for studies on a kept archive
+        one_s = (
+            timed_alignment(folder / "archive", folder / "one-worker", 1)[0]
+            if 1 in args.workers
+            else None
+        )
         two_s, report, stage_starts = timed_alignment(folder / "archive", folder / "two-workers", 2)
         figures = score_alignment(report, true_poses, surface)
         points = [m for s in report["stations"] for m in s["measurements"]]
-        publish(_result_name(args), {"align_s": round(two_s, 1), "align_1_worker_s": None if one_s is None else round(one_s, 1), "align_2_workers_s": round(two_s, 1),
-                          "rms_after_mm": figures["rms_after_mm"], "rms_before_mm": figures["rms_before_mm"], "pairs": figures["pairs"],
-                          "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
-                          "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
-                          "head_datum_mm": figures["head_datum_mm"], "head_datum_deg": figures["head_datum_deg"],
-                          "export_s": round(two_s - stage_starts.get("export", two_s), 1),
-                          "measurements": len(points), "flagged": sum(bool(m["flagged"]) for m in points),
-                          "left_in_place": sum(m["left_in_place"] for m in points),
-                          "points_per_measurement": _mean_points(folder / "archive"), "scale": args.scale,
-                          "stations": len(report["stations"]), "joins_flagged": sum(bool(s["join"] and s["join"]["result"]["flagged"])
-                                                                                    for s in report["stations"]),
-                          **{k: v for k, v in figures.items() if "across_stations" in k}}, scale=args.scale)
+        publish(
+            _result_name(args),
+            {
+                "align_s": round(two_s, 1),
+                "align_1_worker_s": None if one_s is None else round(one_s, 1),
+                "align_2_workers_s": round(two_s, 1),
+                "rms_after_mm": figures["rms_after_mm"],
+                "rms_before_mm": figures["rms_before_mm"],
+                "pairs": figures["pairs"],
+                "rms_after_off_surface_mm": figures["rms_after_off_surface_mm"],
+                "rms_after_along_surface_mm": figures["rms_after_along_surface_mm"],
+                "head_datum_mm": figures["head_datum_mm"],
+                "head_datum_deg": figures["head_datum_deg"],
+                "export_s": round(two_s - stage_starts.get("export", two_s), 1),
+                "measurements": len(points),
+                "flagged": sum(bool(m["flagged"]) for m in points),
+                "left_in_place": sum(m["left_in_place"] for m in points),
+                "points_per_measurement": _mean_points(folder / "archive"),
+                "scale": args.scale,
+                "stations": len(report["stations"]),
+                "joins_flagged": sum(
+                    bool(s["join"] and s["join"]["result"]["flagged"]) for s in report["stations"]
+                ),
+                **{k: v for k, v in figures.items() if "across_stations" in k},
+            },
+            scale=args.scale,
+        )
     finally:
         if args.keep is None:
             shutil.rmtree(folder, ignore_errors=True)
@@ -146,14 +215,20 @@ def _result_name(args: argparse.Namespace) -> str:
     parts = ["align"]
     parts += [f"seed{args.seed}"] if args.seed != 7 else []
     parts += [f"scale{args.scale:g}"] if args.scale != 0.3 else []
-    parts += ["-".join(f"{name}_{lift:.0f}" for name, lift in args.stations)] if args.stations != [("P1", 700.0)] else []
+    parts += (
+        ["-".join(f"{name}_{lift:.0f}" for name, lift in args.stations)]
+        if args.stations != [("P1", 700.0)]
+        else []
+    )
     return "-".join(parts)
 
 
 def _station(text: str) -> tuple[str, float]:
     name, _, lift = text.partition(":")
     if name not in ("P1", "P2") or lift not in ("700", "1300"):
-        raise argparse.ArgumentTypeError(f"{text!r}: a station is P1 or P2, a colon, and a lift height of 700 or 1300 (e.g. P1:700)")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: a station is P1 or P2, a colon, and a lift height of 700 or 1300 (e.g. P1:700)"
+        )
     return name, float(lift)
 
 

@@ -36,13 +36,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+from record import publish
+
 REPO = Path(__file__).resolve().parents[1]
 
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
-from record import publish
-from cell.sim.stagehand import VirtualStagehand
 from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import read_capture
 from headdriver.decoding.decode import DecodeSettings, _camera_info, decode_capture
@@ -134,15 +134,20 @@ def _write_capture(scale: float, out: Path, seed: int) -> Path:
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
     devices.connect()
-    _, folder = take_capture(devices, site, CaptureRequest("north-panel-A", None, None, out), source="virtual")
+    _, folder = take_capture(
+        devices, site, CaptureRequest("north-panel-A", None, None, out), source="virtual"
+    )
     head = truth.head  # the benchmark times decoding, not calibration: use the head as built
-    HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector).save(out.parent / "head.json")
+    HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector).save(
+        out.parent / "head.json"
+    )
     return folder
 
 
 def _write_colour_calibration(out: Path) -> Path:
     """A colour calibration made on a quarter-scale virtual cell (its models hold at any scale)."""
     from cell.calibrate.colour import calibrate_colour_job
+    from cell.sim.stagehand import VirtualStagehand
     from cell.sim.virtual_cell import build_virtual_cell
     from cell.site.parse import load_site
     from headdriver.calibration.file import HeadCalibration
@@ -152,7 +157,13 @@ def _write_colour_calibration(out: Path) -> Path:
     devices.connect()
     head = truth.head
     calibration = HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector)
-    colour = calibrate_colour_job(devices, site, calibration, section="north-panel-A", place_chart=VirtualStagehand(truth).place_colour_chart)
+    colour = calibrate_colour_job(
+        devices,
+        site,
+        calibration,
+        section="north-panel-A",
+        place_chart=VirtualStagehand(truth).place_colour_chart,
+    )
     VirtualStagehand(truth).remove_artefact(colour.chart)
     colour.save(out)
     return out
@@ -166,21 +177,44 @@ def main() -> None:
         folder = _write_capture(args.scale, Path(tmp) / "capture", seed=5)
         warmup = _write_capture(0.1, Path(tmp) / "warmup" / "capture", seed=5)
         colour = _write_colour_calibration(Path(tmp) / "colour.json")
-        child = subprocess.run([sys.executable, "-c", CHILD, str(folder), str(Path(tmp) / "head.json"), str(warmup), str(colour)],
-                               cwd=REPO, capture_output=True, text=True, check=True)
+        child = subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                CHILD,
+                str(folder),
+                str(Path(tmp) / "head.json"),
+                str(warmup),
+                str(colour),
+            ],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
     result = json.loads(child.stdout.strip().splitlines()[-1])
     result["speedup"] = result["reference_s"] / result["decode_projector_s"]
     name = "decode" if args.scale == 1.0 else f"decode-scale{args.scale:g}"
-    publish(name, {"decode_s": round(result["decode_s"], 2), "decode_projector_s": round(result["decode_projector_s"], 2),
-                      "reference_s": round(result["reference_s"], 2),
-                      "speedup": round(result["speedup"], 1), "colour_s": round(result["colour_s"], 2),
-                      "colour_first_s": round(result["colour_first_s"], 2),
-                      "colour_images_s": round(result["colour_images_s"], 2),
-                      "colour_numpy_s_per_mpoint": round(result["colour_numpy_s_per_mpoint"], 2),
-                      "colour_agrees_with_numpy": result["colour_agrees_with_numpy"],
-                      "coloured_fraction": round(result["coloured_fraction"], 4), "peak_rss_gb": round(result["peak_rss_gb"], 2),
-                      "colour_peak_rss_gb": round(result["colour_peak_rss_gb"], 2),
-                      "points": result["points"], "scale": args.scale}, scale=args.scale)
+    publish(
+        name,
+        {
+            "decode_s": round(result["decode_s"], 2),
+            "decode_projector_s": round(result["decode_projector_s"], 2),
+            "reference_s": round(result["reference_s"], 2),
+            "speedup": round(result["speedup"], 1),
+            "colour_s": round(result["colour_s"], 2),
+            "colour_first_s": round(result["colour_first_s"], 2),
+            "colour_images_s": round(result["colour_images_s"], 2),
+            "colour_numpy_s_per_mpoint": round(result["colour_numpy_s_per_mpoint"], 2),
+            "colour_agrees_with_numpy": result["colour_agrees_with_numpy"],
+            "coloured_fraction": round(result["coloured_fraction"], 4),
+            "peak_rss_gb": round(result["peak_rss_gb"], 2),
+            "colour_peak_rss_gb": round(result["colour_peak_rss_gb"], 2),
+            "points": result["points"],
+            "scale": args.scale,
+        },
+        scale=args.scale,
+    )
 
 
 if __name__ == "__main__":

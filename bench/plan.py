@@ -13,18 +13,18 @@ Target (2 cores): ``plan_s`` < 1.
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
-from record import publish
 from cell.pose.positioning import Station
-from cell.site.parse import load_site
 from cell.pose.stations import plan_for
+from cell.site.parse import load_site
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
+
+from record import publish
 
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
 HOME = np.array((0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0))
@@ -39,9 +39,18 @@ def main() -> None:
         started = time.perf_counter()
         plan = plan_for(station, kinematics, start_joints_rad=HOME)
         times.append(time.perf_counter() - started)
-    publish("plan", {"plan_s": round(statistics.median(times), 3), "plan_max_s": round(max(times), 3), "poses": len(plan.poses),
-                      "refused": len(plan.refused), "coverage": round(plan.coverage, 4),
-                      "neighbour_overlap": round(plan.neighbour_overlap, 3), "duration_s": round(plan.duration_s, 1)})
+    publish(
+        "plan",
+        {
+            "plan_s": round(statistics.median(times), 3),
+            "plan_max_s": round(max(times), 3),
+            "poses": len(plan.poses),
+            "refused": len(plan.refused),
+            "coverage": round(plan.coverage, 4),
+            "neighbour_overlap": round(plan.neighbour_overlap, 3),
+            "duration_s": round(plan.duration_s, 1),
+        },
+    )
 
 
 if __name__ == "__main__":

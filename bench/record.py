@@ -16,8 +16,11 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def _commit() -> str:
     """The commit measured, ``-dirty`` where the working tree differs from it."""
+
     def git(*args: str) -> str:
-        return subprocess.run(["git", *args], cwd=RESULTS.parent, capture_output=True, text=True).stdout.strip()
+        return subprocess.run(
+            ["git", *args], cwd=RESULTS.parent, capture_output=True, text=True
+        ).stdout.strip()
 
     commit = git("rev-parse", "--short=12", "HEAD") or "unknown"
     return commit + ("-dirty" if git("status", "--porcelain", "--untracked-files=no") else "")

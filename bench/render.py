@@ -12,15 +12,15 @@ test scale < 3 s.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
-from record import publish
 from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site.parse import load_site
+
+from record import publish
 
 TEST_SCALE = 0.2
 SITE = Path(__file__).resolve().parents[1] / "sites" / "demo-cabinet.toml"
@@ -47,10 +47,18 @@ def main() -> None:
     args = parser.parse_args()
     render_once(TEST_SCALE)  # warm-up: loads the compiled kernels once, as a running cell has
     test = render_once(TEST_SCALE)
-    result = {"render_test_s": round(test["seconds"], 2), "test_scale": TEST_SCALE, "frames": test["frames"]}
+    result = {
+        "render_test_s": round(test["seconds"], 2),
+        "test_scale": TEST_SCALE,
+        "frames": test["frames"],
+    }
     if not args.skip_full:
         result["render_full_s"] = round(render_once(1.0)["seconds"], 2)
-    publish("render" if not args.skip_full else "render_test_scale", result, scale=TEST_SCALE if args.skip_full else 1.0)
+    publish(
+        "render" if not args.skip_full else "render_test_scale",
+        result,
+        scale=TEST_SCALE if args.skip_full else 1.0,
+    )
 
 
 if __name__ == "__main__":

@@ -29,7 +29,9 @@ class Stagehand(Protocol):
     def place_charuco(self, T_room_board: np.ndarray, spec: CharucoSpec | None = None) -> None:
         """The ChArUco board at ``T_room_board`` (4, 4), its OpenCV board frame."""
 
-    def place_colour_chart(self, T_head_chart: np.ndarray, spec: PatchChartSpec | None = None) -> None:
+    def place_colour_chart(
+        self, T_head_chart: np.ndarray, spec: PatchChartSpec | None = None
+    ) -> None:
         """A chart (default the ColorChecker) where ``T_head_chart`` (4, 4) asks, a little off."""
 
     def place_verification_artefact(self, kind: str, T_head_artefact: np.ndarray) -> str:
@@ -60,7 +62,9 @@ class Referee(Protocol):
     def relief_report(self, scan: Scan, section: str) -> dict[str, float]:
         """A scan taken at the current pose against the section's true relief."""
 
-    def alignment_scores(self, aligned: dict, true_T_room_head: dict[str, list], section: str) -> dict:
+    def alignment_scores(
+        self, aligned: dict, true_T_room_head: dict[str, list], section: str
+    ) -> dict:
         """An alignment report scored against the heads' true poses."""
 
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
@@ -107,9 +111,11 @@ def open_cell(site: Site, *, sim: bool, scale: float = 1.0, seed: int | None = N
 
 def open_virtual_cell(site: Site, *, scale: float = 1.0, seed: int | None = None) -> VirtualCell:
     """The virtual cell for ``site`` (default seed: the virtual cell's own)."""
-    from cell.sim.virtual_cell import DEFAULT_SEED, build_virtual_cell
     from cell.sim.scoring.referee import VirtualReferee
     from cell.sim.stagehand import VirtualStagehand
+    from cell.sim.virtual_cell import DEFAULT_SEED, build_virtual_cell
 
-    devices, truth = build_virtual_cell(site, scale=scale, seed=DEFAULT_SEED if seed is None else seed)
+    devices, truth = build_virtual_cell(
+        site, scale=scale, seed=DEFAULT_SEED if seed is None else seed
+    )
     return VirtualCell(devices, VirtualStagehand(truth), VirtualReferee(truth))

@@ -12,7 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 HEAD_LIGHTS = ("head-left", "head-right")
-COLUMN_LIGHTS = ("column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right")
+COLUMN_LIGHTS = (
+    "column-upper-left",
+    "column-upper-right",
+    "column-lower-left",
+    "column-lower-right",
+)
 LIGHT_NAMES = HEAD_LIGHTS + COLUMN_LIGHTS
 """The six lights of the design, in the order colour images are taken."""
 
@@ -49,16 +54,25 @@ class CellDesign:
         half = self.column_square_mm / 2
         y = -self.column_behind_base_mm
         z0 = self.column_centre_above_base_mm
-        corners = {"upper-left": (-half, z0 + half), "upper-right": (half, z0 + half),
-                   "lower-left": (-half, z0 - half), "lower-right": (half, z0 - half)}
+        corners = {
+            "upper-left": (-half, z0 + half),
+            "upper-right": (half, z0 + half),
+            "lower-left": (-half, z0 - half),
+            "lower-right": (half, z0 - half),
+        }
         return tuple(
             LightPlacement(f"column-{key}", "base", (x, y, z), (0.0, 2000.0, z0))
             for key, (x, z) in corners.items()
         )
 
-    def head_lights(self, head_lights_mm: tuple[tuple[float, float, float], ...], working_distance_mm: float) -> tuple[LightPlacement, ...]:
+    def head_lights(
+        self, head_lights_mm: tuple[tuple[float, float, float], ...], working_distance_mm: float
+    ) -> tuple[LightPlacement, ...]:
         aim = (0.0, 0.0, working_distance_mm)
-        return tuple(LightPlacement(name, "head", pos, aim) for name, pos in zip(HEAD_LIGHTS, head_lights_mm))
+        return tuple(
+            LightPlacement(name, "head", pos, aim)
+            for name, pos in zip(HEAD_LIGHTS, head_lights_mm, strict=True)
+        )
 
 
 NOMINAL_CELL = CellDesign()

@@ -11,7 +11,9 @@ class ProgressLine:
     """Prints ``[stage] done/total label  ETA``; on a terminal it rewrites one line. No ETA
     is shown until the first step is done (there is nothing to estimate it from)."""
 
-    def __init__(self, stage: str, *, stream: TextIO | None = None, min_interval_s: float = 0.5) -> None:
+    def __init__(
+        self, stage: str, *, stream: TextIO | None = None, min_interval_s: float = 0.5
+    ) -> None:
         self.stage, self.stream = stage, stream or sys.stderr
         self.started = time.monotonic()
         self._last = 0.0

@@ -31,7 +31,9 @@ def demosaic_code(bayer_pattern: str) -> int:
     try:
         return _TO_BGR[bayer_pattern.upper()]
     except KeyError:
-        raise ValueError(f"unknown Bayer pattern {bayer_pattern!r}; expected one of {', '.join(_TO_BGR)}") from None
+        raise ValueError(
+            f"unknown Bayer pattern {bayer_pattern!r}; expected one of {', '.join(_TO_BGR)}"
+        ) from None
 
 
 def cell_channels(bayer_pattern: str) -> np.ndarray:

@@ -40,8 +40,13 @@ class CameraModel:
         """The same optics and sensor area read out as ``width`` x ``height`` pixels."""
         sx, sy = width / self.width, height / self.height
         return CameraModel(
-            width, height, self.fx * sx, self.fy * sy,
-            (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5, self.distortion,
+            width,
+            height,
+            self.fx * sx,
+            self.fy * sy,
+            (self.cx + 0.5) * sx - 0.5,
+            (self.cy + 0.5) * sy - 0.5,
+            self.distortion,
         )
 
     def distort_normalised(self, xy: np.ndarray) -> np.ndarray:
@@ -65,7 +70,9 @@ class CameraModel:
         """Ideal normalised coordinates (n, 2) float64 of pixels (n, 2), to ~1e-9 px."""
         pix = np.ascontiguousarray(np.asarray(pixels, dtype=np.float64).reshape(-1, 1, 2))
         criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-        out = cv2.undistortPointsIter(pix, self.matrix, np.asarray(self.distortion), None, None, criteria)
+        out = cv2.undistortPointsIter(
+            pix, self.matrix, np.asarray(self.distortion), None, None, criteria
+        )
         return out.reshape(-1, 2)
 
     def rays(self, pixels: np.ndarray) -> np.ndarray:
@@ -82,13 +89,24 @@ class CameraModel:
         """
         if "grid" not in self._rays:
             step = 8
-            u = np.unique(np.append(np.arange(0, self.width, step), self.width - 1)).astype(np.float64)
-            v = np.unique(np.append(np.arange(0, self.height, step), self.height - 1)).astype(np.float64)
+            u = np.unique(np.append(np.arange(0, self.width, step), self.width - 1)).astype(
+                np.float64
+            )
+            v = np.unique(np.append(np.arange(0, self.height, step), self.height - 1)).astype(
+                np.float64
+            )
             uu, vv = np.meshgrid(u, v)
             xy = self.undistort_normalised(np.stack([uu.ravel(), vv.ravel()], axis=1))
-            all_u, all_v = np.arange(self.width, dtype=np.float64), np.arange(self.height, dtype=np.float64)
-            parts = [RectBivariateSpline(v, u, xy[:, k].reshape(uu.shape))(all_v, all_u) for k in (0, 1)]
-            rays = np.stack([parts[0].ravel(), parts[1].ravel(), np.ones(self.width * self.height)], axis=1)
+            all_u, all_v = (
+                np.arange(self.width, dtype=np.float64),
+                np.arange(self.height, dtype=np.float64),
+            )
+            parts = [
+                RectBivariateSpline(v, u, xy[:, k].reshape(uu.shape))(all_v, all_u) for k in (0, 1)
+            ]
+            rays = np.stack(
+                [parts[0].ravel(), parts[1].ravel(), np.ones(self.width * self.height)], axis=1
+            )
             rays /= np.linalg.norm(rays, axis=1, keepdims=True)
             rays = rays.astype(np.float32)
             rays.flags.writeable = False
@@ -97,13 +115,23 @@ class CameraModel:
 
     def to_dict(self) -> dict:
         return {
-            "width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy,
-            "cx": self.cx, "cy": self.cy, "distortion": list(self.distortion),
+            "width": self.width,
+            "height": self.height,
+            "fx": self.fx,
+            "fy": self.fy,
+            "cx": self.cx,
+            "cy": self.cy,
+            "distortion": list(self.distortion),
         }
 
     @classmethod
     def from_dict(cls, data: dict) -> CameraModel:
         return cls(
-            int(data["width"]), int(data["height"]), float(data["fx"]), float(data["fy"]),
-            float(data["cx"]), float(data["cy"]), tuple(float(k) for k in data["distortion"]),
+            int(data["width"]),
+            int(data["height"]),
+            float(data["fx"]),
+            float(data["fy"]),
+            float(data["cx"]),
+            float(data["cy"]),
+            tuple(float(k) for k in data["distortion"]),
         )

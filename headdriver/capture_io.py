@@ -87,10 +87,15 @@ def _read_png(folder: Path, file: str) -> np.ndarray:
     path = folder / file
     image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if image is None:
-        raise CaptureFormatError(path, "image is missing or unreadable", "Copy the capture again from its source.")
+        raise CaptureFormatError(
+            path, "image is missing or unreadable", "Copy the capture again from its source."
+        )
     if image.dtype not in (np.uint8, np.uint16) or image.ndim != 2:
-        raise CaptureFormatError(path, f"expected a single-channel 8- or 16-bit image, got {image.dtype} {image.shape}",
-                                 "Raw frames must be saved unprocessed as 8- or 16-bit greyscale.")
+        raise CaptureFormatError(
+            path,
+            f"expected a single-channel 8- or 16-bit image, got {image.dtype} {image.shape}",
+            "Raw frames must be saved unprocessed as 8- or 16-bit greyscale.",
+        )
     return image.astype(np.uint16, copy=False)
 
 
@@ -116,21 +121,29 @@ def write_capture(
     """Write ``capture`` to ``folder`` atomically; refuse to overwrite. Returns the folder."""
     folder = Path(folder)
     if folder.exists():
-        raise FileExistsError(f"{folder} already exists; captures are never overwritten. Choose another --out.")
+        raise FileExistsError(
+            f"{folder} already exists; captures are never overwritten. Choose another --out."
+        )
     partial = folder.with_name(folder.name + ".partial")
     if partial.exists():
         shutil.rmtree(partial)
     records = []
     with ThreadPoolExecutor(max_workers=2) as pool:
+
         def save(record: FrameRecord) -> FrameRecord:
             digest = _write_file(partial / record.file, _encode(capture.image(record.file)))
             return FrameRecord(**{**record.__dict__, "sha256": digest})
+
         for i, record in enumerate(pool.map(save, capture.frames)):
             records.append(record)
             if progress:
                 progress(i + 1, len(capture.frames))
-    document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, **capture.metadata,
-                "frames": [r.to_dict() for r in records]}
+    document = {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        **capture.metadata,
+        "frames": [r.to_dict() for r in records],
+    }
     _write_file(partial / "capture.json", json.dumps(document, indent=1).encode())
     os.replace(partial, folder)
     return folder
@@ -150,26 +163,47 @@ def read_capture(folder: Path | str, *, verify: bool = True) -> RawCapture:
 
 def _read_document(folder: Path) -> dict[str, Any]:
     if folder.with_name(folder.name + ".partial").exists() and not folder.exists():
-        raise CaptureFormatError(folder, "only an unfinished copy (.partial) exists", "The capture was interrupted; take it again.")
+        raise CaptureFormatError(
+            folder,
+            "only an unfinished copy (.partial) exists",
+            "The capture was interrupted; take it again.",
+        )
     meta = folder / "capture.json"
     if not meta.is_file():
-        raise CaptureFormatError(folder, "has no capture.json", "Point to a folder written by `cell capture`.")
+        raise CaptureFormatError(
+            folder, "has no capture.json", "Point to a folder written by `cell capture`."
+        )
     try:
         document = json.loads(meta.read_text())
     except json.JSONDecodeError as exc:
-        raise CaptureFormatError(meta, f"is not valid JSON ({exc})", "The file is damaged; restore it from a copy.") from None
+        raise CaptureFormatError(
+            meta, f"is not valid JSON ({exc})", "The file is damaged; restore it from a copy."
+        ) from None
     if document.get("format") != FORMAT_NAME:
-        raise CaptureFormatError(meta, f"format is {document.get('format')!r}, not {FORMAT_NAME!r}", "This is not a scancell raw capture.")
+        raise CaptureFormatError(
+            meta,
+            f"format is {document.get('format')!r}, not {FORMAT_NAME!r}",
+            "This is not a scancell raw capture.",
+        )
     if document.get("version") != FORMAT_VERSION:
-        raise CaptureFormatError(meta, f"version {document.get('version')} is not supported (this scancell reads {FORMAT_VERSION})",
-                                 "Use the scancell version that wrote it, or convert the capture.")
+        raise CaptureFormatError(
+            meta,
+            f"version {document.get('version')} is not supported (this scancell reads {FORMAT_VERSION})",
+            "Use the scancell version that wrote it, or convert the capture.",
+        )
     return document
 
 
 def _check_file(folder: Path, record: FrameRecord) -> None:
     path = folder / record.file
     if not path.is_file():
-        raise CaptureFormatError(path, "is listed in capture.json but missing", "Copy the capture again from its source.")
+        raise CaptureFormatError(
+            path, "is listed in capture.json but missing", "Copy the capture again from its source."
+        )
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     if record.sha256 and digest != record.sha256:
-        raise CaptureFormatError(path, "checksum does not match capture.json (the file is corrupt)", "Copy the capture again from its source.")
+        raise CaptureFormatError(
+            path,
+            "checksum does not match capture.json (the file is corrupt)",
+            "Copy the capture again from its source.",
+        )

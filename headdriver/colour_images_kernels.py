@@ -34,7 +34,9 @@ def _pick(index, v00, v01, v10, v11):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _cell_row(raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw, write, cells, marked):  # pragma: no cover
+def _cell_row(
+    raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw, write, cells, marked
+):  # pragma: no cover
     """Cell row cy: its pixels' raw - ambient into out_raw (if write; saturated_dn where either
     reached full_dn); cells (w2, 3) float32 its cells' R, G (the mean of two) and B, 0 in a
     cell with a saturated value, where marked (w2,) is 1. A cell past an odd edge mirrors it."""
@@ -55,7 +57,10 @@ def _cell_row(raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw,
                 if x1 > x0:
                     out_raw[y1, x1] = saturated_dn if s11 else v11
         saturated = s00 | s01 | s10 | s11
-        r, b = np.float32(_pick(red_at, v00, v01, v10, v11)), np.float32(_pick(blue_at, v00, v01, v10, v11))
+        r, b = (
+            np.float32(_pick(red_at, v00, v01, v10, v11)),
+            np.float32(_pick(blue_at, v00, v01, v10, v11)),
+        )
         green = (np.float32(v00 + v01 + v10 + v11) - r - b) * np.float32(0.5)
         cells[cx, 0], cells[cx, 1], cells[cx, 2] = (0.0, 0.0, 0.0) if saturated else (r, green, b)
         marked[cx] = saturated
@@ -84,11 +89,15 @@ def _window_row(ring, ring_marked, window, out):  # pragma: no cover - compiled
                 x = _mirror(x, w2)
             r, g, b = r + down[x, 0], g + down[x, 1], b + down[x, 2]
             touched |= marked[x]
-        out[cx, 0], out[cx, 1], out[cx, 2] = (np.nan, np.nan, np.nan) if touched else (r * inverse, g * inverse, b * inverse)
+        out[cx, 0], out[cx, 1], out[cx, 2] = (
+            (np.nan, np.nan, np.nan) if touched else (r * inverse, g * inverse, b * inverse)
+        )
 
 
 @numba.njit(parallel=True, cache=True)
-def light_alone(raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, out_raw, chroma):  # pragma: no cover - compiled
+def light_alone(
+    raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, out_raw, chroma
+):  # pragma: no cover - compiled
     """out_raw (h, w) = raw - ambient (both (h, w) uint16), or saturated_dn where either
     reached full_dn; chroma (ceil(h / 2), ceil(w / 2), 3) float32: per 2 x 2 Bayer cell the
     mean R, G, B of the light alone over the window x window cells around it (odd window;
@@ -100,10 +109,25 @@ def light_alone(raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, ou
     for task in numba.prange((h2 + ROWS_PER_TASK - 1) // ROWS_PER_TASK):
         first, last = task * ROWS_PER_TASK, min(h2, (task + 1) * ROWS_PER_TASK)
         ring, ring_marked = np.empty((slots, w2, 3), np.float32), np.empty((slots, w2), np.uint8)
-        for row in range(first - half, last + half):  # the window's rows above and below made too, not written
+        for row in range(
+            first - half, last + half
+        ):  # the window's rows above and below made too, not written
             slot = (row - first + half) % slots
             cy = _mirror(row, h2)
-            _cell_row(raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw, first <= row < last, ring[slot],
-                      ring_marked[slot])
-            if window and row - half >= first:  # every row of the window around row - half is in the ring
+            _cell_row(
+                raw,
+                ambient,
+                full_dn,
+                saturated_dn,
+                red_at,
+                blue_at,
+                cy,
+                out_raw,
+                first <= row < last,
+                ring[slot],
+                ring_marked[slot],
+            )
+            if (
+                window and row - half >= first
+            ):  # every row of the window around row - half is in the ring
                 _window_row(ring, ring_marked, window, chroma[row - half])

@@ -34,8 +34,15 @@ class HeadDesign:
     projector_focal_px: float = 2174.0  # 0.23 mm per projector pixel at 500 mm
     working_distance_mm: float = 500.0
     triangulation_angle_deg: float = 22.0  # between each camera's axis and the projector's
-    head_lights_mm: tuple[tuple[float, float, float], ...] = ((-90.0, -110.0, 0.0), (90.0, -110.0, 0.0))
-    flange_to_head_mm: tuple[float, float, float] = (0.0, -70.0, 140.0)  # head origin in flange frame
+    head_lights_mm: tuple[tuple[float, float, float], ...] = (
+        (-90.0, -110.0, 0.0),
+        (90.0, -110.0, 0.0),
+    )
+    flange_to_head_mm: tuple[float, float, float] = (
+        0.0,
+        -70.0,
+        140.0,
+    )  # head origin in flange frame
 
     @property
     def camera_focal_px(self) -> float:
@@ -61,7 +68,9 @@ class HeadDesign:
             raise ValueError(f"camera index must be 0 or 1, got {index}")
         sign = -1.0 if index == 0 else 1.0
         T = np.eye(4)
-        T[:3, :3] = Rotation.from_euler("y", -sign * math.radians(self.triangulation_angle_deg)).as_matrix()
+        T[:3, :3] = Rotation.from_euler(
+            "y", -sign * math.radians(self.triangulation_angle_deg)
+        ).as_matrix()
         T[0, 3] = sign * self.camera_baseline_mm
         return T
 

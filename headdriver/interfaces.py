@@ -39,7 +39,10 @@ class SensorInfo:
 
     def noise_dn(self, signal_dn: np.ndarray) -> np.ndarray:
         """Temporal noise sigma (DN) expected at raw values ``signal_dn`` (data sheet model)."""
-        electrons = np.maximum(np.asarray(signal_dn, dtype=np.float32) - self.black_level_dn, 0) * self.electrons_per_dn
+        electrons = (
+            np.maximum(np.asarray(signal_dn, dtype=np.float32) - self.black_level_dn, 0)
+            * self.electrons_per_dn
+        )
         return np.sqrt(electrons + self.read_noise_e**2) / self.electrons_per_dn
 
 

@@ -46,8 +46,12 @@ class PatternFrame:
             raise ValueError(f"pattern kind must be phase, gray, white or black, got {self.kind!r}")
         if self.axis not in ("x", "y"):
             raise ValueError(f"pattern axis must be 'x' or 'y', got {self.axis!r}")
-        if self.kind == "phase" and (self.period_px < 2 or self.steps < 3 or not 0 <= self.step < self.steps):
-            raise ValueError(f"phase frame needs period_px >= 2, steps >= 3, 0 <= step < steps: {self}")
+        if self.kind == "phase" and (
+            self.period_px < 2 or self.steps < 3 or not 0 <= self.step < self.steps
+        ):
+            raise ValueError(
+                f"phase frame needs period_px >= 2, steps >= 3, 0 <= step < steps: {self}"
+            )
         if self.kind == "gray" and (self.code_width_px < 1 or not 0 <= self.bit < self.bits):
             raise ValueError(f"gray frame needs code_width_px >= 1 and 0 <= bit < bits: {self}")
 
@@ -59,7 +63,9 @@ class PatternFrame:
         if self.kind == "black":
             return np.zeros(length)
         if self.kind == "phase":
-            return 0.5 + 0.5 * np.cos(2 * np.pi * x / self.period_px - 2 * np.pi * self.step / self.steps)
+            return 0.5 + 0.5 * np.cos(
+                2 * np.pi * x / self.period_px - 2 * np.pi * self.step / self.steps
+            )
         word = np.arange(length) // self.code_width_px
         gray = word ^ (word >> 1)
         on = (gray >> (self.bits - 1 - self.bit)) & 1
@@ -91,14 +97,21 @@ class SequenceSpec:
         return max(1, math.ceil(math.log2(math.ceil(projector_length_px / self.period_px))))
 
 
-def standard_sequence(spec: SequenceSpec, projector_size: tuple[int, int]) -> tuple[PatternFrame, ...]:
+def standard_sequence(
+    spec: SequenceSpec, projector_size: tuple[int, int]
+) -> tuple[PatternFrame, ...]:
     """Phase steps, Gray code (plus complementary bit), white, black: 16 frames by default."""
     length = projector_size[0] if spec.axis == "x" else projector_size[1]
     if length % spec.period_px:
         raise ValueError(f"period {spec.period_px} px must divide the projector's {length} px")
     bits = spec.gray_bits(length)
-    frames = [PatternFrame("phase", spec.axis, spec.period_px, n, spec.steps) for n in range(spec.steps)]
-    frames += [PatternFrame("gray", spec.axis, code_width_px=spec.period_px, bit=b, bits=bits) for b in range(bits)]
+    frames = [
+        PatternFrame("phase", spec.axis, spec.period_px, n, spec.steps) for n in range(spec.steps)
+    ]
+    frames += [
+        PatternFrame("gray", spec.axis, code_width_px=spec.period_px, bit=b, bits=bits)
+        for b in range(bits)
+    ]
     if spec.complementary:
         if spec.period_px % 2:
             raise ValueError("a complementary Gray code needs an even fringe period")

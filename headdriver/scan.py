@@ -8,8 +8,17 @@ from pathlib import Path
 import numpy as np
 
 PLY_FIELDS = (
-    ("x", "f4"), ("y", "f4"), ("z", "f4"), ("nx", "f4"), ("ny", "f4"), ("nz", "f4"),
-    ("modulation", "f4"), ("sigma_mm", "f4"), ("camera", "u1"), ("px", "u2"), ("py", "u2"),
+    ("x", "f4"),
+    ("y", "f4"),
+    ("z", "f4"),
+    ("nx", "f4"),
+    ("ny", "f4"),
+    ("nz", "f4"),
+    ("modulation", "f4"),
+    ("sigma_mm", "f4"),
+    ("camera", "u1"),
+    ("px", "u2"),
+    ("py", "u2"),
 )
 COLOUR_FIELDS = (("cielab_l", "f4"), ("cielab_a", "f4"), ("cielab_b", "f4"))
 LAB_NAMES = tuple(name for name, _ in COLOUR_FIELDS)
@@ -51,14 +60,24 @@ class Scan:
         for k, name in enumerate("xyz"):
             table[name] = self.points[:, k]
             table["n" + name] = self.normals[:, k]
-        table["modulation"], table["sigma_mm"], table["camera"] = self.modulation, self.sigma_mm, self.camera
+        table["modulation"], table["sigma_mm"], table["camera"] = (
+            self.modulation,
+            self.sigma_mm,
+            self.camera,
+        )
         table["px"], table["py"] = self.pixel[:, 0], self.pixel[:, 1]
         if self.lab is not None:
             for k, (name, _) in enumerate(COLOUR_FIELDS):
                 table[name] = self.lab[:, k]
         types = {"f4": "float", "u1": "uchar", "u2": "ushort"}
-        header = ["ply", "format binary_little_endian 1.0", "comment scancell scan, head frame, mm",
-                  f"element vertex {len(self)}", *[f"property {types[k]} {n}" for n, k in fields], "end_header"]
+        header = [
+            "ply",
+            "format binary_little_endian 1.0",
+            "comment scancell scan, head frame, mm",
+            f"element vertex {len(self)}",
+            *[f"property {types[k]} {n}" for n, k in fields],
+            "end_header",
+        ]
         partial = path.with_name(path.name + ".partial")
         with open(partial, "wb") as handle:
             handle.write(("\n".join(header) + "\n").encode())
@@ -70,7 +89,16 @@ class Scan:
     def load_ply(cls, path: Path | str) -> Scan:
         """The scan :meth:`save_ply` wrote to ``path``."""
         points, normals, modulation, sigma, camera, px, py, lab = read_ply_columns(
-            path, ("x", "y", "z"), ("nx", "ny", "nz"), ("modulation",), ("sigma_mm",), ("camera",), ("px",), ("py",), LAB_NAMES)
+            path,
+            ("x", "y", "z"),
+            ("nx", "ny", "nz"),
+            ("modulation",),
+            ("sigma_mm",),
+            ("camera",),
+            ("px",),
+            ("py",),
+            LAB_NAMES,
+        )
         return cls(points, normals, modulation, sigma, camera, np.stack([px, py], axis=1), lab=lab)
 
 
@@ -85,18 +113,30 @@ def read_ply_columns(path: Path | str, *groups: tuple[str, ...]) -> list[np.ndar
     header = data[:end].decode().splitlines()
     count = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
     coloured = any(line.endswith(" cielab_l") for line in header)
-    layout = np.dtype([(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())])
+    layout = np.dtype(
+        [(name, "<" + kind) for name, kind in PLY_FIELDS + (COLOUR_FIELDS if coloured else ())]
+    )
     if len(data) - end < count * layout.itemsize:
-        raise ValueError(f"{path}: {len(data) - end} bytes of points where its header promises {count} points "
-                         f"({count * layout.itemsize} bytes): the file is cut short; restore it from the archive's backup")
-    rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(count, layout.itemsize)
+        raise ValueError(
+            f"{path}: {len(data) - end} bytes of points where its header promises {count} points "
+            f"({count * layout.itemsize} bytes): the file is cut short; restore it from the archive's backup"
+        )
+    rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(
+        count, layout.itemsize
+    )
 
     def column(names: tuple[str, ...]) -> np.ndarray | None:
         if names[0] not in layout.fields:
             return None
         kind, offset = layout.fields[names[0]]
-        if any(layout.fields[name] != (kind, offset + k * kind.itemsize) for k, name in enumerate(names)):
+        if any(
+            layout.fields[name] != (kind, offset + k * kind.itemsize)
+            for k, name in enumerate(names)
+        ):
             raise ValueError(f"{names} are not consecutive fields of one type in a scan's PLY")
-        block = np.ascontiguousarray(rows[:, offset:offset + len(names) * kind.itemsize]).view(kind)
+        block = np.ascontiguousarray(rows[:, offset : offset + len(names) * kind.itemsize]).view(
+            kind
+        )
         return block.reshape(count, len(names)) if len(names) > 1 else block.reshape(count)
+
     return [column(names) for names in groups]

@@ -49,20 +49,32 @@ def tilts_for(hole: Hole) -> tuple[tuple[float, float], ...]:
     return tuple(t for t in TILTS_DEG if t[0] == 0.0) + tuple(t for t in TILTS_DEG if t[0] != 0.0)
 
 
-def _propose(hole: Hole, patch: SurfacePatch, context: StationContext, field: HeadField, seen: bool) -> HoleProposal:
+def _propose(
+    hole: Hole, patch: SurfacePatch, context: StationContext, field: HeadField, seen: bool
+) -> HoleProposal:
     point = patch.point(*hole.centre_mm)
     refusals = []
     for tilt in tilts_for(hole) if seen else ((0.0, 0.0),):
         try:
-            pose = manual_pose(point, patch.normal, context, field, tilt_deg=tilt, along=patch.u_axis, label="hole")
+            pose = manual_pose(
+                point, patch.normal, context, field, tilt_deg=tilt, along=patch.u_axis, label="hole"
+            )
             return HoleProposal(hole, pose, tilt, seen)
         except PoseRejected as refusal:
             refusals.append(str(refusal))
     return HoleProposal(hole, None, (0.0, 0.0), seen, "; ".join(refusals))
 
 
-def propose_hole_poses(coverage: Coverage, patch: SurfacePatch, measured_T_heads: Sequence[np.ndarray], context: StationContext,
-                       field: HeadField, *, limit: int | None = None, min_area_mm2: float | None = None) -> list[HoleProposal]:
+def propose_hole_poses(
+    coverage: Coverage,
+    patch: SurfacePatch,
+    measured_T_heads: Sequence[np.ndarray],
+    context: StationContext,
+    field: HeadField,
+    *,
+    limit: int | None = None,
+    min_area_mm2: float | None = None,
+) -> list[HoleProposal]:
     """Proposals for the holes of ``coverage`` (on ``patch``) of at least ``min_area_mm2``
     (default MIN_HOLE_MM2), largest first, at most ``limit``; ``measured_T_heads``: the head
     poses (the patch's frame) of the measurements taken, to tell a hole that was in view from

@@ -55,7 +55,7 @@ class JointLimits:
     def __post_init__(self) -> None:
         lower = _six_floats("lower_rad", self.lower_rad)
         upper = _six_floats("upper_rad", self.upper_rad)
-        if any(lo > hi for lo, hi in zip(lower, upper)):
+        if any(lo > hi for lo, hi in zip(lower, upper, strict=True)):
             raise ValueError(f"joint limits: lower {lower} exceeds upper {upper}")
         object.__setattr__(self, "lower_rad", lower)
         object.__setattr__(self, "upper_rad", upper)
@@ -63,8 +63,10 @@ class JointLimits:
     def contains(self, joints_rad: np.ndarray, *, tol_rad: float = 1e-12) -> bool:
         """Whether joints (6,) rad lie inside the limits (with ``tol_rad`` of slack)."""
         q = np.asarray(joints_rad, dtype=float)
-        return bool(np.all(q >= np.subtract(self.lower_rad, tol_rad))
-                    and np.all(q <= np.add(self.upper_rad, tol_rad)))
+        return bool(
+            np.all(q >= np.subtract(self.lower_rad, tol_rad))
+            and np.all(q <= np.add(self.upper_rad, tol_rad))
+        )
 
 
 _TWO_PI = 2.0 * np.pi
@@ -79,12 +81,14 @@ def dh_matrix(*, a_mm: float, d_mm: float, alpha_rad: float, theta_rad: float) -
     """One DH step ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``, (4, 4) float64."""
     ct, st = np.cos(theta_rad), np.sin(theta_rad)
     ca, sa = np.cos(alpha_rad), np.sin(alpha_rad)
-    return np.array([
-        [ct, -st * ca, st * sa, a_mm * ct],
-        [st, ct * ca, -ct * sa, a_mm * st],
-        [0.0, sa, ca, d_mm],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a_mm * ct],
+            [st, ct * ca, -ct * sa, a_mm * st],
+            [0.0, sa, ca, d_mm],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def joint_frames(dh: DHParameters, joints_rad: np.ndarray) -> np.ndarray:
@@ -95,8 +99,12 @@ def joint_frames(dh: DHParameters, joints_rad: np.ndarray) -> np.ndarray:
     frames = np.empty((7, 4, 4))
     frames[0] = np.eye(4)
     for i in range(6):
-        step = dh_matrix(a_mm=dh.a_mm[i], d_mm=dh.d_mm[i], alpha_rad=dh.alpha_rad[i],
-                         theta_rad=q[i] + dh.theta_offset_rad[i])
+        step = dh_matrix(
+            a_mm=dh.a_mm[i],
+            d_mm=dh.d_mm[i],
+            alpha_rad=dh.alpha_rad[i],
+            theta_rad=q[i] + dh.theta_offset_rad[i],
+        )
         frames[i + 1] = frames[i] @ step
     return frames
 
@@ -210,8 +218,9 @@ def _check_ur_geometry(dh: DHParameters) -> None:
 
 
 def _step(dh: DHParameters, i: int, theta_rad: float) -> np.ndarray:
-    return dh_matrix(a_mm=dh.a_mm[i], d_mm=dh.d_mm[i], alpha_rad=dh.alpha_rad[i],
-                     theta_rad=theta_rad)
+    return dh_matrix(
+        a_mm=dh.a_mm[i], d_mm=dh.d_mm[i], alpha_rad=dh.alpha_rad[i], theta_rad=theta_rad
+    )
 
 
 def _safe_acos(c: float) -> list[float]:

@@ -9,8 +9,9 @@ its decorations (carvings, frames, mouldings) stand out up to ``relief_envelope_
 from __future__ import annotations
 
 import contextvars
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -164,8 +165,12 @@ def preferred_solution(
     # distinct configurations once, then the wraps by their joint angles
     principal = np.round(np.mod(solutions + np.pi, 2 * np.pi) - np.pi, 9)
     configurations, which = np.unique(principal, axis=0, return_inverse=True)
-    classes = np.array([[not _elbow_up(origins), not _wrist_away(origins)]
-                        for origins in (kinematics.link_origins(q) for q in configurations)])[which.ravel()]
+    classes = np.array(
+        [
+            [not _elbow_up(origins), not _wrist_away(origins)]
+            for origins in (kinematics.link_origins(q) for q in configurations)
+        ]
+    )[which.ravel()]
     order = np.lexsort((np.sum(solutions**2, axis=1), classes[:, 1], classes[:, 0]))
     return solutions[order[0]]
 
@@ -197,20 +202,30 @@ def check_pose(
     name = describe_pose(T, label=label)
     principal = kinematics.principal_inverse(T)
     if len(principal) == 0:
-        raise PoseRejected("out_of_reach", f"{name} is out of the arm's reach; move it "
-                           "closer to the arm, or move the lift or the platform")
+        raise PoseRejected(
+            "out_of_reach",
+            f"{name} is out of the arm's reach; move it "
+            "closer to the arm, or move the lift or the platform",
+        )
     solutions = kinematics.wrapped(principal)
     if len(solutions) == 0:
-        raise PoseRejected("joint_limits", f"{name} needs joint angles outside the joint "
-                           "limits; tilt or turn the head differently or move the platform")
-    joints = preferred_solution(solutions, kinematics=kinematics,
-                                reference_joints_rad=reference_joints_rad)
+        raise PoseRejected(
+            "joint_limits",
+            f"{name} needs joint angles outside the joint "
+            "limits; tilt or turn the head differently or move the platform",
+        )
+    joints = preferred_solution(
+        solutions, kinematics=kinematics, reference_joints_rad=reference_joints_rad
+    )
     points = np.vstack([envelope.points_base_mm(T), kinematics.link_origins(joints)])
     margin, wall = min(_clearances(points, walls))
     if margin < clearance_mm:
-        raise PoseRejected("clearance", f"{name} comes within {margin:.0f} mm of wall "
-                           f"{wall!r}'s relief (needs {clearance_mm:.0f} mm); pull the pose "
-                           "back from the wall or reduce its tilt")
+        raise PoseRejected(
+            "clearance",
+            f"{name} comes within {margin:.0f} mm of wall "
+            f"{wall!r}'s relief (needs {clearance_mm:.0f} mm); pull the pose "
+            "back from the wall or reduce its tilt",
+        )
     return _issue(T, joints, margin, wall)
 
 

@@ -10,7 +10,15 @@ import numpy as np
 
 from planning.footprint import HeadField, SurfacePatch, footprints, overlap
 from planning.safety import CheckedPose, PoseRejected
-from planning.view_plan import PlanSettings, StationContext, assigned_window, check_spot, grid_spots, reach_grid, row_counts
+from planning.view_plan import (
+    PlanSettings,
+    StationContext,
+    assigned_window,
+    check_spot,
+    grid_spots,
+    reach_grid,
+    row_counts,
+)
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,12 @@ class StationPlan:
 
 def move_s(start_rad: np.ndarray, end_rad: np.ndarray, settings: PlanSettings) -> float:
     """A joint move's time: the slowest joint at ``speed_fraction`` of its top speed, plus settling."""
-    travel = float(np.max(np.abs(np.asarray(end_rad) - np.asarray(start_rad)) / np.asarray(settings.joint_speed_rad_s)))
+    travel = float(
+        np.max(
+            np.abs(np.asarray(end_rad) - np.asarray(start_rad))
+            / np.asarray(settings.joint_speed_rad_s)
+        )
+    )
     return travel / settings.speed_fraction + settings.settle_s if travel > 0 else 0.0
 
 
@@ -54,21 +67,31 @@ def grid_neighbours(counts: Sequence[int]) -> list[tuple[int, int]]:
 
     def nearest(i: int, j: int, k: int) -> int:
         return int(round(i * (counts[k] - 1) / (counts[j] - 1))) if counts[j] > 1 else 0
-    pairs = {(index(i, j), index(i + 1, j)) for j in range(len(counts)) for i in range(counts[j] - 1)}
+
+    pairs = {
+        (index(i, j), index(i + 1, j)) for j in range(len(counts)) for i in range(counts[j] - 1)
+    }
     for j in range(len(counts) - 1):
         pairs |= {(index(i, j), index(nearest(i, j, j + 1), j + 1)) for i in range(counts[j])}
         pairs |= {(index(nearest(i, j + 1, j), j), index(i, j + 1)) for i in range(counts[j + 1])}
     return sorted(pairs)
 
 
-def _checked(patch: SurfacePatch, spots: np.ndarray, context: StationContext, field_: HeadField,
-             start_joints_rad: np.ndarray | None) -> tuple[list[CheckedPose | None], list[str]]:
+def _checked(
+    patch: SurfacePatch,
+    spots: np.ndarray,
+    context: StationContext,
+    field_: HeadField,
+    start_joints_rad: np.ndarray | None,
+) -> tuple[list[CheckedPose | None], list[str]]:
     poses: list[CheckedPose | None] = []
     refused: list[str] = []
     reference = start_joints_rad
     for k, (u, v) in enumerate(spots):
         try:
-            pose = check_spot(patch, u, v, context, field_, reference_joints_rad=reference, label=f"pose {k + 1}")
+            pose = check_spot(
+                patch, u, v, context, field_, reference_joints_rad=reference, label=f"pose {k + 1}"
+            )
         except PoseRejected as refusal:
             poses.append(None)
             refused.append(str(refusal))
@@ -78,9 +101,16 @@ def _checked(patch: SurfacePatch, spots: np.ndarray, context: StationContext, fi
     return poses, refused
 
 
-def plan_station(patch: SurfacePatch, field_: HeadField, context: StationContext, *, start_joints_rad: np.ndarray | None = None,
-                 settings: PlanSettings = PlanSettings(), share_mm: tuple[float, float, float, float] | None = None,
-                 reach: np.ndarray | None = None) -> StationPlan:
+def plan_station(
+    patch: SurfacePatch,
+    field_: HeadField,
+    context: StationContext,
+    *,
+    start_joints_rad: np.ndarray | None = None,
+    settings: PlanSettings = PlanSettings(),
+    share_mm: tuple[float, float, float, float] | None = None,
+    reach: np.ndarray | None = None,
+) -> StationPlan:
     """The automatic poses of the station whose arm ``context`` describes, facing ``patch``
     (within ``share_mm``, its share of the patch; ``reach``: its reach grid if already made).
     A grid topped up to the budget (:func:`planning.view_plan.row_counts`) is kept only if its
@@ -90,23 +120,64 @@ def plan_station(patch: SurfacePatch, field_: HeadField, context: StationContext
     counts = row_counts(shape, settings.max_poses)
     plan = _layout(patch, field_, context, window, shape, counts, reach, start_joints_rad, settings)
     if len(set(counts)) > 1 and plan.neighbour_overlap < settings.min_overlap:
-        plan = _layout(patch, field_, context, window, shape, (shape[0],) * shape[1], reach, start_joints_rad, settings)
+        plan = _layout(
+            patch,
+            field_,
+            context,
+            window,
+            shape,
+            (shape[0],) * shape[1],
+            reach,
+            start_joints_rad,
+            settings,
+        )
     return plan
 
 
-def _layout(patch: SurfacePatch, field_: HeadField, context: StationContext, window: tuple[float, ...], shape: tuple[int, int],
-            counts: tuple[int, ...], reach: np.ndarray, start_joints_rad: np.ndarray | None, settings: PlanSettings) -> StationPlan:
+def _layout(
+    patch: SurfacePatch,
+    field_: HeadField,
+    context: StationContext,
+    window: tuple[float, ...],
+    shape: tuple[int, int],
+    counts: tuple[int, ...],
+    reach: np.ndarray,
+    start_joints_rad: np.ndarray | None,
+    settings: PlanSettings,
+) -> StationPlan:
     """The plan of one grid layout: poses checked in order, their footprints, coverage, overlap, duration."""
     spots = grid_spots(window, field_, counts)
     poses, refused = _checked(patch, spots, context, field_, start_joints_rad)
     T_base_heads = [p.T_base_flange @ context.T_flange_head for p in poses if p is not None]
     uv, prints = footprints(patch, T_base_heads, field_, step_mm=settings.raster_mm)
-    inside = (uv[:, 0] >= window[0]) & (uv[:, 0] <= window[1]) & (uv[:, 1] >= window[2]) & (uv[:, 1] <= window[3])
+    inside = (
+        (uv[:, 0] >= window[0])
+        & (uv[:, 0] <= window[1])
+        & (uv[:, 1] >= window[2])
+        & (uv[:, 1] <= window[3])
+    )
     kept = np.cumsum([p is not None for p in poses]) - 1
-    pairs = [(kept[a], kept[b]) for a, b in grid_neighbours(counts) if poses[a] is not None and poses[b] is not None]
+    pairs = [
+        (kept[a], kept[b])
+        for a, b in grid_neighbours(counts)
+        if poses[a] is not None and poses[b] is not None
+    ]
     joints = [start_joints_rad] + [p.joints_rad for p in poses if p is not None]
-    duration = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:]) if a is not None) + settings.measurement_s * len(T_base_heads)
-    return StationPlan(tuple(p for p in poses if p is not None), spots[[p is not None for p in poses]], tuple(window), shape, counts,
-                       tuple(refused), float(prints[:, inside].any(axis=0).mean()) if len(prints) else 0.0,
-                       min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0), float(duration), reach,
-                       prints.any(axis=0))
+    duration = sum(
+        move_s(a, b, settings)
+        for a, b in zip(joints[:-1], joints[1:], strict=True)
+        if a is not None
+    ) + settings.measurement_s * len(T_base_heads)
+    return StationPlan(
+        tuple(p for p in poses if p is not None),
+        spots[[p is not None for p in poses]],
+        tuple(window),
+        shape,
+        counts,
+        tuple(refused),
+        float(prints[:, inside].any(axis=0).mean()) if len(prints) else 0.0,
+        min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0),
+        float(duration),
+        reach,
+        prints.any(axis=0),
+    )

@@ -38,7 +38,9 @@ class PlanSettings:
     the poses as checked (and later as the arm reaches them) stays above it."""
     reach_step_mm: float = 100.0
     raster_mm: float = 2.0
-    joint_speed_rad_s: tuple[float, ...] = tuple(np.deg2rad((120.0, 120.0, 180.0, 180.0, 180.0, 180.0)))
+    joint_speed_rad_s: tuple[float, ...] = tuple(
+        np.deg2rad((120.0, 120.0, 180.0, 180.0, 180.0, 180.0))
+    )
     speed_fraction: float = 0.25
     settle_s: float = 0.3
     measurement_s: float = 15.0
@@ -56,7 +58,9 @@ class StationContext:
     T_flange_head: np.ndarray
 
 
-def facing_pose(point: np.ndarray, normal: np.ndarray, along: np.ndarray, *, distance_mm: float) -> np.ndarray:
+def facing_pose(
+    point: np.ndarray, normal: np.ndarray, along: np.ndarray, *, distance_mm: float
+) -> np.ndarray:
     """``T_frame_head`` (4, 4) looking at ``point`` along ``-normal`` from ``distance_mm``,
     head x along ``along`` (projected into the view plane)."""
     z = -np.asarray(normal, dtype=float) / np.linalg.norm(normal)
@@ -68,16 +72,34 @@ def facing_pose(point: np.ndarray, normal: np.ndarray, along: np.ndarray, *, dis
     return T
 
 
-def check_spot(patch: SurfacePatch, u_mm: float, v_mm: float, context: StationContext, field_: HeadField, *,
-               reference_joints_rad: np.ndarray | None = None, label: str = "pose") -> CheckedPose:
+def check_spot(
+    patch: SurfacePatch,
+    u_mm: float,
+    v_mm: float,
+    context: StationContext,
+    field_: HeadField,
+    *,
+    reference_joints_rad: np.ndarray | None = None,
+    label: str = "pose",
+) -> CheckedPose:
     """The checked flange pose facing patch spot (u, v) (PoseRejected if it fails)."""
-    T_base_head = facing_pose(patch.point(u_mm, v_mm), patch.normal, patch.u_axis, distance_mm=field_.working_distance_mm)
-    return check_pose(T_base_head @ np.linalg.inv(context.T_flange_head), kinematics=context.kinematics, walls=context.walls,
-                      envelope=context.envelope, clearance_mm=context.clearance_mm, reference_joints_rad=reference_joints_rad,
-                      label=label)
+    T_base_head = facing_pose(
+        patch.point(u_mm, v_mm), patch.normal, patch.u_axis, distance_mm=field_.working_distance_mm
+    )
+    return check_pose(
+        T_base_head @ np.linalg.inv(context.T_flange_head),
+        kinematics=context.kinematics,
+        walls=context.walls,
+        envelope=context.envelope,
+        clearance_mm=context.clearance_mm,
+        reference_joints_rad=reference_joints_rad,
+        label=label,
+    )
 
 
-def reach_grid(patch: SurfacePatch, context: StationContext, field_: HeadField, step_mm: float) -> np.ndarray:
+def reach_grid(
+    patch: SurfacePatch, context: StationContext, field_: HeadField, step_mm: float
+) -> np.ndarray:
     """(rows, columns) bool: whether a pose facing each spot (multiples of ``step_mm``, edges
     included) passes its check."""
     us = np.linspace(0.0, patch.size_mm[0], max(2, int(round(patch.size_mm[0] / step_mm)) + 1))
@@ -96,33 +118,64 @@ def reach_grid(patch: SurfacePatch, context: StationContext, field_: HeadField, 
 def reach_spots(patch: SurfacePatch, reach: np.ndarray) -> np.ndarray:
     """(m, 2) (u, v) mm of the reachable spots of a reach grid over ``patch``."""
     rows, columns = np.nonzero(reach)
-    return np.stack([columns / (reach.shape[1] - 1) * patch.size_mm[0], rows / (reach.shape[0] - 1) * patch.size_mm[1]], axis=1)
+    return np.stack(
+        [
+            columns / (reach.shape[1] - 1) * patch.size_mm[0],
+            rows / (reach.shape[0] - 1) * patch.size_mm[1],
+        ],
+        axis=1,
+    )
 
 
-def _spans(shape: tuple[int, int], share: tuple[float, ...], field_: HeadField, settings: PlanSettings) -> tuple[float, float]:
+def _spans(
+    shape: tuple[int, int], share: tuple[float, ...], field_: HeadField, settings: PlanSettings
+) -> tuple[float, float]:
     """What a grid of ``shape`` (columns, rows) covers of ``share`` at the planned overlap (mm, mm)."""
     step = 1.0 - settings.min_overlap - settings.overlap_margin
-    return (min(share[1] - share[0], field_.width_mm * (1 + (shape[0] - 1) * step)),
-            min(share[3] - share[2], field_.height_mm * (1 + (shape[1] - 1) * step)))
+    return (
+        min(share[1] - share[0], field_.width_mm * (1 + (shape[0] - 1) * step)),
+        min(share[3] - share[2], field_.height_mm * (1 + (shape[1] - 1) * step)),
+    )
 
 
-def grid_shape(share: tuple[float, ...], field_: HeadField, settings: PlanSettings) -> tuple[int, int]:
+def grid_shape(
+    share: tuple[float, ...], field_: HeadField, settings: PlanSettings
+) -> tuple[int, int]:
     """(columns, rows) of at most ``max_poses`` that cover most of ``share`` (u0, u1, v0, v1),
     the fewest poses among equals."""
-    shapes = [(c, r) for c in range(1, settings.max_poses + 1) for r in range(1, settings.max_poses // c + 1)]
-    return max(shapes, key=lambda s: (round(np.prod(_spans(s, share, field_, settings)), 3), -s[0] * s[1]))
+    shapes = [
+        (c, r)
+        for c in range(1, settings.max_poses + 1)
+        for r in range(1, settings.max_poses // c + 1)
+    ]
+    return max(
+        shapes, key=lambda s: (round(np.prod(_spans(s, share, field_, settings)), 3), -s[0] * s[1])
+    )
 
 
-def assigned_window(patch: SurfacePatch, reach: np.ndarray, field_: HeadField, settings: PlanSettings,
-                    share_mm: tuple[float, float, float, float] | None = None) -> tuple[tuple[float, ...], tuple[int, int]]:
+def assigned_window(
+    patch: SurfacePatch,
+    reach: np.ndarray,
+    field_: HeadField,
+    settings: PlanSettings,
+    share_mm: tuple[float, float, float, float] | None = None,
+) -> tuple[tuple[float, ...], tuple[int, int]]:
     """(u0, u1, v0, v1) mm: the window the grid covers at ``min_overlap``, centred on the
     reachable spots, inside ``share_mm`` (this station's share of the patch; default all of
     it); and the grid's (columns, rows)."""
     share = share_mm if share_mm is not None else (0.0, patch.size_mm[0], 0.0, patch.size_mm[1])
     spots = reach_spots(patch, reach)
-    spots = spots[(spots[:, 0] >= share[0]) & (spots[:, 0] <= share[1]) & (spots[:, 1] >= share[2]) & (spots[:, 1] <= share[3])]
+    spots = spots[
+        (spots[:, 0] >= share[0])
+        & (spots[:, 0] <= share[1])
+        & (spots[:, 1] >= share[2])
+        & (spots[:, 1] <= share[3])
+    ]
     if not len(spots):
-        raise PoseRejected("out_of_reach", "no spot of the section is in reach from this station: move the platform or the lift")
+        raise PoseRejected(
+            "out_of_reach",
+            "no spot of the section is in reach from this station: move the platform or the lift",
+        )
     shape = grid_shape(share, field_, settings)
     window = []
     for k, span in enumerate(_spans(shape, share, field_, settings)):
@@ -148,9 +201,15 @@ def grid_spots(window: Sequence[float], field_: HeadField, counts: Sequence[int]
     """(sum(counts), 2) spots (u, v) spread evenly over ``window``, ``counts[j]`` in row j,
     in serpentine order (even rows left to right, odd rows back)."""
     u0, u1, v0, v1 = window
-    vs = np.linspace(v0 + min(field_.height_mm, v1 - v0) / 2, v1 - min(field_.height_mm, v1 - v0) / 2, len(counts))
+    vs = np.linspace(
+        v0 + min(field_.height_mm, v1 - v0) / 2,
+        v1 - min(field_.height_mm, v1 - v0) / 2,
+        len(counts),
+    )
     spots = []
-    for j, (v, count) in enumerate(zip(vs, counts)):
-        us = np.linspace(u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, count)
+    for j, (v, count) in enumerate(zip(vs, counts, strict=True)):
+        us = np.linspace(
+            u0 + min(field_.width_mm, u1 - u0) / 2, u1 - min(field_.width_mm, u1 - u0) / 2, count
+        )
         spots += [(u, v) for u in (us if j % 2 == 0 else us[::-1])]
     return np.array(spots)

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from cell.sim.stagehand import VirtualStagehand
 from cell.pose.positioning import Station, face_spot, set_up
+from cell.sim.stagehand import VirtualStagehand
 from cell.sim.virtual_cell import build_virtual_cell
 from cell.site.model import Site
 from cell.site.parse import load_site
@@ -36,8 +36,13 @@ def demo_output(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     the finished process. Its head calibration (seed 2026, 12 views) also serves the tests
     of `cell calibrate head`."""
     out = tmp_path_factory.mktemp("demo")
-    result = subprocess.run([sys.executable, "-m", "cell", "demo", "--scale", str(DEMO_SCALE), "--out", str(out)],
-                            cwd=DEMO_SITE.parents[1], capture_output=True, text=True, timeout=900)
+    result = subprocess.run(
+        [sys.executable, "-m", "cell", "demo", "--scale", str(DEMO_SCALE), "--out", str(out)],
+        cwd=DEMO_SITE.parents[1],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     return out, result
 
 
@@ -52,7 +57,13 @@ def cell_facing(demo_site: Site) -> Callable:
     cell at the demo section's first station, head facing that section spot; returns
     (devices, truth, station)."""
 
-    def make(scale: float, seed: int, u_mm: float = 600.0, v_mm: float = 500.0, distance_mm: float = 500.0):
+    def make(
+        scale: float,
+        seed: int,
+        u_mm: float = 600.0,
+        v_mm: float = 500.0,
+        distance_mm: float = 500.0,
+    ):
         devices, truth = build_virtual_cell(demo_site, scale=scale, seed=seed)
         devices.connect()
         station = Station.first_of(demo_site, "north-panel-A")
@@ -73,12 +84,23 @@ def run_calibrations(tmp_path_factory, demo_site: Site) -> Path:
 
     folder = tmp_path_factory.mktemp("run-calibrations")
     devices, truth = build_virtual_cell(demo_site, scale=0.1, seed=4)
-    head = HeadCalibration("virtual-truth", truth.head.cameras, truth.head.T_head_cams, truth.head.projector,
-                           camera_serials=tuple(truth.head.serials))
+    head = HeadCalibration(
+        "virtual-truth",
+        truth.head.cameras,
+        truth.head.T_head_cams,
+        truth.head.projector,
+        camera_serials=tuple(truth.head.serials),
+    )
     head.save(folder / "head-calibration.json")
     devices.connect()
     try:
-        colour = calibrate_colour_job(devices, demo_site, head, section="north-panel-A", place_chart=VirtualStagehand(truth).place_colour_chart)
+        colour = calibrate_colour_job(
+            devices,
+            demo_site,
+            head,
+            section="north-panel-A",
+            place_chart=VirtualStagehand(truth).place_colour_chart,
+        )
     finally:
         devices.close()
     colour.save(folder / "colour-calibration.json")

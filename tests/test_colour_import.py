@@ -21,7 +21,9 @@ PROBE = (
 
 
 def _probe(*args: str, cwd: Path, env: dict | None = None) -> dict:
-    result = subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout.strip().splitlines()[-1])
 
@@ -60,10 +62,28 @@ def test_editable_install_from_elsewhere(tmp_path: Path) -> None:
 def test_regular_install(tmp_path: Path) -> None:
     """A non-editable install (built wheel) into its own folder, run from that folder."""
     source, target = tmp_path / "source", tmp_path / "installed"
-    shutil.copytree(REPO, source, ignore=shutil.ignore_patterns(".venv", ".git", "tests", "demo-output", "build", "*.egg-info", "__pycache__"))
+    shutil.copytree(
+        REPO,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "tests", "demo-output", "build", "*.egg-info", "__pycache__"
+        ),
+    )
     build = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(source)],
-        capture_output=True, text=True, timeout=600,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-deps",
+            "--target",
+            str(target),
+            str(source),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert build.returncode == 0, build.stderr
     env = {**os.environ, "PYTHONPATH": str(target)}

@@ -109,7 +109,9 @@ def test_the_command_line_is_the_top_layer() -> None:
 
 def test_libraries_never_import_cell() -> None:
     offenders = {
-        str(p.relative_to(REPO)): sorted(m for m in _imported_modules(p) if m == "cell" or m.startswith("cell."))
+        str(p.relative_to(REPO)): sorted(
+            m for m in _imported_modules(p) if m == "cell" or m.startswith("cell.")
+        )
         for p in _python_files(*LIBRARIES)
     }
     assert not {k: v for k, v in offenders.items() if v}
@@ -117,19 +119,32 @@ def test_libraries_never_import_cell() -> None:
 
 def test_only_the_backend_gateway_imports_the_simulator() -> None:
     sim = REPO / "cell" / "sim"
-    outside = [p for p in _python_files("cell", *LIBRARIES) if sim not in p.parents and p != SIM_GATEWAY]
-    offenders = [str(p.relative_to(REPO)) for p in outside if any(m.startswith("cell.sim") for m in _imported_modules(p))]
+    outside = [
+        p for p in _python_files("cell", *LIBRARIES) if sim not in p.parents and p != SIM_GATEWAY
+    ]
+    offenders = [
+        str(p.relative_to(REPO))
+        for p in outside
+        if any(m.startswith("cell.sim") for m in _imported_modules(p))
+    ]
     assert offenders == []
 
 
 def test_libraries_do_not_mention_truth() -> None:
-    mentions = [str(p.relative_to(REPO)) for p in _python_files(*LIBRARIES) if "truth" in p.read_text().lower()]
+    mentions = [
+        str(p.relative_to(REPO))
+        for p in _python_files(*LIBRARIES)
+        if "truth" in p.read_text().lower()
+    ]
     assert mentions == []
 
 
 def test_no_folder_holds_more_modules_than_a_reader_takes_in() -> None:
     folders = {p.parent for p in _python_files(*PACKAGES)}
-    sizes = {str(f.relative_to(REPO)): len([p for p in f.glob("*.py") if p.name != "__init__.py"]) for f in folders}
+    sizes = {
+        str(f.relative_to(REPO)): len([p for p in f.glob("*.py") if p.name != "__init__.py"])
+        for f in folders
+    }
     assert {k: v for k, v in sizes.items() if v > MAX_MODULES_PER_FOLDER} == {}
 
 
@@ -138,6 +153,8 @@ def test_processing_commands_do_not_load_the_simulator() -> None:
         "import json, sys, cell.cli.main, cell.measure.capture, cell.measure.capture_check, cell.demo.job, "
         "headdriver.capture_io; print(json.dumps(sorted(m for m in sys.modules if m.startswith('cell.sim'))))"
     )
-    result = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout.strip().splitlines()[-1]) == []

@@ -26,16 +26,33 @@ from scancolour.srgb import NO_COLOUR_RGB, lab_to_srgb8
 
 POINT_NAMES, NORMAL_NAMES = ("x", "y", "z"), ("nx", "ny", "nz")
 
-PLY_PROPERTIES = (("x", "f8"), ("y", "f8"), ("z", "f8"), ("nx", "f4"), ("ny", "f4"), ("nz", "f4"), ("cielab_l", "f4"),
-                  ("cielab_a", "f4"), ("cielab_b", "f4"), ("sigma_mm", "f4"), ("scan", "u4"))
+PLY_PROPERTIES = (
+    ("x", "f8"),
+    ("y", "f8"),
+    ("z", "f8"),
+    ("nx", "f4"),
+    ("ny", "f4"),
+    ("nz", "f4"),
+    ("cielab_l", "f4"),
+    ("cielab_a", "f4"),
+    ("cielab_b", "f4"),
+    ("sigma_mm", "f4"),
+    ("scan", "u4"),
+)
 PLY_TYPES = {"f8": "double", "f4": "float", "u4": "uint"}
 
 
 def node_measurements(node: Path) -> list[Path]:
     """Every valid measurement folder at or under ``node``, in time order; ArchiveError if none."""
     node = Path(node)
-    folders = [node] if (node / RECORD).is_file() else sorted((r.parent for r in node.rglob(RECORD)), key=lambda p: (p.name, str(p)))
-    folders = [f for f in folders if not f.name.startswith(".") and read_record(f)["status"] == "ok"]
+    folders = (
+        [node]
+        if (node / RECORD).is_file()
+        else sorted((r.parent for r in node.rglob(RECORD)), key=lambda p: (p.name, str(p)))
+    )
+    folders = [
+        f for f in folders if not f.name.startswith(".") and read_record(f)["status"] == "ok"
+    ]
     if not folders:
         raise ArchiveError(f"{node}: no valid measurement at or under this folder of the archive")
     return folders
@@ -47,8 +64,10 @@ def _pose(record: dict) -> np.ndarray:
 
 def _write_failed(out: Path, error: Exception) -> ArchiveError:
     """The error for an export the file system would not take (a full disk, a lost share)."""
-    return ArchiveError(f"{out}: writing the export failed ({error}); nothing was left half-written. Check that "
-                        f"{out.parent} has room and can be written (df -h {out.parent}), then run the same command again.")
+    return ArchiveError(
+        f"{out}: writing the export failed ({error}); nothing was left half-written. Check that "
+        f"{out.parent} has room and can be written (df -h {out.parent}), then run the same command again."
+    )
 
 
 def export_e57(node: Path, out: Path) -> Path:
@@ -73,14 +92,32 @@ def _write_e57(node: Path, partial: Path, pye57) -> None:  # type: ignore[no-unt
     e57 = pye57.E57(str(partial), mode="w")
     try:
         for folder in node_measurements(node):
-            record, (points, lab) = read_record(folder), read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES)
+            record, (points, lab) = (
+                read_record(folder),
+                read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES),
+            )
             _check_count(folder, record, len(points))
             T = _pose(record)
             x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
-            rgb = lab_to_srgb8(lab) if lab is not None else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
-            data = {"cartesianX": points[:, 0].astype(np.float64), "cartesianY": points[:, 1].astype(np.float64),
-                    "cartesianZ": points[:, 2].astype(np.float64), "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
-            e57.write_scan_raw(data, name=record["id"], rotation=np.array([w, x, y, z]), translation=T[:3, 3].copy())
+            rgb = (
+                lab_to_srgb8(lab)
+                if lab is not None
+                else np.full((len(points), 3), NO_COLOUR_RGB, dtype=np.uint8)
+            )
+            data = {
+                "cartesianX": points[:, 0].astype(np.float64),
+                "cartesianY": points[:, 1].astype(np.float64),
+                "cartesianZ": points[:, 2].astype(np.float64),
+                "colorRed": rgb[:, 0],
+                "colorGreen": rgb[:, 1],
+                "colorBlue": rgb[:, 2],
+            }
+            e57.write_scan_raw(
+                data,
+                name=record["id"],
+                rotation=np.array([w, x, y, z]),
+                translation=T[:3, 3].copy(),
+            )
     finally:
         e57.close()
 
@@ -95,11 +132,19 @@ def _ply_rows(folder: Path, T_room_head: np.ndarray, index: int) -> np.ndarray:
     """(n, row bytes) uint8: the export's vertex rows of the measurement in ``folder``, its
     points and normals in the room frame (built as byte columns, three times faster than
     field by field; only the columns it needs are read)."""
-    points, normals, lab, sigma_mm = read_ply_columns(folder / POINTS, POINT_NAMES, NORMAL_NAMES, LAB_NAMES, ("sigma_mm",))
+    points, normals, lab, sigma_mm = read_ply_columns(
+        folder / POINTS, POINT_NAMES, NORMAL_NAMES, LAB_NAMES, ("sigma_mm",)
+    )
     room = points.astype(np.float64) @ T_room_head[:3, :3].T + T_room_head[:3, 3]
     normals = normals @ T_room_head[:3, :3].T.astype(np.float32)
     lab = lab if lab is not None else np.full((len(points), 3), np.nan, dtype=np.float32)
-    columns = [(room, "f8"), (normals, "f4"), (lab, "f4"), (sigma_mm, "f4"), (np.full(len(points), index), "u4")]
+    columns = [
+        (room, "f8"),
+        (normals, "f4"),
+        (lab, "f4"),
+        (sigma_mm, "f4"),
+        (np.full(len(points), index), "u4"),
+    ]
     return np.concatenate([_as_bytes(values, kind) for values, kind in columns], axis=1)
 
 
@@ -110,16 +155,25 @@ def export_ply(node: Path, out: Path) -> Path:
     out = _fresh(out)
     folders = node_measurements(node)
     records = [read_record(f) for f in folders]
-    comments = [f"comment scan {k} {r['id']} T_room_head " + " ".join(repr(float(v)) for v in _pose(r).ravel())
-                for k, r in enumerate(records)]
-    header = ["ply", "format binary_little_endian 1.0", "comment scancell export, room frame, mm; CIELab D65 2 deg", *comments,
-              f"element vertex {sum(r['points'] for r in records)}", *[f"property {PLY_TYPES[t]} {n}" for n, t in PLY_PROPERTIES],
-              "end_header"]
+    comments = [
+        f"comment scan {k} {r['id']} T_room_head "
+        + " ".join(repr(float(v)) for v in _pose(r).ravel())
+        for k, r in enumerate(records)
+    ]
+    header = [
+        "ply",
+        "format binary_little_endian 1.0",
+        "comment scancell export, room frame, mm; CIELab D65 2 deg",
+        *comments,
+        f"element vertex {sum(r['points'] for r in records)}",
+        *[f"property {PLY_TYPES[t]} {n}" for n, t in PLY_PROPERTIES],
+        "end_header",
+    ]
     partial = out.with_name(out.name + ".partial")
     try:
         with open(partial, "wb") as handle:
             handle.write(("\n".join(header) + "\n").encode())
-            for k, (folder, record) in enumerate(zip(folders, records)):
+            for k, (folder, record) in enumerate(zip(folders, records, strict=True)):
                 rows = _ply_rows(folder, _pose(record), k)
                 _check_count(folder, record, len(rows))
                 handle.write(rows)
@@ -141,20 +195,27 @@ def read_ply_export(path: Path) -> tuple[np.ndarray, dict[int, tuple[str, np.nda
     for line in header:
         if line.startswith("comment scan "):
             parts = line.split()
-            poses[int(parts[2])] = (parts[3], np.array([float(v) for v in parts[5:21]]).reshape(4, 4))
+            poses[int(parts[2])] = (
+                parts[3],
+                np.array([float(v) for v in parts[5:21]]).reshape(4, 4),
+            )
     table = np.frombuffer(data[end:], dtype=[(n, "<" + t) for n, t in PLY_PROPERTIES], count=count)
     return table, poses
 
 
 def _check_count(folder: Path, record: dict, points: int) -> None:
     if points != record["points"]:
-        raise ArchiveError(f"{folder}: {POINTS} holds {points} points, its record says {record['points']}; "
-                           "run `cell archive show --verify` on it")
+        raise ArchiveError(
+            f"{folder}: {POINTS} holds {points} points, its record says {record['points']}; "
+            "run `cell archive show --verify` on it"
+        )
 
 
 def _fresh(out: Path) -> Path:
     out = Path(out)
     if out.exists():
-        raise FileExistsError(f"{out} already exists; exports are never overwritten. Choose another --out.")
+        raise FileExistsError(
+            f"{out} already exists; exports are never overwritten. Choose another --out."
+        )
     out.parent.mkdir(parents=True, exist_ok=True)
     return out

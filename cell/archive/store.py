@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from headdriver.json_files import read_json
@@ -32,11 +32,19 @@ class ArchiveError(ValueError):
     """An archive entry is missing, damaged or would be overwritten; the message says which and what to do."""
 
 
-def node_path(root: Path, when: datetime, platform_position: str, lift_height_mm: float, kind: str) -> Path:
+def node_path(
+    root: Path, when: datetime, platform_position: str, lift_height_mm: float, kind: str
+) -> Path:
     """The node a measurement of ``kind`` ("auto" or "manual") taken at ``when`` belongs to."""
     if kind not in KINDS:
         raise ValueError(f"a measurement is 'auto' or 'manual', not {kind!r}")
-    return Path(root) / when.astimezone(timezone.utc).strftime("%Y%m%d") / platform_position / f"lift-{lift_height_mm:04.0f}mm" / kind
+    return (
+        Path(root)
+        / when.astimezone(UTC).strftime("%Y%m%d")
+        / platform_position
+        / f"lift-{lift_height_mm:04.0f}mm"
+        / kind
+    )
 
 
 def sha256_of(path: Path) -> str:
@@ -55,15 +63,24 @@ def fsync_folder(path: Path) -> None:
         os.close(descriptor)
 
 
-def write_measurement(root: Path, when: datetime, platform_position: str, lift_height_mm: float, kind: str, record: dict,
-                      scan: Scan | None) -> Path:
+def write_measurement(
+    root: Path,
+    when: datetime,
+    platform_position: str,
+    lift_height_mm: float,
+    kind: str,
+    record: dict,
+    scan: Scan | None,
+) -> Path:
     """Write one measurement (``scan`` None: a failed pose, ``record`` saying why) and return
     its folder; ArchiveError if that folder exists already."""
     node = node_path(root, when, platform_position, lift_height_mm, kind)
-    name = when.astimezone(timezone.utc).strftime("%Y%m%d_%H%M%S")
+    name = when.astimezone(UTC).strftime("%Y%m%d_%H%M%S")
     final, partial = node / name, node / f".{name}.partial"
     if final.exists():
-        raise ArchiveError(f"{final} already exists: measurements are never overwritten (two measurements in one second?)")
+        raise ArchiveError(
+            f"{final} already exists: measurements are never overwritten (two measurements in one second?)"
+        )
     node.mkdir(parents=True, exist_ok=True)
     if partial.exists():
         _clear(partial)
@@ -72,10 +89,23 @@ def write_measurement(root: Path, when: datetime, platform_position: str, lift_h
     files = {}
     if scan is not None:
         scan.save_ply(partial / POINTS)
-        files[POINTS] = {"bytes": (partial / POINTS).stat().st_size, "sha256": sha256_of(partial / POINTS)}
-    document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "id": name, "taken_utc": when.astimezone(timezone.utc).isoformat(),
-                "platform_position": platform_position, "lift_height_mm": float(lift_height_mm), "kind": kind,
-                "status": "ok" if scan is not None else "failed", "points": len(scan) if scan is not None else 0, "files": files, **record}
+        files[POINTS] = {
+            "bytes": (partial / POINTS).stat().st_size,
+            "sha256": sha256_of(partial / POINTS),
+        }
+    document = {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "id": name,
+        "taken_utc": when.astimezone(UTC).isoformat(),
+        "platform_position": platform_position,
+        "lift_height_mm": float(lift_height_mm),
+        "kind": kind,
+        "status": "ok" if scan is not None else "failed",
+        "points": len(scan) if scan is not None else 0,
+        "files": files,
+        **record,
+    }
     return commit_measurement(partial, final, document)
 
 
@@ -100,16 +130,29 @@ def _clear(partial: Path) -> None:
 
 def measurements(root: Path, day: str | None = None) -> list[Path]:
     """Every complete measurement folder under ``root`` (of ``day`` YYYYMMDD), in time order."""
-    days = [Path(root) / day] if day else sorted(p for p in Path(root).iterdir() if p.is_dir() and p.name.isdigit())
-    found = [record.parent for d in days if d.is_dir() for record in d.glob(f"*/lift-*mm/*/[0-9]*_[0-9]*/{RECORD}")]
+    days = (
+        [Path(root) / day]
+        if day
+        else sorted(p for p in Path(root).iterdir() if p.is_dir() and p.name.isdigit())
+    )
+    found = [
+        record.parent
+        for d in days
+        if d.is_dir()
+        for record in d.glob(f"*/lift-*mm/*/[0-9]*_[0-9]*/{RECORD}")
+    ]
     return sorted(found, key=lambda p: (p.name, str(p)))
 
 
 def read_record(folder: Path) -> dict:
     """The measurement's record; ArchiveError if it is not a scancell measurement record."""
     path = Path(folder) / RECORD
-    document = read_json(path, ArchiveError, missing="not there: this is not a measurement folder of the archive",
-                         damaged="restore it from the backup copy")
+    document = read_json(
+        path,
+        ArchiveError,
+        missing="not there: this is not a measurement folder of the archive",
+        damaged="restore it from the backup copy",
+    )
     if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
         raise ArchiveError(f"{path}: not a scancell measurement record version {FORMAT_VERSION}")
     return document
@@ -120,6 +163,12 @@ def verify_measurement(folder: Path) -> dict:
     document = read_record(folder)
     for name, expected in document["files"].items():
         path = Path(folder) / name
-        if not path.is_file() or path.stat().st_size != expected["bytes"] or sha256_of(path) != expected["sha256"]:
-            raise ArchiveError(f"{path}: missing or changed since it was written (checksum mismatch); restore it from the backup copy")
+        if (
+            not path.is_file()
+            or path.stat().st_size != expected["bytes"]
+            or sha256_of(path) != expected["sha256"]
+        ):
+            raise ArchiveError(
+                f"{path}: missing or changed since it was written (checksum mismatch); restore it from the backup copy"
+            )
     return document

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import colour
 import cv2
 import numpy as np
+
+import colour
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,9 @@ class CharucoSpec:
 
     def board(self) -> cv2.aruco.CharucoBoard:
         return cv2.aruco.CharucoBoard(
-            (self.squares_x, self.squares_y), self.square_mm, self.marker_mm,
+            (self.squares_x, self.squares_y),
+            self.square_mm,
+            self.marker_mm,
             cv2.aruco.getPredefinedDictionary(self.dictionary),
         )
 
@@ -65,14 +68,19 @@ class PatchChartSpec:
     @property
     def size_mm(self) -> tuple[float, float]:
         pitch = self.patch_mm + self.gap_mm
-        return (2 * self.border_mm + self.columns * pitch - self.gap_mm,
-                2 * self.border_mm + self.rows * pitch - self.gap_mm)
+        return (
+            2 * self.border_mm + self.columns * pitch - self.gap_mm,
+            2 * self.border_mm + self.rows * pitch - self.gap_mm,
+        )
 
     def patch_centre_mm(self, index: int) -> tuple[float, float]:
         """Centre (x, y) of patch ``index`` in the chart frame."""
         pitch = self.patch_mm + self.gap_mm
         row, column = divmod(index, self.columns)
-        return (self.border_mm + column * pitch + self.patch_mm / 2, self.border_mm + row * pitch + self.patch_mm / 2)
+        return (
+            self.border_mm + column * pitch + self.patch_mm / 2,
+            self.border_mm + row * pitch + self.patch_mm / 2,
+        )
 
 
 def colorchecker_spec() -> PatchChartSpec:
@@ -84,8 +92,15 @@ def colorchecker_spec() -> PatchChartSpec:
     sds = colour.SDS_COLOURCHECKERS["ColorChecker N Ohta"]
     names = tuple(sds.keys())
     spectra = np.stack([np.asarray(sds[n].copy().align(shape).values) for n in names])
-    return PatchChartSpec("ColorChecker Classic (Passport size)", names, spectra, columns=6, patch_mm=18.0, gap_mm=3.0,
-                          border_mm=6.0)
+    return PatchChartSpec(
+        "ColorChecker Classic (Passport size)",
+        names,
+        spectra,
+        columns=6,
+        patch_mm=18.0,
+        gap_mm=3.0,
+        border_mm=6.0,
+    )
 
 
 def cie2017_sample_specs() -> tuple[PatchChartSpec, PatchChartSpec]:
@@ -95,9 +110,22 @@ def cie2017_sample_specs() -> tuple[PatchChartSpec, PatchChartSpec]:
     from colour.quality.cfi2017 import load_TCS_CIE2017
 
     samples = load_TCS_CIE2017(colour.SpectralShape(380, 780, 5))
-    spectra, names = np.asarray(samples.values, dtype=np.float64).T, tuple(str(n) for n in samples.labels)
-    return tuple(PatchChartSpec(f"CIE 2017 samples {k + 1} of 2", names[50 * k:50 * (k + 1)], spectra[50 * k:50 * (k + 1)],
-                                columns=10, patch_mm=16.0, gap_mm=4.0, border_mm=6.0) for k in range(2))  # type: ignore[return-value]
+    spectra, names = (
+        np.asarray(samples.values, dtype=np.float64).T,
+        tuple(str(n) for n in samples.labels),
+    )
+    return tuple(
+        PatchChartSpec(
+            f"CIE 2017 samples {k + 1} of 2",
+            names[50 * k : 50 * (k + 1)],
+            spectra[50 * k : 50 * (k + 1)],
+            columns=10,
+            patch_mm=16.0,
+            gap_mm=4.0,
+            border_mm=6.0,
+        )
+        for k in range(2)
+    )  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)

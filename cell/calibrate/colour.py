@@ -11,22 +11,27 @@ reference spectra give the target XYZ under D65.
 from __future__ import annotations
 
 import logging
-from dataclasses import replace
 from collections.abc import Callable
+from dataclasses import replace
 from datetime import datetime
 
-import colour
 import numpy as np
 
+import colour
 from cell.calibrate.artefacts import PatchChartSpec, colorchecker_spec
-from cell.calibrate.views import head_looking_at, target_frame
-from cell.calibrate.colour_chart import MIN_CORE_PIXELS, ColourChartError, LocatedChart, locate_chart
-from cell.measure.lights import REFERENCE_DISTANCE_MM, lights_in_head
+from cell.calibrate.colour_chart import (
+    MIN_CORE_PIXELS,
+    ColourChartError,
+    LocatedChart,
+    locate_chart,
+)
 from cell.calibrate.hand_eye.file import HandEyeCalibration
-from cell.pose.chain import T_flange_head_of
+from cell.calibrate.views import head_looking_at, target_frame
 from cell.devices.bundle import CellDevices
 from cell.measure.acquire import MeasurementSettings, acquire
+from cell.measure.lights import REFERENCE_DISTANCE_MM, lights_in_head
 from cell.measure.point_colour import CameraImages, capture_colour_images
+from cell.pose.chain import T_flange_head_of
 from cell.pose.positioning import Station, move_head, set_up
 from cell.site.model import Site
 from headdriver.calibration.file import HeadCalibration
@@ -52,8 +57,13 @@ MAX_SATURATED_FRACTION = 0.2
 """A patch core with more saturated pixels than this under some light is refused."""
 
 
-def patch_rgb(located: LocatedChart, camera: int, stack: ExposureStack, light: LightGeometry,
-              spec: PatchChartSpec) -> tuple[np.ndarray, float]:
+def patch_rgb(
+    located: LocatedChart,
+    camera: int,
+    stack: ExposureStack,
+    light: LightGeometry,
+    spec: PatchChartSpec,
+) -> tuple[np.ndarray, float]:
     """(k, 3) each patch's median camera RGB (DN at the reference exposure), corrected to
     the light's reference (NaN for a patch that saturated under this light at every
     exposure), and the light's median relative irradiance over the patches."""
@@ -61,18 +71,28 @@ def patch_rgb(located: LocatedChart, camera: int, stack: ExposureStack, light: L
     out, irradiances = np.full((len(spec.names), 3), np.nan), []
     for index, rows in enumerate(located.patch_rows[camera]):
         if len(rows) < MIN_CORE_PIXELS:
-            raise ColourChartError(f"patch {spec.names[index]!r}: only {len(rows)} pixels in camera {camera}; "
-                                   "move the chart into both cameras' view")
+            raise ColourChartError(
+                f"patch {spec.names[index]!r}: only {len(rows)} pixels in camera {camera}; "
+                "move the chart into both cameras' view"
+            )
         rgb, saturated = stack.rgb_at(pixels.pixels[rows])
-        irradiance = relative_irradiance(pixels.points[rows], np.tile(located.normal, (len(rows), 1)), light)
+        irradiance = relative_irradiance(
+            pixels.points[rows], np.tile(located.normal, (len(rows), 1)), light
+        )
         irradiances.append(irradiance)
         if saturated.mean() <= MAX_SATURATED_FRACTION:
             out[index] = np.median(rgb[~saturated] / irradiance[~saturated, None], axis=0)
     return out, float(np.median(np.concatenate(irradiances)))
 
 
-def fit_pairs(capture: RawCapture, camera_images: list[CameraImages], located: LocatedChart, lights: dict[str, LightGeometry],
-              spec: PatchChartSpec, shape: colour.SpectralShape) -> tuple[PairCalibration, ...]:
+def fit_pairs(
+    capture: RawCapture,
+    camera_images: list[CameraImages],
+    located: LocatedChart,
+    lights: dict[str, LightGeometry],
+    spec: PatchChartSpec,
+    shape: colour.SpectralShape,
+) -> tuple[PairCalibration, ...]:
     """Every camera-light pair's model from one measurement of the chart (its
     :func:`~cell.measure.point_colour.capture_colour_images`)."""
     xyz, xy = reference_xyz(spec.spectra, shape), white_xy(shape)
@@ -82,15 +102,21 @@ def fit_pairs(capture: RawCapture, camera_images: list[CameraImages], located: L
             rgb, irradiance = patch_rgb(located, index, stack, lights[name], spec)
             saturated = [spec.names[k] for k in np.flatnonzero(np.isnan(rgb[:, 0]))]
             if saturated:
-                raise ColourChartError(f"{record['name']} under {name}: patches {', '.join(saturated)} saturate; "
-                                       "lower the shortest colour exposure (MeasurementSettings.colour_exposures_ms)")
+                raise ColourChartError(
+                    f"{record['name']} under {name}: patches {', '.join(saturated)} saturate; "
+                    "lower the shortest colour exposure (MeasurementSettings.colour_exposures_ms)"
+                )
             model, reports = select_colour_model(rgb, xyz, illuminant_xy=xy, observer=OBSERVER)
-            pairs.append(PairCalibration(record["name"], name, model, reports, rgb, xyz, irradiance))
+            pairs.append(
+                PairCalibration(record["name"], name, model, reports, rgb, xyz, irradiance)
+            )
             logger.info("%s under %s: %s", record["name"], name, model.form.name)
     return tuple(pairs)
 
 
-def locate(camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec) -> LocatedChart:  # type: ignore[type-arg]
+def locate(
+    camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec
+) -> LocatedChart:  # type: ignore[type-arg]
     """The chart's patches in each camera of a decoded measurement of it (its maps and
     :func:`~cell.measure.point_colour.capture_colour_images`)."""
     brightness = []
@@ -107,9 +133,16 @@ def colour_settings(site: Site) -> MeasurementSettings:
     return replace(CHART_SETTINGS, colour_lights=site.lights.colour)
 
 
-def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: HeadCalibration, *, section: str,
-                         place_chart: Callable[[np.ndarray], None] | None = None,
-                         spec: PatchChartSpec | None = None, hand_eye: HandEyeCalibration | None = None) -> ColourCalibration:
+def calibrate_colour_job(
+    devices: CellDevices,
+    site: Site,
+    head_calibration: HeadCalibration,
+    *,
+    section: str,
+    place_chart: Callable[[np.ndarray], None] | None = None,
+    spec: PatchChartSpec | None = None,
+    hand_eye: HandEyeCalibration | None = None,
+) -> ColourCalibration:
     """Measure the chart in front of ``section`` and fit the 12 models.
 
     The head first moves to face the spot in front of the section; then ``place_chart``
@@ -122,8 +155,18 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     station = Station.first_of(site, section)
     set_up(devices, station)
     T_room_chart = target_frame(station, spec.size_mm, standoff_mm=CHART_STANDOFF_MM)
-    T_room_head = head_looking_at(T_room_chart, np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0]), (0.0, 0.0, 0.0, 1.0))
-    move_head(devices, station, T_room_head, label="colour chart", T_flange_head=T_flange_head_of(hand_eye))
+    T_room_head = head_looking_at(
+        T_room_chart,
+        np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0]),
+        (0.0, 0.0, 0.0, 1.0),
+    )
+    move_head(
+        devices,
+        station,
+        T_room_head,
+        label="colour chart",
+        T_flange_head=T_flange_head_of(hand_eye),
+    )
     T_head_chart = np.linalg.inv(T_room_head) @ T_room_chart
     if place_chart is not None:
         place_chart(T_head_chart)
@@ -134,8 +177,15 @@ def calibrate_colour_job(devices: CellDevices, site: Site, head_calibration: Hea
     lights = lights_in_head(devices.arm.reported_pose(), T_flange_head_of(hand_eye))
     pairs = fit_pairs(capture, images, located, lights, spec, CHART_SHAPE)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    return ColourCalibration(f"colour-{stamp}", head_calibration.id, spec.name, ILLUMINANT, OBSERVER,
-                             REFERENCE_DISTANCE_MM, pairs)
+    return ColourCalibration(
+        f"colour-{stamp}",
+        head_calibration.id,
+        spec.name,
+        ILLUMINANT,
+        OBSERVER,
+        REFERENCE_DISTANCE_MM,
+        pairs,
+    )
 
 
 def pair_summary(calibration: ColourCalibration) -> list[dict]:
@@ -143,7 +193,15 @@ def pair_summary(calibration: ColourCalibration) -> list[dict]:
     out = []
     for pair in calibration.pairs:
         report = pair.selected
-        out.append({"camera": pair.camera, "light": pair.light, "form": pair.model.form.name,
-                    "train_mean_de2000": round(report.train_mean_de2000, 3), "train_max_de2000": round(report.train_max_de2000, 3),
-                    "loo_mean_de2000": round(report.loo_mean_de2000, 3), "loo_max_de2000": round(report.loo_max_de2000, 3)})
+        out.append(
+            {
+                "camera": pair.camera,
+                "light": pair.light,
+                "form": pair.model.form.name,
+                "train_mean_de2000": round(report.train_mean_de2000, 3),
+                "train_max_de2000": round(report.train_max_de2000, 3),
+                "loo_mean_de2000": round(report.loo_mean_de2000, 3),
+                "loo_max_de2000": round(report.loo_max_de2000, 3),
+            }
+        )
     return out

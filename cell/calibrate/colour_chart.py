@@ -61,14 +61,20 @@ def _to_chart(T_head_chart: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ T[:3, :3].T + T[:3, 3]
 
 
-def chart_pixels(points: np.ndarray, valid: np.ndarray, T_head_chart: np.ndarray, spec: PatchChartSpec) -> ChartPixels:
+def chart_pixels(
+    points: np.ndarray, valid: np.ndarray, T_head_chart: np.ndarray, spec: PatchChartSpec
+) -> ChartPixels:
     """The valid pixels of one camera's organised ``points`` (h, w, 3) whose points lie
     near the chart's plane and extent (with the search margin)."""
     y, x = np.nonzero(valid)
     head = points[y, x].astype(np.float64)
     local = _to_chart(T_head_chart, head)
     width, height = spec.size_mm
-    near = (np.abs(local[:, 2]) < PLANE_BAND_MM) & (local[:, 0] > -SEARCH_MM) & (local[:, 0] < width + SEARCH_MM)
+    near = (
+        (np.abs(local[:, 2]) < PLANE_BAND_MM)
+        & (local[:, 0] > -SEARCH_MM)
+        & (local[:, 0] < width + SEARCH_MM)
+    )
     near &= (local[:, 1] > -SEARCH_MM) & (local[:, 1] < height + SEARCH_MM)
     return ChartPixels(np.stack([x[near], y[near]], axis=1), head[near], local[near, :2])
 
@@ -93,21 +99,28 @@ def layout_template(spec: PatchChartSpec) -> np.ndarray:
     reflectance over 500-600 nm (what a green channel sees), 0 on the surround. The
     patches' differences make the match unique even where the search exceeds their pitch."""
     width, height = spec.size_mm
-    ys, xs = np.mgrid[0:int(round(height / RASTER_MM)), 0:int(round(width / RASTER_MM))]
+    ys, xs = np.mgrid[0 : int(round(height / RASTER_MM)), 0 : int(round(width / RASTER_MM))]
     xs, ys = (xs + 0.5) * RASTER_MM, (ys + 0.5) * RASTER_MM
     template = np.zeros(xs.shape, np.float32)
     green = spec.spectra[:, 24:45].mean(axis=1)  # 500-600 nm on 380-780 nm at 5 nm
     for index in range(len(spec.names)):
         cx, cy = spec.patch_centre_mm(index)
-        template[(np.abs(xs - cx) <= spec.patch_mm / 2) & (np.abs(ys - cy) <= spec.patch_mm / 2)] = green[index]
+        template[
+            (np.abs(xs - cx) <= spec.patch_mm / 2) & (np.abs(ys - cy) <= spec.patch_mm / 2)
+        ] = green[index]
     return template
 
 
-def brightness_raster(chart_xy: np.ndarray, brightness: np.ndarray, spec: PatchChartSpec) -> np.ndarray:
+def brightness_raster(
+    chart_xy: np.ndarray, brightness: np.ndarray, spec: PatchChartSpec
+) -> np.ndarray:
     """Mean ``brightness`` (n,) per RASTER_MM cell over the chart with the search margin
     around it (cells without a sample: the overall median)."""
     width, height = spec.size_mm
-    columns, rows = int(round((width + 2 * SEARCH_MM) / RASTER_MM)), int(round((height + 2 * SEARCH_MM) / RASTER_MM))
+    columns, rows = (
+        int(round((width + 2 * SEARCH_MM) / RASTER_MM)),
+        int(round((height + 2 * SEARCH_MM) / RASTER_MM)),
+    )
     cx = np.clip(((chart_xy[:, 0] + SEARCH_MM) / RASTER_MM).astype(int), 0, columns - 1)
     cy = np.clip(((chart_xy[:, 1] + SEARCH_MM) / RASTER_MM).astype(int), 0, rows - 1)
     total = np.bincount(cy * columns + cx, weights=brightness, minlength=rows * columns)
@@ -130,8 +143,12 @@ def _shifted(T_head_chart: np.ndarray, shift_mm: np.ndarray) -> np.ndarray:
     return T
 
 
-def locate_chart(cameras_points: list[tuple[np.ndarray, np.ndarray]], brightness_of: list, T_head_chart: np.ndarray,
-                 spec: PatchChartSpec) -> LocatedChart:
+def locate_chart(
+    cameras_points: list[tuple[np.ndarray, np.ndarray]],
+    brightness_of: list,
+    T_head_chart: np.ndarray,
+    spec: PatchChartSpec,
+) -> LocatedChart:
     """The chart of ``spec`` near its nominal ``T_head_chart`` (4, 4).
 
     cameras_points: per camera its organised points (h, w, 3) head frame and valid mask
@@ -140,16 +157,20 @@ def locate_chart(cameras_points: list[tuple[np.ndarray, np.ndarray]], brightness
     """
     nominal = [chart_pixels(points, valid, T_head_chart, spec) for points, valid in cameras_points]
     if sum(len(c.pixels) for c in nominal) < MIN_CORE_PIXELS * len(spec.names):
-        raise ColourChartError("the colour chart was not found in the measurement (too few points where it should be): "
-                         "check that it is mounted at the place the cell asks for, facing the head")
+        raise ColourChartError(
+            "the colour chart was not found in the measurement (too few points where it should be): "
+            "check that it is mounted at the place the cell asks for, facing the head"
+        )
     plane = fitted_plane_frame(T_head_chart, np.concatenate([c.points for c in nominal]))
     on_plane = [ChartPixels(c.pixels, c.points, _to_chart(plane, c.points)[:, :2]) for c in nominal]
-    brightness = np.concatenate([f(c.pixels) for f, c in zip(brightness_of, on_plane)])
+    brightness = np.concatenate([f(c.pixels) for f, c in zip(brightness_of, on_plane, strict=True)])
     raster = brightness_raster(np.concatenate([c.chart_xy for c in on_plane]), brightness, spec)
     shift = layout_shift(raster, layout_template(spec))
     found = _shifted(plane, shift)
     cameras = tuple(ChartPixels(c.pixels, c.points, c.chart_xy - shift) for c in on_plane)
-    return LocatedChart(found, shift, -found[:3, 2], cameras, tuple(_patch_rows(c, spec) for c in cameras))
+    return LocatedChart(
+        found, shift, -found[:3, 2], cameras, tuple(_patch_rows(c, spec) for c in cameras)
+    )
 
 
 def _patch_rows(pixels: ChartPixels, spec: PatchChartSpec) -> tuple[np.ndarray, ...]:
@@ -157,5 +178,10 @@ def _patch_rows(pixels: ChartPixels, spec: PatchChartSpec) -> tuple[np.ndarray, 
     rows = []
     for index in range(len(spec.names)):
         cx, cy = spec.patch_centre_mm(index)
-        rows.append(np.flatnonzero((np.abs(pixels.chart_xy[:, 0] - cx) < half) & (np.abs(pixels.chart_xy[:, 1] - cy) < half)))
+        rows.append(
+            np.flatnonzero(
+                (np.abs(pixels.chart_xy[:, 0] - cx) < half)
+                & (np.abs(pixels.chart_xy[:, 1] - cy) < half)
+            )
+        )
     return tuple(rows)

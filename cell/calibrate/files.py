@@ -25,7 +25,9 @@ def head_calibration(path: Path, why: str = "colour is measured through it") -> 
     return HeadCalibration.load(path)
 
 
-def hand_eye_calibration(path: Path | None, default: Path | None = None) -> HandEyeCalibration | None:
+def hand_eye_calibration(
+    path: Path | None, default: Path | None = None
+) -> HandEyeCalibration | None:
     """The hand-eye calibration at ``path``; where None, the one at ``default`` (default
     hand-eye-calibration.json here) if it exists, else None (the nominal design; said on stderr)."""
     default = Path(HAND_EYE_NAME) if default is None else default

@@ -20,7 +20,9 @@ BOARD_STANDOFF_MM = 40.0
 """How far in front of the wall plane the calibration board stands."""
 
 
-def target_frame(station: Station, size_mm: tuple[float, float], *, standoff_mm: float = BOARD_STANDOFF_MM) -> np.ndarray:
+def target_frame(
+    station: Station, size_mm: tuple[float, float], *, standoff_mm: float = BOARD_STANDOFF_MM
+) -> np.ndarray:
     """``T_room_target`` (4, 4): a flat target (OpenCV board frame: x along the wall, y down,
     z into the target) centred in front of the section, ``standoff_mm`` from the wall."""
     wall = station.wall
@@ -33,7 +35,9 @@ def target_frame(station: Station, size_mm: tuple[float, float], *, standoff_mm:
     return T
 
 
-def view_plan(count: int, *, tilt_deg: float = 28.0, seed: int = 0) -> list[tuple[float, float, float, float]]:
+def view_plan(
+    count: int, *, tilt_deg: float = 28.0, seed: int = 0
+) -> list[tuple[float, float, float, float]]:
     """(tilt about x, tilt about y, roll, distance factor) for ``count`` views: the frontal
     view, then a ring of tilts in both axes, rolls of up to 15 deg, distances 0.92-1.08."""
     rng = np.random.default_rng(seed)
@@ -41,12 +45,24 @@ def view_plan(count: int, *, tilt_deg: float = 28.0, seed: int = 0) -> list[tupl
     for k in range(count - 1):
         angle = 2 * math.pi * k / max(count - 1, 1)
         scale = tilt_deg * (0.6 + 0.4 * ((k % 3) / 2))
-        views.append((scale * math.cos(angle), scale * math.sin(angle), rng.uniform(-15, 15), rng.uniform(0.92, 1.08)))
+        views.append(
+            (
+                scale * math.cos(angle),
+                scale * math.sin(angle),
+                rng.uniform(-15, 15),
+                rng.uniform(0.92, 1.08),
+            )
+        )
     return views
 
 
-def head_looking_at(T_room_target: np.ndarray, centre_in_target: np.ndarray, view: tuple[float, float, float, float],
-                    *, distance_mm: float = NOMINAL_HEAD.working_distance_mm) -> np.ndarray:
+def head_looking_at(
+    T_room_target: np.ndarray,
+    centre_in_target: np.ndarray,
+    view: tuple[float, float, float, float],
+    *,
+    distance_mm: float = NOMINAL_HEAD.working_distance_mm,
+) -> np.ndarray:
     """``T_room_head`` looking at the target point from a tilted direction (head z towards it)."""
     tilt_x, tilt_y, roll, factor = view
     R = Rotation.from_euler("xyz", [tilt_x, tilt_y, roll], degrees=True).as_matrix()

@@ -8,20 +8,20 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import colour
 import numpy as np
 from scipy.spatial import cKDTree
 
+import colour
 from cell.backends import Referee
-from cell.measure.lights import lights_in_head
-from cell.calibrate.hand_eye.file import HandEyeCalibration
-from cell.pose.chain import T_flange_head_of
-from cell.devices.bundle import CellDevices
 from cell.calibrate.colour import colour_settings
-from cell.measure.acquire import acquire
-from cell.measure.point_colour import scan_colour
-from cell.pose.positioning import Station, face_spot
+from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.checks.verify import point_spacing_mm
+from cell.devices.bundle import CellDevices
+from cell.measure.acquire import acquire
+from cell.measure.lights import lights_in_head
+from cell.measure.point_colour import scan_colour
+from cell.pose.chain import T_flange_head_of
+from cell.pose.positioning import Station, face_spot
 from headdriver.calibration.file import HeadCalibration
 from headdriver.decoding.decode import decode_capture
 from scancolour.calibration_file import ColourCalibration
@@ -73,11 +73,21 @@ def green_per_luminance(calibration: ColourCalibration, cameras: list[str]) -> n
     """(cameras, lights) each pair's corrected green per unit of Y on its chart (the median
     over the patches): dividing an image's corrected green by it makes the lights comparable
     (a column light's corrected signal is about 1/17 of a head light's, by its reference)."""
-    return np.array([[np.median(p.patch_rgb[:, 1] / p.patch_xyz[:, 1]) for p in calibration.pairs if p.camera == name]
-                     for name in cameras])
+    return np.array(
+        [
+            [
+                np.median(p.patch_rgb[:, 1] / p.patch_xyz[:, 1])
+                for p in calibration.pairs
+                if p.camera == name
+            ]
+            for name in cameras
+        ]
+    )
 
 
-def _highlight_lift(image_signal: np.ndarray, camera: np.ndarray, green_per_y: np.ndarray) -> np.ndarray:
+def _highlight_lift(
+    image_signal: np.ndarray, camera: np.ndarray, green_per_y: np.ndarray
+) -> np.ndarray:
     with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # points without usable images: NaN
         luminance = image_signal / green_per_y[camera]
@@ -85,13 +95,23 @@ def _highlight_lift(image_signal: np.ndarray, camera: np.ndarray, green_per_y: n
 
 
 def _true_lab(referee: Referee, room_points: np.ndarray) -> np.ndarray:
-    return np.concatenate([referee.surface_lab(room_points[k:k + TRUTH_CHUNK]).astype(np.float32)
-                           for k in range(0, len(room_points), TRUTH_CHUNK)])
+    return np.concatenate(
+        [
+            referee.surface_lab(room_points[k : k + TRUTH_CHUNK]).astype(np.float32)
+            for k in range(0, len(room_points), TRUTH_CHUNK)
+        ]
+    )
 
 
-def measure_section_colour(devices: CellDevices, referee: Referee, station: Station, head: HeadCalibration,
-                           calibration: ColourCalibration, spot_mm: tuple[float, float],
-                           hand_eye: HandEyeCalibration | None = None) -> SectionColour:
+def measure_section_colour(
+    devices: CellDevices,
+    referee: Referee,
+    station: Station,
+    head: HeadCalibration,
+    calibration: ColourCalibration,
+    spot_mm: tuple[float, float],
+    hand_eye: HandEyeCalibration | None = None,
+) -> SectionColour:
     """Measure the section at ``spot_mm`` and colour every point (``hand_eye``: as in
     :func:`cell.checks.colour.run_colour_check`)."""
     face_spot(devices, station, *spot_mm, T_flange_head=T_flange_head_of(hand_eye))
@@ -101,15 +121,26 @@ def measure_section_colour(devices: CellDevices, referee: Referee, station: Stat
     point = scan_colour(capture, scan, calibration, head, lights, keep_signals=True)
     cameras = [c["name"] for c in capture.metadata["cameras"]]
     del capture
-    lift = _highlight_lift(point.image_signal, scan.camera, green_per_luminance(calibration, cameras))
+    lift = _highlight_lift(
+        point.image_signal, scan.camera, green_per_luminance(calibration, cameras)
+    )
     T = referee.true_T_room_head()
     room = (scan.points.astype(np.float64) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
     finish = np.full(len(scan), -1, dtype=np.int8)
     for camera in range(len(maps)):
         rows = np.flatnonzero(scan.camera == camera)
-        finish[rows] = referee.finish_pixels(camera, station.section.name)[scan.pixel[rows, 1], scan.pixel[rows, 0]]
-    return SectionColour(room, point.lab.astype(np.float32), lift, _true_lab(referee, room), finish,
-                         referee.finish_names(station.section.name), point_spacing_mm(scan))
+        finish[rows] = referee.finish_pixels(camera, station.section.name)[
+            scan.pixel[rows, 1], scan.pixel[rows, 0]
+        ]
+    return SectionColour(
+        room,
+        point.lab.astype(np.float32),
+        lift,
+        _true_lab(referee, room),
+        finish,
+        referee.finish_names(station.section.name),
+        point_spacing_mm(scan),
+    )
 
 
 def _de2000(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -124,7 +155,11 @@ def highlighted(section: SectionColour) -> np.ndarray:
 def specular_de2000(section: SectionColour, finish: str | None = None) -> tuple[float, int]:
     """Mean dE2000 from the true colour over the highlighted glossy points (of ``finish``
     only, if named), and their count (NaN, 0 where there are none)."""
-    rows = highlighted(section) & np.isfinite(section.true_lab).all(axis=1) & np.isfinite(section.lab).all(axis=1)
+    rows = (
+        highlighted(section)
+        & np.isfinite(section.true_lab).all(axis=1)
+        & np.isfinite(section.lab).all(axis=1)
+    )
     if finish is not None:
         rows &= section.finish == section.finish_names.index(finish)
     if not rows.any():
@@ -136,15 +171,22 @@ def same_points(first: SectionColour, second: SectionColour) -> tuple[np.ndarray
     """Row indices (m,), (m,) of the coloured points of ``first`` and ``second`` that are the
     same surface point (within SAME_POINT_FRACTION of the point spacing; at most
     MAX_QUERIES points of ``first``, evenly subsampled)."""
-    coloured = [np.flatnonzero(np.isfinite(s.lab).all(axis=1) & np.isfinite(s.true_lab).all(axis=1)) for s in (first, second)]
+    coloured = [
+        np.flatnonzero(np.isfinite(s.lab).all(axis=1) & np.isfinite(s.true_lab).all(axis=1))
+        for s in (first, second)
+    ]
     queries = coloured[0][:: max(1, len(coloured[0]) // MAX_QUERIES)]
     tree = cKDTree(second.room_points[coloured[1]])
-    distance, index = tree.query(first.room_points[queries], distance_upper_bound=SAME_POINT_FRACTION * first.spacing_mm)
+    distance, index = tree.query(
+        first.room_points[queries], distance_upper_bound=SAME_POINT_FRACTION * first.spacing_mm
+    )
     same = np.isfinite(distance)
     return queries[same], coloured[1][index[same]]
 
 
-def consistency_de2000(first: SectionColour, second: SectionColour, finish: str | None = None) -> tuple[float, int]:
+def consistency_de2000(
+    first: SectionColour, second: SectionColour, finish: str | None = None
+) -> tuple[float, int]:
     """Median dE2000 between the colours of the same surface points in two measurements
     (of ``finish`` only, if named), and how many pairs it is over."""
     a, b = same_points(first, second)
@@ -164,6 +206,10 @@ def finish_figures(sections: list[SectionColour]) -> dict[str, float | int]:
     out: dict[str, float | int] = {}
     for name in sections[0].finish_names:
         if name != "matte":
-            out[f"specular_{name}_mean_de2000"], out[f"highlighted_{name}_points"] = specular_de2000(sections[0], name)
-        out[f"consistency_{name}_median_de2000"], out[f"same_{name}_points"] = consistency_de2000(*sections, finish=name)
+            out[f"specular_{name}_mean_de2000"], out[f"highlighted_{name}_points"] = (
+                specular_de2000(sections[0], name)
+            )
+        out[f"consistency_{name}_median_de2000"], out[f"same_{name}_points"] = consistency_de2000(
+            *sections, finish=name
+        )
     return out

@@ -18,12 +18,18 @@ from scipy.spatial import cKDTree
 from cell.backends import Referee, Stagehand
 from cell.calibrate.artefacts import BallBarSpec, PlaneSpec, SphereSpec
 from cell.devices.bundle import CellDevices
-from cell.measure.exposure import auto_exposures
 from cell.measure.acquire import MeasurementSettings, acquire
+from cell.measure.exposure import auto_exposures
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.progress import ProgressLine
 from cell.site.model import Site
-from headdriver.calibration.artefact_fits import INLIER_TOLERANCE_MM, find_plane, find_spheres, trimmed, trimmed_range
+from headdriver.calibration.artefact_fits import (
+    INLIER_TOLERANCE_MM,
+    find_plane,
+    find_spheres,
+    trimmed,
+    trimmed_range,
+)
 from headdriver.calibration.file import HeadCalibration
 from headdriver.decoding.decode import decode_capture
 from headdriver.scan import Scan
@@ -48,10 +54,14 @@ class Placement:
 
 
 PLACEMENTS = (
-    Placement("sphere", (0.0, 0.0, 500.0)), Placement("sphere", (-80.0, -50.0, 440.0)), Placement("sphere", (80.0, 50.0, 535.0)),
-    Placement("ball-bar", (0.0, 0.0, 500.0)), Placement("ball-bar", (0.0, 0.0, 470.0), roll_deg=35.0, tilt_deg=15.0),
+    Placement("sphere", (0.0, 0.0, 500.0)),
+    Placement("sphere", (-80.0, -50.0, 440.0)),
+    Placement("sphere", (80.0, 50.0, 535.0)),
+    Placement("ball-bar", (0.0, 0.0, 500.0)),
+    Placement("ball-bar", (0.0, 0.0, 470.0), roll_deg=35.0, tilt_deg=15.0),
     Placement("ball-bar", (0.0, 0.0, 520.0), roll_deg=-30.0, tilt_deg=-15.0),
-    Placement("plane", (0.0, 0.0, 500.0)), Placement("plane", (0.0, 30.0, 460.0), roll_deg=20.0, tilt_deg=15.0),
+    Placement("plane", (0.0, 0.0, 500.0)),
+    Placement("plane", (0.0, 30.0, 460.0), roll_deg=20.0, tilt_deg=15.0),
 )
 """Through the volume: 440-535 mm deep, off-centre, the bar and plane turned and tilted."""
 
@@ -60,16 +70,23 @@ def _pose(placement: Placement) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_euler("zx", [placement.roll_deg, placement.tilt_deg], degrees=True).as_matrix()
+    T[:3, :3] = Rotation.from_euler(
+        "zx", [placement.roll_deg, placement.tilt_deg], degrees=True
+    ).as_matrix()
     T[:3, 3] = placement.centre_mm
     return T
 
 
-def _measure_artefact(devices: CellDevices, stagehand: Stagehand, placement: Placement, calibration: HeadCalibration) -> Scan:
+def _measure_artefact(
+    devices: CellDevices, stagehand: Stagehand, placement: Placement, calibration: HeadCalibration
+) -> Scan:
     """The artefact placed, measured with exposures fitted to it, and taken away again."""
     name = stagehand.place_verification_artefact(placement.kind, _pose(placement))
     try:
-        regions = [_image_region(placement, calibration, camera.info, index) for index, camera in enumerate(devices.cameras)]
+        regions = [
+            _image_region(placement, calibration, camera.info, index)
+            for index, camera in enumerate(devices.cameras)
+        ]
         settings = replace(FRINGES_ONLY, exposures_ms=auto_exposures(devices, regions=regions))
         scan, _ = decode_capture(acquire(devices, settings), calibration)
     finally:
@@ -81,16 +98,34 @@ def _outline_mm(placement: Placement) -> np.ndarray:
     """(k, 3) points around the artefact's nominal outline, head frame."""
     if placement.kind == "plane":
         spec = PlaneSpec()
-        local = np.array([[x, y, 0.0] for x in (-1, 1) for y in (-1, 1)]) * [spec.length_mm / 2, spec.width_mm / 2, 0]
+        local = np.array([[x, y, 0.0] for x in (-1, 1) for y in (-1, 1)]) * [
+            spec.length_mm / 2,
+            spec.width_mm / 2,
+            0,
+        ]
     else:
-        radius = (SphereSpec().diameter_mm if placement.kind == "sphere" else BallBarSpec().diameter_mm) / 2
-        centres = [0.0] if placement.kind == "sphere" else [-BallBarSpec().distance_mm / 2, BallBarSpec().distance_mm / 2]
-        local = np.array([[c + dx, dy, 0.0] for c in centres for dx, dy in ((-radius, 0), (radius, 0), (0, -radius), (0, radius))])
+        radius = (
+            SphereSpec().diameter_mm if placement.kind == "sphere" else BallBarSpec().diameter_mm
+        ) / 2
+        centres = (
+            [0.0]
+            if placement.kind == "sphere"
+            else [-BallBarSpec().distance_mm / 2, BallBarSpec().distance_mm / 2]
+        )
+        local = np.array(
+            [
+                [c + dx, dy, 0.0]
+                for c in centres
+                for dx, dy in ((-radius, 0), (radius, 0), (0, -radius), (0, radius))
+            ]
+        )
     T = _pose(placement)
     return local @ T[:3, :3].T + T[:3, 3]
 
 
-def _image_region(placement: Placement, calibration: HeadCalibration, info, index: int) -> tuple[slice, slice]:  # type: ignore[no-untyped-def]
+def _image_region(
+    placement: Placement, calibration: HeadCalibration, info, index: int
+) -> tuple[slice, slice]:  # type: ignore[no-untyped-def]
     """Where the artefact should appear in camera ``index``: its nominal outline's bounding box."""
     camera = calibration.for_sensor(index, info.width, info.height)
     T_cam_head = np.linalg.inv(calibration.T_head_cams[index])
@@ -107,14 +142,25 @@ def _front_rows(scan: Scan) -> np.ndarray:
 
 def sphere_figures(scan: Scan, calibration: HeadCalibration) -> dict[str, float]:
     spec = SphereSpec()
-    fit = find_spheres(scan.points[_front_rows(scan)].astype(np.float64), spec.diameter_mm / 2, count=1)[0]
-    return {"PF": trimmed_range(fit.residuals), "PS": 2 * fit.radius - spec.diameter_mm, "points": len(fit.points)}
+    fit = find_spheres(
+        scan.points[_front_rows(scan)].astype(np.float64), spec.diameter_mm / 2, count=1
+    )[0]
+    return {
+        "PF": trimmed_range(fit.residuals),
+        "PS": 2 * fit.radius - spec.diameter_mm,
+        "points": len(fit.points),
+    }
 
 
 def ball_bar_figures(scan: Scan, calibration: HeadCalibration) -> dict[str, float]:
     spec = BallBarSpec()
-    a, b = find_spheres(scan.points[_front_rows(scan)].astype(np.float64), spec.diameter_mm / 2, count=2)
-    return {"SD": float(np.linalg.norm(a.centre - b.centre)) - spec.distance_mm, "points": len(a.points) + len(b.points)}
+    a, b = find_spheres(
+        scan.points[_front_rows(scan)].astype(np.float64), spec.diameter_mm / 2, count=2
+    )
+    return {
+        "SD": float(np.linalg.norm(a.centre - b.centre)) - spec.distance_mm,
+        "points": len(a.points) + len(b.points),
+    }
 
 
 def plane_figures(scan: Scan, calibration: HeadCalibration) -> dict[str, float]:
@@ -124,10 +170,16 @@ def plane_figures(scan: Scan, calibration: HeadCalibration) -> dict[str, float]:
     on_plane = front[np.abs((scan.points[front] - fit.point) @ fit.normal) < INLIER_TOLERANCE_MM]
     measured = float(np.sqrt(np.mean(trimmed(fit.residuals) ** 2)))
     predicted = _predicted_normal_sigma(scan, on_plane, fit.normal, calibration)
-    return {"F": trimmed_range(fit.residuals), "noise_ratio": measured / predicted, "points": len(fit.points)}
+    return {
+        "F": trimmed_range(fit.residuals),
+        "noise_ratio": measured / predicted,
+        "points": len(fit.points),
+    }
 
 
-def _predicted_normal_sigma(scan: Scan, rows: np.ndarray, normal: np.ndarray, calibration: HeadCalibration) -> float:
+def _predicted_normal_sigma(
+    scan: Scan, rows: np.ndarray, normal: np.ndarray, calibration: HeadCalibration
+) -> float:
     """RMS of the predicted per-point sigma, projected from the camera ray onto the normal."""
     centres = np.stack([T[:3, 3] for T in calibration.T_head_cams])[scan.camera[rows]]
     rays = scan.points[rows] - centres
@@ -149,8 +201,13 @@ def point_spacing_mm(scan: Scan) -> float:
 FIGURES = {"sphere": sphere_figures, "ball-bar": ball_bar_figures, "plane": plane_figures}
 
 
-def measure_artefacts(devices: CellDevices, stagehand: Stagehand, station: Station, calibration: HeadCalibration,
-                      progress: ProgressLine) -> list[dict]:
+def measure_artefacts(
+    devices: CellDevices,
+    stagehand: Stagehand,
+    station: Station,
+    calibration: HeadCalibration,
+    progress: ProgressLine,
+) -> list[dict]:
     """Every placement measured and evaluated; the head stands ARTEFACT_STANDOFF_MM from the wall."""
     width, height = station.section.size_mm
     face_spot(devices, station, width / 2, height / 2, distance_mm=ARTEFACT_STANDOFF_MM)
@@ -158,26 +215,52 @@ def measure_artefacts(devices: CellDevices, stagehand: Stagehand, station: Stati
     for k, placement in enumerate(PLACEMENTS):
         scan = _measure_artefact(devices, stagehand, placement, calibration)
         figures = FIGURES[placement.kind](scan, calibration)
-        results.append({"kind": placement.kind, "centre_mm": placement.centre_mm, **{k2: float(v) for k2, v in figures.items()}})
+        results.append(
+            {
+                "kind": placement.kind,
+                "centre_mm": placement.centre_mm,
+                **{k2: float(v) for k2, v in figures.items()},
+            }
+        )
         progress(k + 1, len(PLACEMENTS) + 1, placement.kind)
     return results
 
 
-def measure_section(devices: CellDevices, referee: Referee, station: Station, calibration: HeadCalibration) -> dict:
+def measure_section(
+    devices: CellDevices, referee: Referee, station: Station, calibration: HeadCalibration
+) -> dict:
     """The demo section: relief against the truth, spacing, and HDR against single exposures on
     the glossy (lacquer, gilt) pixels."""
     width, height = station.section.size_mm
     face_spot(devices, station, width / 2, height / 2)
     scan, maps = decode_capture(acquire(devices, FRINGES_ONLY), calibration)
     glossy = [referee.glossy_pixels(c, station.section.name) for c in range(len(maps))]
-    hdr = np.mean([np.isfinite(m.position)[g].mean() for m, g in zip(maps, glossy)])
-    single = np.mean([max(((m.usable >> e) & 1)[g].mean() for e in range(len(m.usable_per_exposure))) for m, g in zip(maps, glossy)])
-    return {**referee.relief_report(scan, station.section.name), "point_spacing_mm": point_spacing_mm(scan),
-            "valid_fraction_hdr": float(hdr), "valid_fraction_best_single": float(single), "points": len(scan)}
+    hdr = np.mean([np.isfinite(m.position)[g].mean() for m, g in zip(maps, glossy, strict=True)])
+    single = np.mean(
+        [
+            max(((m.usable >> e) & 1)[g].mean() for e in range(len(m.usable_per_exposure)))
+            for m, g in zip(maps, glossy, strict=True)
+        ]
+    )
+    return {
+        **referee.relief_report(scan, station.section.name),
+        "point_spacing_mm": point_spacing_mm(scan),
+        "valid_fraction_hdr": float(hdr),
+        "valid_fraction_best_single": float(single),
+        "points": len(scan),
+    }
 
 
-def run_verify(devices: CellDevices, stagehand: Stagehand, referee: Referee, site: Site, calibration: HeadCalibration, *,
-               section: str, scale: float) -> dict:
+def run_verify(
+    devices: CellDevices,
+    stagehand: Stagehand,
+    referee: Referee,
+    site: Site,
+    calibration: HeadCalibration,
+    *,
+    section: str,
+    scale: float,
+) -> dict:
     """The whole test; returns the figures (JSON-ready)."""
     calibration.check_cameras(tuple(camera.info.serial for camera in devices.cameras))
     station = Station.first_of(site, section)
@@ -191,12 +274,20 @@ def run_verify(devices: CellDevices, stagehand: Stagehand, referee: Referee, sit
         return max(abs(r[key]) for r in artefacts if r["kind"] == kind)
 
     return {
-        "scale": scale, "calibration_id": calibration.id,
-        "probing_form_mm": worst("sphere", "PF"), "probing_size_mm": worst("sphere", "PS"),
-        "sphere_spacing_mm": worst("ball-bar", "SD"), "flatness_mm": worst("plane", "F"),
-        "relief_rms_mm": relief["relief_rms_fitted_mm"], "outlier_fraction": relief["outlier_fraction_fitted"],
+        "scale": scale,
+        "calibration_id": calibration.id,
+        "probing_form_mm": worst("sphere", "PF"),
+        "probing_size_mm": worst("sphere", "PS"),
+        "sphere_spacing_mm": worst("ball-bar", "SD"),
+        "flatness_mm": worst("plane", "F"),
+        "relief_rms_mm": relief["relief_rms_fitted_mm"],
+        "outlier_fraction": relief["outlier_fraction_fitted"],
         "point_spacing_mm": relief["point_spacing_mm"],
-        "noise_floor_ratio": float(np.mean([r["noise_ratio"] for r in artefacts if r["kind"] == "plane"])),
-        "valid_fraction_hdr": relief["valid_fraction_hdr"], "valid_fraction_best_single": relief["valid_fraction_best_single"],
-        "positions": artefacts, "section": relief,
+        "noise_floor_ratio": float(
+            np.mean([r["noise_ratio"] for r in artefacts if r["kind"] == "plane"])
+        ),
+        "valid_fraction_hdr": relief["valid_fraction_hdr"],
+        "valid_fraction_best_single": relief["valid_fraction_best_single"],
+        "positions": artefacts,
+        "section": relief,
     }

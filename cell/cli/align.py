@@ -21,17 +21,38 @@ Exit codes: 0 done; 2 a problem to mend (no archive, no measurements that day)."
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "align", help="align a day's measurements into new nodes and one model (the nightly job)",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "align",
+        help="align a day's measurements into new nodes and one model (the nightly job)",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("archive", type=Path, nargs="?", default=Path("archive"),
-                        help="the archive's root folder (default archive)")
-    parser.add_argument("--day", type=_day, default=None, help="the day to align, YYYYMMDD (default: today, UTC)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="local cluster: worker processes (default 2, or 1 on one core)")
-    parser.add_argument("--no-export", action="store_true", help="write the aligned nodes but not model.ply and model.e57")
+    parser.add_argument(
+        "archive",
+        type=Path,
+        nargs="?",
+        default=Path("archive"),
+        help="the archive's root folder (default archive)",
+    )
+    parser.add_argument(
+        "--day", type=_day, default=None, help="the day to align, YYYYMMDD (default: today, UTC)"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local cluster: worker processes (default 2, or 1 on one core)",
+    )
+    parser.add_argument(
+        "--no-export",
+        action="store_true",
+        help="write the aligned nodes but not model.ply and model.e57",
+    )
     parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
     parser.set_defaults(run=run)
 
@@ -50,9 +71,17 @@ def run(args: argparse.Namespace) -> int:
 
     day = args.day or datetime.now(UTC).strftime("%Y%m%d")
     if not Path(args.archive).is_dir():
-        raise FileNotFoundError(f"{args.archive}: no archive there (the folder `cell run` writes to)")
+        raise FileNotFoundError(
+            f"{args.archive}: no archive there (the folder `cell run` writes to)"
+        )
     with AlignmentCluster(args.scheduler, workers=args.workers) as cluster:
-        report = align_day(args.archive, day, cluster=cluster, export=not args.no_export, progress=StageProgress("align"))
+        report = align_day(
+            args.archive,
+            day,
+            cluster=cluster,
+            export=not args.no_export,
+            progress=StageProgress("align"),
+        )
     print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
     return 0
 
@@ -60,10 +89,14 @@ def run(args: argparse.Namespace) -> int:
 def summary_lines(report: dict) -> list[str]:
     """What an operator reads at the end of the job."""
     if report.get("already_aligned"):
-        return [f"{report['day']} was already aligned with these measurements: {report['output']} (nothing done)"]
+        return [
+            f"{report['day']} was already aligned with these measurements: {report['output']} (nothing done)"
+        ]
     count = sum(len(s["measurements"]) for s in report["stations"])
-    lines = [f"aligned {count} measurements of {report['day']} in {report['duration_s']:.0f} s on "
-             f"{report['workers']} Dask worker(s) -> {report['output']}"]
+    lines = [
+        f"aligned {count} measurements of {report['day']} in {report['duration_s']:.0f} s on "
+        f"{report['workers']} Dask worker(s) -> {report['output']}"
+    ]
     for station in report["stations"]:
         lines += _station_lines(station)
     if report.get("model"):
@@ -72,13 +105,25 @@ def summary_lines(report: dict) -> list[str]:
 
 
 def _station_lines(station: dict) -> list[str]:
-    rmse = [m["result"]["rmse_mm"] for m in station["measurements"] if m["result"] and not m["flagged"]]
+    rmse = [
+        m["result"]["rmse_mm"] for m in station["measurements"] if m["result"] and not m["flagged"]
+    ]
     worst = f", residuals up to {1000 * max(rmse):.0f} um RMS" if rmse else ""
-    join = "" if station["join"] is None else f", joined ({station['join']['result']['rmse_mm'] * 1000:.0f} um)"
-    lines = [f"  {station['node']}: {station['automatic']} automatic + {station['manual']} manual, "
-             f"{station['pose_graph_edges']} pose-graph edges{worst}{join}"]
+    join = (
+        ""
+        if station["join"] is None
+        else f", joined ({station['join']['result']['rmse_mm'] * 1000:.0f} um)"
+    )
+    lines = [
+        f"  {station['node']}: {station['automatic']} automatic + {station['manual']} manual, "
+        f"{station['pose_graph_edges']} pose-graph edges{worst}{join}"
+    ]
     for m in station["measurements"]:
         if m["flagged"]:
-            kept = "left where the cell put it" if m["left_in_place"] else "aligned only along what its overlaps hold"
+            kept = (
+                "left where the cell put it"
+                if m["left_in_place"]
+                else "aligned only along what its overlaps hold"
+            )
             lines.append(f"    flagged {m['id']}: {m['flagged']}; {kept}")
     return lines

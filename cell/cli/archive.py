@@ -17,8 +17,10 @@ Exit codes: 0 done; 2 a problem to mend (no archive there, a checksum that does 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "archive", help="find measurements in the dated archive",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "archive",
+        help="find measurements in the dated archive",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
     listing = actions.add_parser("ls", help="every measurement, a line each")
@@ -27,12 +29,26 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     listing.set_defaults(run=_ls)
     show = actions.add_parser("show", help="one measurement's record")
     show.add_argument("path", type=Path, help="a measurement folder")
-    show.add_argument("--verify", action="store_true", help="check the files against their checksums")
+    show.add_argument(
+        "--verify", action="store_true", help="check the files against their checksums"
+    )
     show.set_defaults(run=_show)
     export = actions.add_parser("export", help="a node's measurements to one E57 or PLY file")
-    export.add_argument("path", type=Path, help="any folder of the archive's tree (a day, position, height, kind)")
-    export.add_argument("--out", type=Path, required=True, help="the file to write (.e57 or .ply; never overwritten)")
-    export.add_argument("--format", choices=["e57", "ply"], default=None, help="the format (default: from --out's suffix)")
+    export.add_argument(
+        "path", type=Path, help="any folder of the archive's tree (a day, position, height, kind)"
+    )
+    export.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="the file to write (.e57 or .ply; never overwritten)",
+    )
+    export.add_argument(
+        "--format",
+        choices=["e57", "ply"],
+        default=None,
+        help="the format (default: from --out's suffix)",
+    )
     export.set_defaults(run=_export)
 
 
@@ -56,7 +72,9 @@ def _line(root: Path, folder: Path, record: dict) -> str:
         extra = f"{record['points']} points"
     else:
         extra = f"failed: {record.get('failure', 'no reason recorded')}"
-    return f"{where}  {run.get('section', '?')}  {run.get('label', '')}  {record['status']}  {extra}"
+    return (
+        f"{where}  {run.get('section', '?')}  {run.get('label', '')}  {record['status']}  {extra}"
+    )
 
 
 def _show(args: argparse.Namespace) -> int:
@@ -74,7 +92,9 @@ def _export(args: argparse.Namespace) -> int:
 
     kind = args.format or Path(args.out).suffix.lstrip(".").lower()
     if kind not in ("e57", "ply"):
-        raise FileNotFoundError(f"{args.out}: say --format e57 or --format ply (or give the file that suffix)")
+        raise FileNotFoundError(
+            f"{args.out}: say --format e57 or --format ply (or give the file that suffix)"
+        )
     count = len(node_measurements(Path(args.path)))
     out = (export_e57 if kind == "e57" else export_ply)(Path(args.path), Path(args.out))
     print(f"{out}: {count} measurements ({kind.upper()}, {out.stat().st_size / 1e6:.0f} MB)")

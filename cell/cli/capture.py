@@ -17,17 +17,30 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "capture", help="take one raw capture and write it to a folder",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "capture",
+        help="take one raw capture and write it to a folder",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser)
-    parser.add_argument("--out", type=Path, required=True, help="new folder for the capture (must not exist)")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="new folder for the capture (must not exist)"
+    )
     add_section_option(parser, "section of the site to face")
-    parser.add_argument("--at", type=float, nargs=2, metavar=("U_MM", "V_MM"),
-                        help="spot in section coordinates (default: centre)")
-    parser.add_argument("--hand-eye", type=Path, default=None,
-                        help="hand-eye calibration for aiming and the pose record (default hand-eye-calibration.json "
-                             "if it exists, else the nominal head design, said in the record)")
+    parser.add_argument(
+        "--at",
+        type=float,
+        nargs=2,
+        metavar=("U_MM", "V_MM"),
+        help="spot in section coordinates (default: centre)",
+    )
+    parser.add_argument(
+        "--hand-eye",
+        type=Path,
+        default=None,
+        help="hand-eye calibration for aiming and the pose record (default hand-eye-calibration.json "
+        "if it exists, else the nominal head design, said in the record)",
+    )
     parser.set_defaults(run=run)
 
 

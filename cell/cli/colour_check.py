@@ -7,7 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from cell.cli.options import add_cell_options, add_head_calibration_option, add_json_option, add_section_option, site_of
+from cell.cli.options import (
+    add_cell_options,
+    add_head_calibration_option,
+    add_json_option,
+    add_section_option,
+    site_of,
+)
 
 DESCRIPTION = """The colour pipeline against colours it was not fitted on (virtual cell; at full
 resolution unless --scale is given). The 99 CIE 2017 colour-fidelity samples are put up as two
@@ -23,15 +29,21 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "colour-check", help="the colour pipeline against colours it was not fitted on (virtual cell)",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "colour-check",
+        help="the colour pipeline against colours it was not fitted on (virtual cell)",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the charts up itself; required)")
     add_section_option(parser, "section to measure and put the charts up before")
     add_head_calibration_option(parser, "head calibration")
-    parser.add_argument("--colour-calibration", type=Path, default=None,
-                        help="colour calibration (default colour-calibration.json beside the head calibration; "
-                             "if it does not exist, colour is calibrated first and saved there)")
+    parser.add_argument(
+        "--colour-calibration",
+        type=Path,
+        default=None,
+        help="colour calibration (default colour-calibration.json beside the head calibration; "
+        "if it does not exist, colour is calibrated first and saved there)",
+    )
     add_json_option(parser)
     parser.set_defaults(run=run)
 
@@ -56,11 +68,25 @@ def run(args: argparse.Namespace) -> int:
             calibration = ColourCalibration.load(colour_file)
         else:
             print(f"{colour_file} does not exist: calibrating colour first", file=sys.stderr)
-            calibration = calibrate_colour_job(devices, site, head, section=args.section,
-                                               place_chart=cell.stagehand.place_colour_chart, hand_eye=hand_eye)
+            calibration = calibrate_colour_job(
+                devices,
+                site,
+                head,
+                section=args.section,
+                place_chart=cell.stagehand.place_colour_chart,
+                hand_eye=hand_eye,
+            )
             cell.stagehand.remove_artefact(calibration.chart)
             calibration.save(colour_file)
-        result = run_colour_check(devices, cell.stagehand, cell.referee, site, head, calibration,
-                                  section=args.section, hand_eye=hand_eye)
+        result = run_colour_check(
+            devices,
+            cell.stagehand,
+            cell.referee,
+            site,
+            head,
+            calibration,
+            section=args.section,
+            hand_eye=hand_eye,
+        )
     print(json.dumps({"scale": args.scale or 1.0, **result}, indent=None if args.json else 1))
     return 0

@@ -17,12 +17,22 @@ cameras, an existing --out)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "decode", help="decode a raw capture folder into a scan (PLY, head frame)",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "decode",
+        help="decode a raw capture folder into a scan (PLY, head frame)",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("capture", type=Path, help="capture folder (written by `cell capture` or described the same way)")
-    parser.add_argument("--calibration", type=Path, required=True, help="head calibration file (JSON)")
-    parser.add_argument("--out", type=Path, required=True, help="scan file to write (.ply); must not exist")
+    parser.add_argument(
+        "capture",
+        type=Path,
+        help="capture folder (written by `cell capture` or described the same way)",
+    )
+    parser.add_argument(
+        "--calibration", type=Path, required=True, help="head calibration file (JSON)"
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, help="scan file to write (.ply); must not exist"
+    )
     parser.set_defaults(run=run)
 
 
@@ -32,7 +42,9 @@ def run(args: argparse.Namespace) -> int:
     from headdriver.decoding.decode import decode_capture
 
     if args.out.exists():
-        raise FileExistsError(f"{args.out} already exists; scans are never overwritten. Choose another --out.")
+        raise FileExistsError(
+            f"{args.out} already exists; scans are never overwritten. Choose another --out."
+        )
     calibration = HeadCalibration.load(args.calibration)
     scan, maps = decode_capture(read_capture(args.capture), calibration)
     scan.save_ply(args.out)

@@ -23,11 +23,15 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "demo", help="the main job on the virtual cell, ending in report.json",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "demo",
+        help="the main job on the virtual cell, ending in report.json",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim=None, scale_default=DEMO_SCALE)
-    parser.add_argument("--out", type=Path, default=Path("demo-output"), help="output folder (default demo-output)")
+    parser.add_argument(
+        "--out", type=Path, default=Path("demo-output"), help="output folder (default demo-output)"
+    )
     parser.set_defaults(run=run)
 
 
@@ -35,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     from cell.demo.job import run_demo
     from cell.demo.summary import summary_lines
 
-    report = run_demo(args.site or default_site_path(), args.out, scale=args.scale or DEMO_SCALE, seed=args.seed)
+    report = run_demo(
+        args.site or default_site_path(), args.out, scale=args.scale or DEMO_SCALE, seed=args.seed
+    )
     print("\n".join(summary_lines(report)))
     return 0

@@ -14,8 +14,10 @@ Exit codes: 0 everything works; 1 something does not (the line says what)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "doctor", help="check this installation",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "doctor",
+        help="check this installation",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(run=run)

@@ -29,19 +29,45 @@ from cell.measure.point_colour import ColourCaptureError
 from cell.run.plan import RunError
 from cell.site.schema import SiteFileError, UnknownSiteName
 from headdriver.calibration.file import CalibrationFileError
+from headdriver.calibration.solve import CalibrationError
 from headdriver.capture_io import CaptureFormatError
 from headdriver.device import DeviceError
-from headdriver.calibration.solve import CalibrationError
 from headdriver.sequence_layout import SequenceError
 from planning.safety import PoseRejected
 from scancolour.calibration_file import ColourCalibrationError
 
-COMMANDS = (demo, capture, calibrate, verify, colour_check, plan, align, archive, run, decode, doctor)
+COMMANDS = (
+    demo,
+    capture,
+    calibrate,
+    verify,
+    colour_check,
+    plan,
+    align,
+    archive,
+    run,
+    decode,
+    doctor,
+)
 KNOWN_ERRORS = (
-    SiteFileError, UnknownSiteName, CaptureFormatError, CalibrationFileError, CalibrationError,
-    SequenceError, DeviceError, PoseRejected, HardwareUnavailableError, FileExistsError,
-    ColourChartError, ColourCalibrationError, ColourCaptureError, HandEyeError, ArchiveError,
-    FileNotFoundError, RunError, ConnectionError,
+    SiteFileError,
+    UnknownSiteName,
+    CaptureFormatError,
+    CalibrationFileError,
+    CalibrationError,
+    SequenceError,
+    DeviceError,
+    PoseRejected,
+    HardwareUnavailableError,
+    FileExistsError,
+    ColourChartError,
+    ColourCalibrationError,
+    ColourCaptureError,
+    HandEyeError,
+    ArchiveError,
+    FileNotFoundError,
+    RunError,
+    ConnectionError,
 )
 EXIT_CODES = """exit codes: 0 done; 1 a check failed (doctor); 2 a usage error or a problem to mend
 (the message says what); 3 a run paused safely (resume with `cell run --resume`); 130 interrupted"""

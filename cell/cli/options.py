@@ -13,23 +13,36 @@ DEFAULT_SECTION = "north-panel-A"
 
 
 def add_cell_options(
-    parser: argparse.ArgumentParser, *, sim: str | None = "use the virtual cell", scale_default: float = 1.0
+    parser: argparse.ArgumentParser,
+    *,
+    sim: str | None = "use the virtual cell",
+    scale_default: float = 1.0,
 ) -> None:
     """--site, --scale and --seed (the virtual cell's), and --sim with the help ``sim``."""
-    parser.add_argument("--site", type=Path, default=None, help="site file (default: sites/demo-cabinet.toml)")
-    parser.add_argument("--scale", type=float, default=None,
-                        help=f"virtual cameras at this fraction of full resolution (default {scale_default:g})")
+    parser.add_argument(
+        "--site", type=Path, default=None, help="site file (default: sites/demo-cabinet.toml)"
+    )
+    parser.add_argument(
+        "--scale",
+        type=float,
+        default=None,
+        help=f"virtual cameras at this fraction of full resolution (default {scale_default:g})",
+    )
     parser.add_argument("--seed", type=int, default=None, help="virtual cell seed (default 2026)")
     if sim is not None:
         parser.add_argument("--sim", action="store_true", help=sim)
 
 
 def add_section_option(parser: argparse.ArgumentParser, help: str) -> None:
-    parser.add_argument("--section", default=DEFAULT_SECTION, help=f"{help} (default {DEFAULT_SECTION})")
+    parser.add_argument(
+        "--section", default=DEFAULT_SECTION, help=f"{help} (default {DEFAULT_SECTION})"
+    )
 
 
 def add_head_calibration_option(parser: argparse.ArgumentParser, help: str) -> None:
-    parser.add_argument("--calibration", type=Path, default=Path(HEAD_NAME), help=f"{help} (default {HEAD_NAME})")
+    parser.add_argument(
+        "--calibration", type=Path, default=Path(HEAD_NAME), help=f"{help} (default {HEAD_NAME})"
+    )
 
 
 def add_json_option(parser: argparse.ArgumentParser) -> None:

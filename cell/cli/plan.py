@@ -20,14 +20,28 @@ Exit codes: 0 done; 2 a problem to mend (a malformed site file, no --dry-run).""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "plan", help="plan a whole site (every section) and quote it, nothing moved",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "plan",
+        help="plan a whole site (every section) and quote it, nothing moved",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("site", type=Path, nargs="?", default=None, help="site file (default: sites/demo-cabinet.toml)")
-    parser.add_argument("--dry-run", action="store_true", help="plan and report only (required in this version)")
+    parser.add_argument(
+        "site",
+        type=Path,
+        nargs="?",
+        default=None,
+        help="site file (default: sites/demo-cabinet.toml)",
+    )
+    parser.add_argument(
+        "--dry-run", action="store_true", help="plan and report only (required in this version)"
+    )
     add_json_option(parser)
-    parser.add_argument("--hand-eye", type=Path, default=None,
-                        help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)")
+    parser.add_argument(
+        "--hand-eye",
+        type=Path,
+        default=None,
+        help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)",
+    )
     parser.set_defaults(run=run)
 
 
@@ -40,33 +54,48 @@ def run(args: argparse.Namespace) -> int:
     from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 
     if not args.dry_run:
-        raise HardwareUnavailableError("`cell plan` plans for a quote only in this version: run it with --dry-run "
-                                       "(`cell run` will plan each section as it goes)")
+        raise HardwareUnavailableError(
+            "`cell plan` plans for a quote only in this version: run it with --dry-run "
+            "(`cell run` will plan each section as it goes)"
+        )
     site = site_of(args)
-    campaign = plan_campaign(site, ArmKinematics(UR10E_DH, UR10E_LIMITS), hand_eye_calibration(args.hand_eye),
-                             progress=ProgressLine("plan"))
+    campaign = plan_campaign(
+        site,
+        ArmKinematics(UR10E_DH, UR10E_LIMITS),
+        hand_eye_calibration(args.hand_eye),
+        progress=ProgressLine("plan"),
+    )
     print(json.dumps(campaign) if args.json else "\n".join(summary_lines(campaign)))
     return 0
 
 
 def summary_lines(campaign: dict) -> list[str]:
     """What a team reads to quote the room."""
-    lines = [f"{campaign['site']}: {_count(len(campaign['sections']), 'section')}, "
-             f"{_count(campaign['stations'], 'station')}, {_count(campaign['measurements'], 'automatic measurement')}"]
+    lines = [
+        f"{campaign['site']}: {_count(len(campaign['sections']), 'section')}, "
+        f"{_count(campaign['stations'], 'station')}, {_count(campaign['measurements'], 'automatic measurement')}"
+    ]
     for section in campaign["sections"]:
         lines += _section_lines(section)
-    lines.append(f"total: {campaign['scanning_hours']:.1f} h of scanning, {campaign['days']:.2f} days at "
-                 f"{campaign['hours_per_day']:g} h a day, {campaign['data_gb']:.1f} GB of points")
+    lines.append(
+        f"total: {campaign['scanning_hours']:.1f} h of scanning, {campaign['days']:.2f} days at "
+        f"{campaign['hours_per_day']:g} h a day, {campaign['data_gb']:.1f} GB of points"
+    )
     return lines
 
 
 def _section_lines(section: dict) -> list[str]:
     width, height = section["size_mm"]
     gap = 1.0 - section["planned_coverage"]
-    missing = (f"; {100 * gap:.1f} % is in no station's window: add a lift height or a platform position"
-               if gap > 0.005 else "")
-    lines = [f"{section['section']} ({section['wall']}, {width:.0f} x {height:.0f} mm): planned coverage "
-             f"{100 * section['planned_coverage']:.1f} %{missing}"]
+    missing = (
+        f"; {100 * gap:.1f} % is in no station's window: add a lift height or a platform position"
+        if gap > 0.005
+        else ""
+    )
+    lines = [
+        f"{section['section']} ({section['wall']}, {width:.0f} x {height:.0f} mm): planned coverage "
+        f"{100 * section['planned_coverage']:.1f} %{missing}"
+    ]
     return lines + [_station_line(station) for station in section["stations"]]
 
 
@@ -76,8 +105,10 @@ def _station_line(station: dict) -> str:
         return f"{where}: {station['unreachable']}"
     u0, u1, v0, v1 = station["window_mm"]
     refused = f", {len(station['refused'])} refused" if station["refused"] else ""
-    return (f"{where}: {station['poses']} poses{refused}, window {u0:.0f}-{u1:.0f} x {v0:.0f}-{v1:.0f} mm, "
-            f"neighbours overlap >= {100 * station['neighbour_overlap']:.0f} %, {station['duration_s'] / 60:.1f} min")
+    return (
+        f"{where}: {station['poses']} poses{refused}, window {u0:.0f}-{u1:.0f} x {v0:.0f}-{v1:.0f} mm, "
+        f"neighbours overlap >= {100 * station['neighbour_overlap']:.0f} %, {station['duration_s'] / 60:.1f} min"
+    )
 
 
 def _count(n: int, thing: str) -> str:

@@ -28,14 +28,21 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "verify", help="acceptance test after VDI/VDE 2634-2 on the virtual cell",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "verify",
+        help="acceptance test after VDI/VDE 2634-2 on the virtual cell",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it places the artefacts itself; required)")
     add_section_option(parser, "section to measure and stand the artefacts before")
-    add_head_calibration_option(parser, "head calibration to verify; if it does not exist, the head is "
-                                        "calibrated first and the result saved there")
-    parser.add_argument("--views", type=int, default=16, help="board views when calibrating first (default 16)")
+    add_head_calibration_option(
+        parser,
+        "head calibration to verify; if it does not exist, the head is "
+        "calibrated first and the result saved there",
+    )
+    parser.add_argument(
+        "--views", type=int, default=16, help="board views when calibrating first (default 16)"
+    )
     add_json_option(parser)
     parser.set_defaults(run=run)
 
@@ -54,13 +61,31 @@ def run(args: argparse.Namespace) -> int:
         if args.calibration.exists():
             calibration = HeadCalibration.load(args.calibration)
         else:
-            print(f"{args.calibration} does not exist: calibrating the head first ({args.views} views)", file=sys.stderr)
-            calibration = calibrate_head_job(devices, site, section=args.section, views=args.views,
-                                             place_board=cell.stagehand.place_charuco)
+            print(
+                f"{args.calibration} does not exist: calibrating the head first ({args.views} views)",
+                file=sys.stderr,
+            )
+            calibration = calibrate_head_job(
+                devices,
+                site,
+                section=args.section,
+                views=args.views,
+                place_board=cell.stagehand.place_charuco,
+            )
             cell.stagehand.remove_artefact("charuco")
-            print(f"calibration {calibration.id} saved to {calibration.save(args.calibration)}", file=sys.stderr)
-        result = run_verify(devices, cell.stagehand, cell.referee, site, calibration,
-                            section=args.section, scale=scale_of(args))
+            print(
+                f"calibration {calibration.id} saved to {calibration.save(args.calibration)}",
+                file=sys.stderr,
+            )
+        result = run_verify(
+            devices,
+            cell.stagehand,
+            cell.referee,
+            site,
+            calibration,
+            section=args.section,
+            scale=scale_of(args),
+        )
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k not in ("positions", "section")}))
     else:

@@ -46,20 +46,30 @@ class MeasurementSettings:
         """The projected sequence: each axis's phase and Gray frames, one white, one black."""
         out: list[PatternFrame] = []
         for axis in self.axes:
-            spec = SequenceSpec(self.sequence.steps, self.sequence.period_px, self.sequence.complementary, axis)
-            out += [f for f in standard_sequence(spec, projector_size) if f.kind in ("phase", "gray")]
+            spec = SequenceSpec(
+                self.sequence.steps, self.sequence.period_px, self.sequence.complementary, axis
+            )
+            out += [
+                f for f in standard_sequence(spec, projector_size) if f.kind in ("phase", "gray")
+            ]
         return tuple(out) + (PatternFrame("white"), PatternFrame("black"))
 
 
-def _capture_both(pool: ThreadPoolExecutor, devices: CellDevices, exposure_ms: float) -> list[np.ndarray]:
+def _capture_both(
+    pool: ThreadPoolExecutor, devices: CellDevices, exposure_ms: float
+) -> list[np.ndarray]:
     return list(pool.map(lambda camera: camera.capture(exposure_ms), devices.cameras))
 
 
-def acquire(devices: CellDevices, settings: MeasurementSettings, *, progress: Progress | None = None) -> RawCapture:
+def acquire(
+    devices: CellDevices, settings: MeasurementSettings, *, progress: Progress | None = None
+) -> RawCapture:
     """Run one measurement and return it in memory (not yet written)."""
     frames = settings.frames(devices.projector.resolution)
     lights = devices.lights.names if settings.colour_lights is None else settings.colour_lights
-    total = len(frames) * len(settings.exposures_ms) + ((len(lights) + 1) * len(settings.colour_exposures_ms) if lights else 0)
+    total = len(frames) * len(settings.exposures_ms) + (
+        (len(lights) + 1) * len(settings.colour_exposures_ms) if lights else 0
+    )
     images: dict[str, np.ndarray] = {}
     records: list[FrameRecord] = []
     started = time.time()
@@ -82,10 +92,14 @@ def _fringe_images(pool, devices, settings, frames, images, records, progress, t
     for e, exposure in enumerate(settings.exposures_ms):
         for index in range(len(frames)):
             devices.projector.show(index)
-            for camera, image in zip(devices.cameras, _capture_both(pool, devices, exposure)):
+            for camera, image in zip(
+                devices.cameras, _capture_both(pool, devices, exposure), strict=True
+            ):
                 file = f"{camera.name}/fringe_e{e}_f{index:02d}.png"
                 images[file] = image
-                records.append(FrameRecord(file, camera.name, "fringe", exposure, pattern_index=index))
+                records.append(
+                    FrameRecord(file, camera.name, "fringe", exposure, pattern_index=index)
+                )
             done += 1
             if progress:
                 progress(done, total, f"fringes at {exposure:g} ms")
@@ -97,18 +111,31 @@ def _colour_images(pool, devices, settings, lights, images, records, progress, d
         if light is not None:
             devices.lights.switch_on(light)
         for e, exposure in enumerate(settings.colour_exposures_ms):
-            for camera, image in zip(devices.cameras, _capture_both(pool, devices, exposure)):
+            for camera, image in zip(
+                devices.cameras, _capture_both(pool, devices, exposure), strict=True
+            ):
                 file = f"{camera.name}/colour_e{e}_{light or 'ambient'}.png"
                 images[file] = image
                 kind = "colour" if light is not None else "ambient"
                 records.append(FrameRecord(file, camera.name, kind, exposure, light=light))
             done += 1
             if progress:
-                progress(done, total, f"colour under {light} at {exposure:g} ms" if light else f"ambient light only at {exposure:g} ms")
+                progress(
+                    done,
+                    total,
+                    f"colour under {light} at {exposure:g} ms"
+                    if light
+                    else f"ambient light only at {exposure:g} ms",
+                )
         devices.lights.all_off()
 
 
-def _metadata(devices: CellDevices, settings: MeasurementSettings, frames: tuple[PatternFrame, ...], started: float) -> dict:
+def _metadata(
+    devices: CellDevices,
+    settings: MeasurementSettings,
+    frames: tuple[PatternFrame, ...],
+    started: float,
+) -> dict:
     width, height = devices.projector.resolution
     return {
         "cameras": [{"name": c.name, **c.info.__dict__} for c in devices.cameras],

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
+from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.devices.bundle import CellDevices
 from cell.devices.ur_pose import ur_pose_from_T
 from cell.measure.acquire import MeasurementSettings, acquire
-from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.pose.chain import T_flange_head_of, chain_record
 from cell.pose.positioning import Station, face_spot, set_up
 from cell.progress import ProgressLine
@@ -41,25 +41,41 @@ def settings_for(site: Site) -> MeasurementSettings:
     )
 
 
-def pose_record(devices: CellDevices, station: Station, hand_eye: HandEyeCalibration | None) -> dict:
+def pose_record(
+    devices: CellDevices, station: Station, hand_eye: HandEyeCalibration | None
+) -> dict:
     """Where the measurement was taken, as the cell knows it: the pose chain's links as read
     now (platform position, lift height, reported arm pose), ``T_room_head`` and the
     calibration ids (:func:`cell.pose.chain.chain_record`)."""
     T_base_flange = devices.arm.reported_pose()
     position = devices.platform.position()
     if position is None:
-        raise RuntimeError("no platform position confirmed: confirm where the platform stands before measuring")
-    chain = chain_record(position.T_room_platform, devices.lift.height_mm(), T_base_flange, hand_eye)
+        raise RuntimeError(
+            "no platform position confirmed: confirm where the platform stands before measuring"
+        )
+    chain = chain_record(
+        position.T_room_platform, devices.lift.height_mm(), T_base_flange, hand_eye
+    )
     platform = {"name": position.name, "T_room_platform": chain.pop("T_room_platform")}
     return {
-        **chain, "ur_pose_reported": ur_pose_from_T(T_base_flange), "joints_rad": devices.arm.joint_positions().tolist(),
+        **chain,
+        "ur_pose_reported": ur_pose_from_T(T_base_flange),
+        "joints_rad": devices.arm.joint_positions().tolist(),
         "platform": platform,
-        "site": station.site.path, "wall": station.wall.name, "section": station.section.name,
+        "site": station.site.path,
+        "wall": station.wall.name,
+        "section": station.section.name,
     }
 
 
-def take_capture(devices: CellDevices, site: Site, request: CaptureRequest, *, source: str,
-                 hand_eye: HandEyeCalibration | None = None) -> tuple[RawCapture, Path]:
+def take_capture(
+    devices: CellDevices,
+    site: Site,
+    request: CaptureRequest,
+    *,
+    source: str,
+    hand_eye: HandEyeCalibration | None = None,
+) -> tuple[RawCapture, Path]:
     """Set up, move, measure and write; the devices are left connected and safe. ``hand_eye``:
     the head's calibrated pose on the flange, for aiming and the pose record (None: the
     nominal design, and the record says so)."""
@@ -69,15 +85,17 @@ def take_capture(devices: CellDevices, site: Site, request: CaptureRequest, *, s
     v = height / 2 if request.v_mm is None else request.v_mm
     set_up(devices, station)
     face_spot(devices, station, u, v, T_flange_head=T_flange_head_of(hand_eye))
-    created = datetime.now(timezone.utc)
+    created = datetime.now(UTC)
     capture = acquire(devices, settings_for(site), progress=ProgressLine("measure"))
-    capture.metadata.update({
-        "id": created.strftime("%Y%m%d_%H%M%S"),
-        "created": created.isoformat(timespec="seconds"),
-        "source": source,
-        "spot_section_mm": [u, v],
-        "pose": pose_record(devices, station, hand_eye),
-    })
+    capture.metadata.update(
+        {
+            "id": created.strftime("%Y%m%d_%H%M%S"),
+            "created": created.isoformat(timespec="seconds"),
+            "source": source,
+            "spot_section_mm": [u, v],
+            "pose": pose_record(devices, station, hand_eye),
+        }
+    )
     folder = write_capture(capture, request.out, progress=ProgressLine("write"))
     logger.info("wrote %s (%d frames)", folder, len(capture.frames))
     return capture, folder

@@ -28,7 +28,10 @@ def exposure_report(capture: RawCapture, camera: str, exposure_index: int) -> di
     sequence = sequence_from_list(capture.metadata["sequence"])
     phase_frames = [i for i, f in enumerate(sequence) if f.kind == "phase"]
     exposure = capture.metadata["exposures_ms"][exposure_index]
-    records = {r.pattern_index: r for r in capture.select(camera=camera, kind="fringe", exposure_ms=exposure)}
+    records = {
+        r.pattern_index: r
+        for r in capture.select(camera=camera, kind="fringe", exposure_ms=exposure)
+    }
     frames = np.stack([capture.image(records[i].file) for i in phase_frames])
     saturated = (frames >= (1 << info["bit_depth"]) - 1).any(axis=0)
     stats = fringe_statistics(frames, black_level=info["black_level_dn"])
@@ -39,7 +42,9 @@ def exposure_report(capture: RawCapture, camera: str, exposure_index: int) -> di
         "exposure_ms": exposure,
         "saturated_fraction": round(float(saturated.mean()), 5),
         "usable_fraction": round(float(usable.mean()), 5),
-        "median_modulation_to_noise": round(float(np.median(ratio[usable])), 2) if usable.any() else 0.0,
+        "median_modulation_to_noise": round(float(np.median(ratio[usable])), 2)
+        if usable.any()
+        else 0.0,
         "usable": usable,
     }
 
@@ -47,10 +52,18 @@ def exposure_report(capture: RawCapture, camera: str, exposure_index: int) -> di
 def check_capture(folder: Path) -> dict:
     """Read the capture back (checksums verified) and report per camera and exposure."""
     capture = read_capture(folder, verify=True)
-    report: dict = {"path": str(folder), "frames": len(capture.frames), "checksums_verified": True,
-                    "bytes": sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file()), "cameras": {}}
+    report: dict = {
+        "path": str(folder),
+        "frames": len(capture.frames),
+        "checksums_verified": True,
+        "bytes": sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file()),
+        "cameras": {},
+    }
     for camera in (c["name"] for c in capture.metadata["cameras"]):
-        per_exposure = [exposure_report(capture, camera, e) for e in range(len(capture.metadata["exposures_ms"]))]
+        per_exposure = [
+            exposure_report(capture, camera, e)
+            for e in range(len(capture.metadata["exposures_ms"]))
+        ]
         any_usable = np.logical_or.reduce([r.pop("usable") for r in per_exposure])
         report["cameras"][camera] = {
             "exposures": per_exposure,

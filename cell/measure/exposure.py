@@ -31,8 +31,11 @@ Region = tuple[slice, slice]
 """Rows, columns of one camera's image."""
 
 
-def auto_exposures(devices: CellDevices, ladder: tuple[float, ...] = (1.0, 2.0, 4.0),
-                   regions: list[Region] | None = None) -> tuple[float, ...]:
+def auto_exposures(
+    devices: CellDevices,
+    ladder: tuple[float, ...] = (1.0, 2.0, 4.0),
+    regions: list[Region] | None = None,
+) -> tuple[float, ...]:
     """Exposures (ms) ``shortest * ladder``: ``shortest`` brings the BRIGHT_PERCENTILE of the
     full-white image of the brighter camera (within each camera's ``regions`` entry, if
     given: where the object is) to TARGET_FRACTION of full scale. The projector is off
@@ -44,8 +47,11 @@ def auto_exposures(devices: CellDevices, ladder: tuple[float, ...] = (1.0, 2.0, 
         devices.projector.show(0)
         images = [camera.capture(PROBE_MS) for camera in devices.cameras]
         if regions is not None:
-            images = [image[region] for image, region in zip(images, regions)]
-        scale = min(_exposure_scale(image, camera.info) for image, camera in zip(images, devices.cameras))
+            images = [image[region] for image, region in zip(images, regions, strict=True)]
+        scale = min(
+            _exposure_scale(image, camera.info)
+            for image, camera in zip(images, devices.cameras, strict=True)
+        )
     finally:
         devices.projector.off()
     shortest = float(np.clip(PROBE_MS * scale, *EXPOSURE_LIMITS_MS))

@@ -23,15 +23,28 @@ distance (the head's working distance); the colour models absorb each light's st
 def _geometry(placement: LightPlacement) -> LightGeometry:
     position, aim = np.asarray(placement.position_mm, float), np.asarray(placement.aim_mm, float)
     axis = (aim - position) / np.linalg.norm(aim - position)
-    return LightGeometry(placement.name, tuple(position), tuple(axis), placement.emission_exponent, REFERENCE_DISTANCE_MM)
+    return LightGeometry(
+        placement.name,
+        tuple(position),
+        tuple(axis),
+        placement.emission_exponent,
+        REFERENCE_DISTANCE_MM,
+    )
 
 
-def lights_in_head(T_base_flange: np.ndarray, T_flange_head: np.ndarray, *, head: HeadDesign = NOMINAL_HEAD,
-                   cell: CellDesign = NOMINAL_CELL) -> dict[str, LightGeometry]:
+def lights_in_head(
+    T_base_flange: np.ndarray,
+    T_flange_head: np.ndarray,
+    *,
+    head: HeadDesign = NOMINAL_HEAD,
+    cell: CellDesign = NOMINAL_CELL,
+) -> dict[str, LightGeometry]:
     """Each light by name, in the head frame, for the arm at ``T_base_flange`` (4, 4) with
     the head mounted at ``T_flange_head`` (4, 4), mm."""
     T_head_base = np.linalg.inv(T_base_flange @ T_flange_head)
-    placements = cell.head_lights(head.head_lights_mm, head.working_distance_mm) + cell.column_lights()
+    placements = (
+        cell.head_lights(head.head_lights_mm, head.working_distance_mm) + cell.column_lights()
+    )
     out = {}
     for placement in placements:
         light = _geometry(placement)

@@ -40,14 +40,23 @@ def day_inputs(archive: Path, day: str) -> list[StationInputs]:
     """The stations measured on ``day`` (YYYYMMDD), in the order their first measurement was
     taken; failed measurements are left out. ArchiveError when the day holds none."""
     if not (Path(archive) / day).is_dir():
-        raise ArchiveError(f"{Path(archive) / day}: no measurements of day {day} in this archive (`cell archive ls {archive}` lists them)")
+        raise ArchiveError(
+            f"{Path(archive) / day}: no measurements of day {day} in this archive (`cell archive ls {archive}` lists them)"
+        )
     grouped: dict[tuple[str, float], dict[str, list[Path]]] = {}
     for folder in measurements(archive, day):
         record = read_record(folder)
         if record["status"] == "ok":
-            station = grouped.setdefault((record["platform_position"], float(record["lift_height_mm"])), {"auto": [], "manual": []})
+            station = grouped.setdefault(
+                (record["platform_position"], float(record["lift_height_mm"])),
+                {"auto": [], "manual": []},
+            )
             station[record["kind"]].append(folder)
-    stations = [StationInputs(p, h, tuple(k["auto"]), tuple(k["manual"])) for (p, h), k in grouped.items() if k["auto"] or k["manual"]]
+    stations = [
+        StationInputs(p, h, tuple(k["auto"]), tuple(k["manual"]))
+        for (p, h), k in grouped.items()
+        if k["auto"] or k["manual"]
+    ]
     if not stations:
         raise ArchiveError(f"{Path(archive) / day}: no valid measurement to align on day {day}")
     return sorted(stations, key=lambda s: min(f.name for f in s.folders))
@@ -60,25 +69,44 @@ def measurement_cloud(folder: Path, feature_cache: Path | None = None) -> tuple[
     ArchiveError for a failed measurement (it has no points)."""
     record = read_record(folder)
     if record["status"] != "ok":
-        raise ArchiveError(f"{folder}: a failed measurement has no points to align ({record.get('failure', 'no reason recorded')})")
+        raise ArchiveError(
+            f"{folder}: a failed measurement has no points to align ({record.get('failure', 'no reason recorded')})"
+        )
     T = np.asarray(record["pose"]["T_room_head"], dtype=float)
     scan = Scan.load_ply(Path(folder) / POINTS)
     keep = np.isfinite(scan.normals).all(axis=1)
-    points, camera, pixel = scan.points[keep].astype(np.float64), scan.camera[keep], scan.pixel[keep]
+    points, camera, pixel = (
+        scan.points[keep].astype(np.float64),
+        scan.camera[keep],
+        scan.pixel[keep],
+    )
     first = int(camera.min())
     spacing = grid_spacing_mm(points[camera == first], pixel[camera == first])
     feature = _feature(points, scan, keep, feature_cache, {first: spacing})
-    return Cloud(points @ T[:3, :3].T + T[:3, 3], scan.normals[keep].astype(np.float64) @ T[:3, :3].T, feature, spacing), T
+    return Cloud(
+        points @ T[:3, :3].T + T[:3, 3],
+        scan.normals[keep].astype(np.float64) @ T[:3, :3].T,
+        feature,
+        spacing,
+    ), T
 
 
-def _feature(points: np.ndarray, scan: Scan, keep: np.ndarray, cache: Path | None, spacings_mm: dict[int, float]) -> np.ndarray | None:
+def _feature(
+    points: np.ndarray,
+    scan: Scan,
+    keep: np.ndarray,
+    cache: Path | None,
+    spacings_mm: dict[int, float],
+) -> np.ndarray | None:
     if scan.lab is None:
         return None
     if cache is not None and cache.is_file():
         feature = np.load(cache)
         if feature.shape == (len(points),):
             return feature.astype(np.float64)
-    feature = texture_feature(points, scan.lab[keep], scan.camera[keep], scan.pixel[keep], spacings_mm=spacings_mm)
+    feature = texture_feature(
+        points, scan.lab[keep], scan.camera[keep], scan.pixel[keep], spacings_mm=spacings_mm
+    )
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)
         partial = cache.with_name(cache.name + ".partial.npy")

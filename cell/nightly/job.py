@@ -18,13 +18,13 @@ import shutil
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
+from cell.archive.store import ArchiveError, sha256_of
 from cell.nightly.inputs import StationInputs, day_inputs
 from cell.nightly.output import finish_output, station_records
 from cell.nightly.schedule import AlignmentCluster, align_stations
-from cell.archive.store import ArchiveError, sha256_of
 from headdriver.json_files import read_json, write_json_atomic
 
 logger = logging.getLogger("scancell.cell")
@@ -39,7 +39,10 @@ def _inputs_record(archive: Path, stations: list[StationInputs]) -> list[dict]:
     folders = [f for s in stations for f in s.folders]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as threads:
         digests = list(threads.map(sha256_of, [f / "points.ply" for f in folders]))
-    return [{"measurement": str(f.relative_to(archive)), "sha256": digest} for f, digest in zip(folders, digests)]
+    return [
+        {"measurement": str(f.relative_to(archive)), "sha256": digest}
+        for f, digest in zip(folders, digests, strict=True)
+    ]
 
 
 def _destination(archive: Path, day: str, inputs: list[dict]) -> tuple[Path, dict | None]:
@@ -50,8 +53,12 @@ def _destination(archive: Path, day: str, inputs: list[dict]) -> tuple[Path, dic
         final = Path(archive) / ALIGNED / name
         if not final.is_dir():
             return final, None
-        report = read_json(final / REPORT, ArchiveError, missing="no report: not a finished alignment (move it away and run again)",
-                           damaged="restore it from the backup copy")
+        report = read_json(
+            final / REPORT,
+            ArchiveError,
+            missing="no report: not a finished alignment (move it away and run again)",
+            damaged="restore it from the backup copy",
+        )
         if report.get("inputs") == inputs:
             return final, report
         revision += 1
@@ -61,7 +68,10 @@ def _work_folder(final: Path, inputs: list[dict]) -> Path:
     """The partial output folder, kept from an interrupted job with the same inputs, else new."""
     partial = final.with_name(f".{final.name}.partial")
     saved = partial / ".work" / INPUTS
-    if partial.is_dir() and not (saved.is_file() and read_json(saved, ArchiveError, missing="", damaged="").get("inputs") == inputs):
+    if partial.is_dir() and not (
+        saved.is_file()
+        and read_json(saved, ArchiveError, missing="", damaged="").get("inputs") == inputs
+    ):
         shutil.rmtree(partial)
     (partial / ".work").mkdir(parents=True, exist_ok=True)
     if not saved.is_file():
@@ -69,8 +79,14 @@ def _work_folder(final: Path, inputs: list[dict]) -> Path:
     return partial
 
 
-def align_day(archive: Path, day: str, *, cluster: AlignmentCluster, export: bool = True,
-              progress: Callable[[str, int, int, str], None] | None = None) -> dict:
+def align_day(
+    archive: Path,
+    day: str,
+    *,
+    cluster: AlignmentCluster,
+    export: bool = True,
+    progress: Callable[[str, int, int, str], None] | None = None,
+) -> dict:
     """Align ``day``'s measurements of ``archive`` (see the module's docstring); the report."""
     started = time.monotonic()
     archive = Path(archive)
@@ -83,9 +99,25 @@ def align_day(archive: Path, day: str, *, cluster: AlignmentCluster, export: boo
     partial = _work_folder(final, inputs)
     results, joins, model = align_stations(stations, partial / ".work", cluster, progress=progress)
     records = station_records(stations, results, joins, model)
-    report = {"scancell": "alignment", "day": day, "archive": str(archive), "output": str(final), "inputs": inputs,
-              "aligned_utc": datetime.now(timezone.utc).isoformat(), "workers": cluster.workers, "stations": records}
-    report = finish_output(archive, partial, final, report, export=export, executor=cluster.executor(), progress=progress)
+    report = {
+        "scancell": "alignment",
+        "day": day,
+        "archive": str(archive),
+        "output": str(final),
+        "inputs": inputs,
+        "aligned_utc": datetime.now(UTC).isoformat(),
+        "workers": cluster.workers,
+        "stations": records,
+    }
+    report = finish_output(
+        archive,
+        partial,
+        final,
+        report,
+        export=export,
+        executor=cluster.executor(),
+        progress=progress,
+    )
     report["duration_s"] = round(time.monotonic() - started, 1)
     write_json_atomic(partial / REPORT, report)
     shutil.rmtree(partial / ".work")

@@ -27,7 +27,10 @@ logger = logging.getLogger("scancell.cell")
 
 
 def _joined(joins: list[dict | None]) -> list[bool]:
-    return [k == 0 or (join is not None and not join["result"]["flagged"]) for k, join in enumerate(joins)]
+    return [
+        k == 0 or (join is not None and not join["result"]["flagged"])
+        for k, join in enumerate(joins)
+    ]
 
 
 def _nearest(sample: np.ndarray, candidates: list[tuple[int, np.ndarray]]) -> int:
@@ -36,27 +39,73 @@ def _nearest(sample: np.ndarray, candidates: list[tuple[int, np.ndarray]]) -> in
     return min(candidates, key=lambda c: float(np.linalg.norm(c[1].mean(axis=0) - centre)))[0]
 
 
-def model_graph(client, stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None], work: Path,  # type: ignore[no-untyped-def]
-                say: Callable[[str, int, int, str], None]) -> tuple[list[dict | None], dict[str, np.ndarray]]:
+def model_graph(
+    client,
+    stations: list[StationInputs],
+    results: list[StationAlignment],
+    joins: list[dict | None],
+    work: Path,  # type: ignore[no-untyped-def]
+    say: Callable[[str, int, int, str], None],
+) -> tuple[list[dict | None], dict[str, np.ndarray]]:
     """``joins`` with the pairs across stations each used, and every joined measurement's
     correction in the model (folder -> ``T_aligned_measured`` (4, 4))."""
     placed = [np.eye(4) if join is None else np.asarray(join["T_model_station"]) for join in joins]
     joined = _joined(joins)
-    members = [(k, m) for k, station in enumerate(stations) if joined[k] for m in range(len(station.folders))]
+    members = [
+        (k, m)
+        for k, station in enumerate(stations)
+        if joined[k]
+        for m in range(len(station.folders))
+    ]
     auto = [(k, m) for k, m in members if m < len(stations[k].auto)]
     corrections = {(k, m): results[k].corrections[m] for k, m in members}
-    in_model = {(k, m): placed[k] @ corrections[(k, m)] for k, m in members}  # where the join and the station's graph put each
-    summaries = dict(zip(members, client.gather([client.submit(align_tasks.placed_summary_task, str(stations[k].folders[m]), str(work),
-                                                                in_model[(k, m)], pure=False) for k, m in members])))
+    in_model = {
+        (k, m): placed[k] @ corrections[(k, m)] for k, m in members
+    }  # where the join and the station's graph put each
+    summaries = dict(
+        zip(
+            members,
+            client.gather(
+                [
+                    client.submit(
+                        align_tasks.placed_summary_task,
+                        str(stations[k].folders[m]),
+                        str(work),
+                        in_model[(k, m)],
+                        pure=False,
+                    )
+                    for k, m in members
+                ]
+            ),
+            strict=True,
+        )
+    )
     node = {key: n for n, key in enumerate(auto)}
     placements = [in_model[a] for a in auto]
     across = _edges_across(client, stations, auto, summaries, placements, work, say)
-    within = [PairEdge(node[(k, e.i)], node[(k, e.j)], e.T_j_i, e.information, e.fitness, e.result)
-              for k in range(len(stations)) if joined[k] for e in results[k].graph_edges]
-    believed = [(summaries[a][2] - T[:3, 3]) @ T[:3, :3] for a, T in zip(auto, placements)]  # back where the cell put them
-    final = model_corrections([placed[k] for k, _ in auto], [corrections[a] for a in auto], within + across, believed)
-    counted = [None if join is None else {**join, "pairs_across_stations": sum(e.usable and k in (auto[e.i][0], auto[e.j][0]) for e in across)}
-               for k, join in enumerate(joins)]
+    within = [
+        PairEdge(node[(k, e.i)], node[(k, e.j)], e.T_j_i, e.information, e.fitness, e.result)
+        for k in range(len(stations))
+        if joined[k]
+        for e in results[k].graph_edges
+    ]
+    believed = [
+        (summaries[a][2] - T[:3, 3]) @ T[:3, :3] for a, T in zip(auto, placements, strict=True)
+    ]  # back where the cell put them
+    final = model_corrections(
+        [placed[k] for k, _ in auto], [corrections[a] for a in auto], within + across, believed
+    )
+    counted = [
+        None
+        if join is None
+        else {
+            **join,
+            "pairs_across_stations": sum(
+                e.usable and k in (auto[e.i][0], auto[e.j][0]) for e in across
+            ),
+        }
+        for k, join in enumerate(joins)
+    ]
     return counted, _per_folder(stations, members, auto, summaries, in_model, final)
 
 
@@ -64,11 +113,29 @@ def _edges_across(client, stations, auto, summaries, placements, work, say) -> l
     """The pose-graph edges of every pair of automatic measurements (nodes ``auto``, each
     where ``placements`` (4, 4) put it in the model) that overlap across two stations,
     aligned on the workers from there."""
-    pairs = [(x, y) for x, y in pairs_of_summaries([summaries[a] for a in auto], min_shared=tol.GRAPH_MIN_SHARED) if auto[x][0] != auto[y][0]]
+    pairs = [
+        (x, y)
+        for x, y in pairs_of_summaries(
+            [summaries[a] for a in auto], min_shared=tol.GRAPH_MIN_SHARED
+        )
+        if auto[x][0] != auto[y][0]
+    ]
     say("join", 0, len(pairs), f"{len(pairs)} pairs across stations")
     folder = [str(stations[k].auto[m]) for k, m in auto]
-    futures = [client.submit(align_tasks.edge_task, folder[x], folder[y], str(work), x, y, placements[x], placements[y], pure=False)
-               for x, y in pairs]
+    futures = [
+        client.submit(
+            align_tasks.edge_task,
+            folder[x],
+            folder[y],
+            str(work),
+            x,
+            y,
+            placements[x],
+            placements[y],
+            pure=False,
+        )
+        for x, y in pairs
+    ]
     across = [e for e in client.gather(futures) if e is not None]
     say("join", len(pairs), len(pairs), f"{sum(e.usable for e in across)} of them used")
     return across
@@ -77,7 +144,7 @@ def _edges_across(client, stations, auto, summaries, placements, work, say) -> l
 def _per_folder(stations, members, auto, summaries, in_model, final) -> dict[str, np.ndarray]:  # type: ignore[no-untyped-def]
     """Each member's correction in the model: an automatic one its node's, a manual one where
     its join and station put it (``in_model``), moved as the station's nearest automatic one was."""
-    by_node = dict(zip(auto, final))
+    by_node = dict(zip(auto, final, strict=True))
     result = {}
     for k, m in members:
         if (k, m) in by_node:
@@ -88,5 +155,7 @@ def _per_folder(stations, members, auto, summaries, in_model, final) -> dict[str
             result[str(stations[k].folders[m])] = in_model[(k, m)]
             continue
         nearest = auto[_nearest(summaries[(k, m)][2], candidates)]
-        result[str(stations[k].folders[m])] = by_node[nearest] @ np.linalg.inv(in_model[nearest]) @ in_model[(k, m)]
+        result[str(stations[k].folders[m])] = (
+            by_node[nearest] @ np.linalg.inv(in_model[nearest]) @ in_model[(k, m)]
+        )
     return result

@@ -28,7 +28,9 @@ def _link_or_copy(source: Path, destination: Path) -> None:
         shutil.copy2(source, destination)
 
 
-def write_aligned_measurement(node: Path, original: Path, archive: Path, T_aligned_measured: np.ndarray, alignment: dict) -> Path:
+def write_aligned_measurement(
+    node: Path, original: Path, archive: Path, T_aligned_measured: np.ndarray, alignment: dict
+) -> Path:
     """Write the aligned copy of the measurement ``original`` into ``node`` (its kind's folder
     of the aligned station) and return it; an existing complete copy is left as it is."""
     record = read_record(original)
@@ -40,8 +42,16 @@ def write_aligned_measurement(node: Path, original: Path, archive: Path, T_align
     partial.mkdir(parents=True)
     _link_or_copy(original / POINTS, partial / POINTS)
     measured = np.asarray(record["pose"]["T_room_head"], dtype=float)
-    record["pose"] = {**record["pose"], "T_room_head": (T_aligned_measured @ measured).tolist(), "T_room_head_as_measured": measured.tolist()}
-    record["alignment"] = {"version": FORMAT_VERSION, "T_aligned_measured": np.asarray(T_aligned_measured).tolist(),
-                           "original": str(original.relative_to(archive)), "original_sha256": record["files"][POINTS]["sha256"],
-                           **alignment}
+    record["pose"] = {
+        **record["pose"],
+        "T_room_head": (T_aligned_measured @ measured).tolist(),
+        "T_room_head_as_measured": measured.tolist(),
+    }
+    record["alignment"] = {
+        "version": FORMAT_VERSION,
+        "T_aligned_measured": np.asarray(T_aligned_measured).tolist(),
+        "original": str(original.relative_to(archive)),
+        "original_sha256": record["files"][POINTS]["sha256"],
+        **alignment,
+    }
     return commit_measurement(partial, final, record)

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from alignment.station import StationAlignment
+from cell.archive.export import export_e57, export_ply
 from cell.nightly.inputs import StationInputs
 from cell.nightly.nodes import write_aligned_measurement
-from cell.archive.export import export_e57, export_ply
 from headdriver.json_files import write_json_atomic
 
 MODEL_PLY, MODEL_E57 = "model.ply", "model.e57"
@@ -21,42 +21,83 @@ MODEL_PLY, MODEL_E57 = "model.ply", "model.e57"
 
 def _entry(folder: Path, kind: str, T_aligned: np.ndarray, correction: np.ndarray, result) -> dict:  # type: ignore[no-untyped-def]
     flagged = "" if result is None else result.flagged
-    return {"id": folder.name, "kind": kind, "folder": str(folder), "T_aligned_measured": T_aligned.tolist(),
-            "result": None if result is None else result.to_dict(), "flagged": flagged,
-            "left_in_place": bool(flagged) and np.allclose(correction, np.eye(4))}
+    return {
+        "id": folder.name,
+        "kind": kind,
+        "folder": str(folder),
+        "T_aligned_measured": T_aligned.tolist(),
+        "result": None if result is None else result.to_dict(),
+        "flagged": flagged,
+        "left_in_place": bool(flagged) and np.allclose(correction, np.eye(4)),
+    }
 
 
-def station_records(stations: list[StationInputs], results: list[StationAlignment], joins: list[dict | None],
-                    model: dict[str, np.ndarray] | None = None) -> list[dict]:
+def station_records(
+    stations: list[StationInputs],
+    results: list[StationAlignment],
+    joins: list[dict | None],
+    model: dict[str, np.ndarray] | None = None,
+) -> list[dict]:
     """Per station: its node, edges, join and every measurement's correction
     ``T_aligned_measured`` (its correction in the model's graph, ``model`` by folder, where
     it took part; else the station's join times its own correction) and result."""
     records, model = [], model or {}
-    for station, result, join in zip(stations, results, joins):
+    for station, result, join in zip(stations, results, joins, strict=True):
         T_station = np.eye(4) if join is None else np.asarray(join["T_model_station"])
         kinds = ["auto"] * len(station.auto) + ["manual"] * len(station.manual)
-        entries = [_entry(f, kind, model.get(str(f), T_station @ T), T, r)
-                   for f, kind, T, r in zip(station.folders, kinds, result.corrections, result.results)]
-        records.append({"node": station.key, "automatic": len(station.auto), "manual": len(station.manual), "pose_graph_edges": result.edges,
-                        "join": join, "flagged": sum(bool(e["flagged"]) for e in entries),
-                        "left_in_place": sum(e["left_in_place"] for e in entries), "measurements": entries})
+        entries = [
+            _entry(f, kind, model.get(str(f), T_station @ T), T, r)
+            for f, kind, T, r in zip(
+                station.folders, kinds, result.corrections, result.results, strict=True
+            )
+        ]
+        records.append(
+            {
+                "node": station.key,
+                "automatic": len(station.auto),
+                "manual": len(station.manual),
+                "pose_graph_edges": result.edges,
+                "join": join,
+                "flagged": sum(bool(e["flagged"]) for e in entries),
+                "left_in_place": sum(e["left_in_place"] for e in entries),
+                "measurements": entries,
+            }
+        )
     return records
 
 
-def _write_nodes(archive: Path, partial: Path, report: dict, progress: Callable[[str, int, int, str], None]) -> None:
+def _write_nodes(
+    archive: Path, partial: Path, report: dict, progress: Callable[[str, int, int, str], None]
+) -> None:
     entries = [(station, e) for station in report["stations"] for e in station["measurements"]]
     for k, (station, entry) in enumerate(entries, start=1):
         node = partial / station["node"] / entry["kind"]
         node.mkdir(parents=True, exist_ok=True)
-        write_aligned_measurement(node, Path(entry["folder"]), archive, np.asarray(entry["T_aligned_measured"]),
-                                  {"result": entry["result"], "flagged": entry["flagged"], "job": report["aligned_utc"]})
+        write_aligned_measurement(
+            node,
+            Path(entry["folder"]),
+            archive,
+            np.asarray(entry["T_aligned_measured"]),
+            {"result": entry["result"], "flagged": entry["flagged"], "job": report["aligned_utc"]},
+        )
         progress("write", k, len(entries), entry["id"])
     for station in report["stations"]:
-        write_json_atomic(partial / station["node"] / "node.json", {key: value for key, value in station.items() if key != "measurements"})
+        write_json_atomic(
+            partial / station["node"] / "node.json",
+            {key: value for key, value in station.items() if key != "measurements"},
+        )
 
 
-def finish_output(archive: Path, partial: Path, final: Path, report: dict, *, export: bool, executor: Executor | None = None,
-                  progress: Callable[[str, int, int, str], None] | None = None) -> dict:
+def finish_output(
+    archive: Path,
+    partial: Path,
+    final: Path,
+    report: dict,
+    *,
+    export: bool,
+    executor: Executor | None = None,
+    progress: Callable[[str, int, int, str], None] | None = None,
+) -> dict:
     """Write the aligned nodes into ``partial`` and, with ``export``, the model (paths as they
     will be once ``partial`` is renamed to ``final``), both files at once on ``executor`` (the
     job's Dask workers; default two threads here); the report with the model's paths."""
@@ -68,8 +109,13 @@ def finish_output(archive: Path, partial: Path, final: Path, report: dict, *, ex
         (partial / name).unlink(missing_ok=True)  # a resumed job exports afresh
     say("export", 0, 2, f"{MODEL_PLY} and {MODEL_E57}")
     with ThreadPoolExecutor(max_workers=2) as threads:
-        pool = executor or threads  # on the bench's 25 measurements: 16 s each alone, 25 s in two threads, 18 s in two workers
-        writing = {pool.submit(export_ply, partial, partial / MODEL_PLY): MODEL_PLY, pool.submit(export_e57, partial, partial / MODEL_E57): MODEL_E57}
+        pool = (
+            executor or threads
+        )  # on the bench's 25 measurements: 16 s each alone, 25 s in two threads, 18 s in two workers
+        writing = {
+            pool.submit(export_ply, partial, partial / MODEL_PLY): MODEL_PLY,
+            pool.submit(export_e57, partial, partial / MODEL_E57): MODEL_E57,
+        }
         for k, future in enumerate(as_completed(writing), start=1):
             future.result()
             say("export", k, 2, writing[future])

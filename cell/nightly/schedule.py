@@ -52,7 +52,9 @@ class AlignmentCluster:
     (and :data:`LOCAL_WORKER_SETTINGS`).
     Nothing starts until :meth:`connect` (or ``with``)."""
 
-    def __init__(self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0) -> None:
+    def __init__(
+        self, scheduler: str | None = None, *, workers: int | None = None, timeout_s: float = 30.0
+    ) -> None:
         self.scheduler, self.timeout_s = scheduler, timeout_s
         self.requested_workers = workers or min(2, os.cpu_count() or 1)
         self.client, self._cluster = None, None
@@ -68,13 +70,20 @@ class AlignmentCluster:
             else:
                 threads = str(max(1, (os.cpu_count() or 1) // self.requested_workers))
                 with dask.config.set(LOCAL_WORKER_SETTINGS):
-                    self._cluster = LocalCluster(n_workers=self.requested_workers, threads_per_worker=1, processes=True,
-                                                 dashboard_address=None, silence_logs=logging.ERROR,
-                                                 env={"OMP_NUM_THREADS": threads})
+                    self._cluster = LocalCluster(
+                        n_workers=self.requested_workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                        env={"OMP_NUM_THREADS": threads},
+                    )
                 self.client = Client(self._cluster, timeout=self.timeout_s)
         except (OSError, TimeoutError) as error:
-            raise ConnectionError(f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
-                                  f"({error}); start it (dask scheduler), check the address, or leave --scheduler out") from error
+            raise ConnectionError(
+                f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
+                f"({error}); start it (dask scheduler), check the address, or leave --scheduler out"
+            ) from error
         return self
 
     @property
@@ -118,12 +127,19 @@ def platform_moves(stations: list[StationInputs]) -> list[bool]:
     """Per station (in the order measured), whether the platform was moved to it: the first,
     and each at another platform position than the station before (the next lift height of
     the same position stands where it stood; a position left and returned to is entered anew)."""
-    return [k == 0 or s.platform_position != stations[k - 1].platform_position for k, s in enumerate(stations)]
+    return [
+        k == 0 or s.platform_position != stations[k - 1].platform_position
+        for k, s in enumerate(stations)
+    ]
 
 
-def align_stations(stations: list[StationInputs], work: Path, cluster: AlignmentCluster, *,
-                   progress: Callable[[str, int, int, str], None] | None = None
-                   ) -> tuple[list[StationAlignment], list[dict | None], dict[str, np.ndarray]]:
+def align_stations(
+    stations: list[StationInputs],
+    work: Path,
+    cluster: AlignmentCluster,
+    *,
+    progress: Callable[[str, int, int, str], None] | None = None,
+) -> tuple[list[StationAlignment], list[dict | None], dict[str, np.ndarray]]:
     """Every station's alignment, the joins of stations into the model, and (on a day of
     several stations) each joined measurement's correction in the model by its folder (see the module)."""
     from distributed import as_completed
@@ -135,26 +151,52 @@ def align_stations(stations: list[StationInputs], work: Path, cluster: Alignment
     results = {s.key: _cached(paths[s.key]) for s in stations}
     todo = [s for s in stations if results[s.key] is None]
     folders = {s.key: ([str(f) for f in s.auto], [str(f) for f in s.manual]) for s in stations}
-    prepared = {str(f): client.submit(align_tasks.prepare_task, str(f), str(work), pure=False) for s in todo for f in s.folders}
+    prepared = {
+        str(f): client.submit(align_tasks.prepare_task, str(f), str(work), pure=False)
+        for s in todo
+        for f in s.folders
+    }
     for k, future in enumerate(as_completed(list(prepared.values())), start=1):
         future.result()  # a measurement that cannot be read stops the job here, with its error
         say("prepare", k, len(prepared), "texture features")
     edges = {}
-    for station in todo:  # every station's edges at once: each starts from where the cell put its two measurements
+    for station in (
+        todo
+    ):  # every station's edges at once: each starts from where the cell put its two measurements
         auto = folders[station.key][0]
         pairs = graph_pairs_of([prepared[f].result() for f in auto])
-        edges[station.key] = [client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False) for i, j in pairs]
+        edges[station.key] = [
+            client.submit(align_tasks.edge_task, auto[i], auto[j], str(work), i, j, pure=False)
+            for i, j in pairs
+        ]
     for done, station in enumerate(todo, start=1):
         auto, manual = folders[station.key]
-        say("align", done - 1, len(todo), f"{station.key}: {len(edges[station.key])} pose-graph pairs")
-        result = client.submit(align_tasks.finish_task, auto, manual, str(work), edges[station.key],
-                               pure=False).result()
+        say(
+            "align",
+            done - 1,
+            len(todo),
+            f"{station.key}: {len(edges[station.key])} pose-graph pairs",
+        )
+        result = client.submit(
+            align_tasks.finish_task, auto, manual, str(work), edges[station.key], pure=False
+        ).result()
         _keep(paths[station.key], result)
         results[station.key] = result
-        say("align", done, len(todo), f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged")
+        say(
+            "align",
+            done,
+            len(todo),
+            f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged",
+        )
     if len(stations) == 1:
         return [results[stations[0].key]], [None], {}
-    joins = client.submit(align_tasks.join_task, str(work), [list(sum(folders[s.key], [])) for s in stations],
-                          [list(results[s.key].corrections) for s in stations], platform_moves(stations), pure=False).result()
+    joins = client.submit(
+        align_tasks.join_task,
+        str(work),
+        [list(sum(folders[s.key], [])) for s in stations],
+        [list(results[s.key].corrections) for s in stations],
+        platform_moves(stations),
+        pure=False,
+    ).result()
     ordered = [results[s.key] for s in stations]
     return (ordered, *model_graph(client, stations, ordered, joins, work, say))

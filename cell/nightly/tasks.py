@@ -58,13 +58,21 @@ def _kept(cache: OrderedDict[str, Kept], key: str, size: int, read: Callable[[],
 
 def cloud_of(folder: str | Path, work: str | Path) -> Cloud:
     """A measurement's whole cloud in the room frame as believed (:func:`cell.nightly.inputs.measurement_cloud`), cached in this process."""
-    return _kept(_clouds, str(folder), CACHED_CLOUDS, lambda: measurement_cloud(Path(folder), feature_path(Path(work), Path(folder)))[0])
+    return _kept(
+        _clouds,
+        str(folder),
+        CACHED_CLOUDS,
+        lambda: measurement_cloud(Path(folder), feature_path(Path(work), Path(folder)))[0],
+    )
 
 
 def _save_thinned(path: Path, thinned: ThinnedCloud) -> None:
     arrays = {}
     for voxel, cloud in thinned.levels.items():
-        arrays[f"points_{voxel}"], arrays[f"normals_{voxel}"] = cloud.points, cloud.normals.astype(np.float32)
+        arrays[f"points_{voxel}"], arrays[f"normals_{voxel}"] = (
+            cloud.points,
+            cloud.normals.astype(np.float32),
+        )
         arrays[f"spacing_{voxel}"] = np.array(cloud.spacing_mm or 0.0)
         if cloud.feature is not None:
             arrays[f"feature_{voxel}"] = cloud.feature.astype(np.float32)
@@ -76,14 +84,30 @@ def _save_thinned(path: Path, thinned: ThinnedCloud) -> None:
 
 def _read_thinned(path: Path) -> ThinnedCloud:
     with np.load(path) as saved:
-        voxels = sorted(float(key.split("_", 1)[1]) for key in saved.files if key.startswith("points_"))
-        return ThinnedCloud({v: Cloud(saved[f"points_{v}"], saved[f"normals_{v}"], saved[f"feature_{v}"] if f"feature_{v}" in saved.files else None,
-                                      float(saved[f"spacing_{v}"]) or None) for v in voxels})
+        voxels = sorted(
+            float(key.split("_", 1)[1]) for key in saved.files if key.startswith("points_")
+        )
+        return ThinnedCloud(
+            {
+                v: Cloud(
+                    saved[f"points_{v}"],
+                    saved[f"normals_{v}"],
+                    saved[f"feature_{v}"] if f"feature_{v}" in saved.files else None,
+                    float(saved[f"spacing_{v}"]) or None,
+                )
+                for v in voxels
+            }
+        )
 
 
 def thinned_of(folder: str | Path, work: str | Path) -> ThinnedCloud:
     """A prepared measurement's thinned levels (as :func:`prepare_task` kept them), cached in this process."""
-    return _kept(_thinned, str(folder), CACHED_THINNED, lambda: _read_thinned(thinned_path(Path(work), Path(folder))))
+    return _kept(
+        _thinned,
+        str(folder),
+        CACHED_THINNED,
+        lambda: _read_thinned(thinned_path(Path(work), Path(folder))),
+    )
 
 
 def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -96,24 +120,43 @@ def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.nda
     return overlap_summary(cloud.points)
 
 
-def edge_task(folder_i: str, folder_j: str, work: str, i: int, j: int, correction_i: np.ndarray | None = None,
-              correction_j: np.ndarray | None = None) -> PairEdge | None:
+def edge_task(
+    folder_i: str,
+    folder_j: str,
+    work: str,
+    i: int,
+    j: int,
+    correction_i: np.ndarray | None = None,
+    correction_j: np.ndarray | None = None,
+) -> PairEdge | None:
     """One edge of a pose graph, from where the cell put the two measurements, or where their
     corrections (4, 4) put them."""
-    return pair_edge(thinned_of(folder_i, work), thinned_of(folder_j, work), np.eye(4) if correction_i is None else correction_i,
-                     np.eye(4) if correction_j is None else correction_j, i, j)
+    return pair_edge(
+        thinned_of(folder_i, work),
+        thinned_of(folder_j, work),
+        np.eye(4) if correction_i is None else correction_i,
+        np.eye(4) if correction_j is None else correction_j,
+        i,
+        j,
+    )
 
 
-def placed_summary_task(folder: str, work: str, correction: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def placed_summary_task(
+    folder: str, work: str, correction: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A prepared measurement's overlap summary where ``correction`` (4, 4) puts it."""
     points = thinned_of(folder, work).finest.points
     return overlap_summary(points @ correction[:3, :3].T + correction[:3, 3])
 
 
-def finish_task(auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]) -> StationAlignment:
+def finish_task(
+    auto: list[str], manual: list[str], work: str, edges: list[PairEdge | None]
+) -> StationAlignment:
     """A station's alignment from its edges, over the automatic measurements' finest thinned
     level (the data layer's voxels: no stage looks finer), manual measurements attached to it."""
-    return finish_station([thinned_of(f, work).finest for f in auto], [cloud_of(f, work) for f in manual], edges)
+    return finish_station(
+        [thinned_of(f, work).finest for f in auto], [cloud_of(f, work) for f in manual], edges
+    )
 
 
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
@@ -121,14 +164,37 @@ def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) 
     that keeps the measurements' own point spacing (as :mod:`alignment.levels` does): declared
     1 mm apart, the detailed stage's radius widened to 2 mm and the true join of the bench's
     two lift heights left 0.088 mm RMS (flagged), against 0.044 mm at their own spacing."""
-    return merged([moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T) for f, T in zip(folders, corrections)])
+    return merged(
+        [
+            moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T)
+            for f, T in zip(folders, corrections, strict=True)
+        ]
+    )
 
 
-def join_task(work: str, stations: list[list[str]], corrections: list[list[np.ndarray]], platform_moved: list[bool]) -> list[dict | None]:
+def join_task(
+    work: str,
+    stations: list[list[str]],
+    corrections: list[list[np.ndarray]],
+    platform_moved: list[bool],
+) -> list[dict | None]:
     """Every station after the first joined onto those before it (:func:`alignment.join.join_stations`;
     ``platform_moved``: per station, whether the platform was moved to it from the one before):
     per station None (the anchor) or {"T_model_station", "result"}; a flagged join is
     recorded with the identity, not applied."""
-    results = join_stations([station_cloud(folders, Ts, work) for folders, Ts in zip(stations, corrections)], platform_moved)
-    return [None if r is None else {"T_model_station": (np.eye(4) if r.flagged else r.T_target_source).tolist(), "result": r.to_dict()}
-            for r in results]
+    results = join_stations(
+        [
+            station_cloud(folders, Ts, work)
+            for folders, Ts in zip(stations, corrections, strict=True)
+        ],
+        platform_moved,
+    )
+    return [
+        None
+        if r is None
+        else {
+            "T_model_station": (np.eye(4) if r.flagged else r.T_target_source).tolist(),
+            "result": r.to_dict(),
+        }
+        for r in results
+    ]

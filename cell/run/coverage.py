@@ -16,11 +16,11 @@ import numpy as np
 
 from cell.archive.store import POINTS, read_record
 from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.pose.stations import head_field, nominal_T_room_base, section_patch, station_context
 from cell.run.engine import recorded_poses
 from cell.run.plan import PlannedPose, RunPlan
 from cell.run.planner import planned_pose, station_of
 from cell.site.model import Site
-from cell.pose.stations import head_field, nominal_T_room_base, section_patch, station_context
 from headdriver.scan import Scan
 from planning.coverage import Coverage, measured_coverage
 from planning.hole_poses import propose_hole_poses
@@ -32,8 +32,9 @@ HOLE_PIECE = 0.6
 piece's centre sees all of it with room to spare for a tilt."""
 
 
-def station_clouds(archive, plan: RunPlan, station: tuple[str, float], kinds: Sequence[str] = ("auto", "manual")
-                   ) -> list[tuple[np.ndarray, np.ndarray]]:  # type: ignore[no-untyped-def]
+def station_clouds(
+    archive, plan: RunPlan, station: tuple[str, float], kinds: Sequence[str] = ("auto", "manual")
+) -> list[tuple[np.ndarray, np.ndarray]]:  # type: ignore[no-untyped-def]
     """(points (n, 3) float64 room frame, T_room_head (4, 4)) of every valid measurement of
     ``station`` in the run, of ``kinds``."""
     wanted = {p.index for p in plan.poses if p.station == tuple(station) and p.kind in kinds}
@@ -48,38 +49,86 @@ def station_clouds(archive, plan: RunPlan, station: tuple[str, float], kinds: Se
     return clouds
 
 
-def station_coverage(archive, site: Site, plan: RunPlan, station: tuple[str, float],  # type: ignore[no-untyped-def]
-                     kinds: Sequence[str] = ("auto", "manual"), split_mm: tuple[float, float] | None = None
-                     ) -> tuple[Coverage, list[np.ndarray]]:
+def station_coverage(
+    archive,
+    site: Site,
+    plan: RunPlan,
+    station: tuple[str, float],  # type: ignore[no-untyped-def]
+    kinds: Sequence[str] = ("auto", "manual"),
+    split_mm: tuple[float, float] | None = None,
+) -> tuple[Coverage, list[np.ndarray]]:
     """Coverage of the station's assigned window by its measurements of ``kinds``, and their
     head poses (room frame); ``split_mm`` cuts large holes (:func:`planning.coverage.measured_coverage`)."""
     at = station_of(site, plan.section, station)
     clouds = station_clouds(archive, plan, station, kinds)
     patch = section_patch(at, np.eye(4))
-    coverage = measured_coverage(patch, [points for points, _ in clouds], window_mm=plan.window(station), split_mm=split_mm)
+    coverage = measured_coverage(
+        patch, [points for points, _ in clouds], window_mm=plan.window(station), split_mm=split_mm
+    )
     return coverage, [T for _, T in clouds]
 
 
-def hole_poses(archive, site: Site, plan: RunPlan, station: tuple[str, float], kinematics: ArmKinematics,  # type: ignore[no-untyped-def]
-               hand_eye: HandEyeCalibration | None, *, limit: int, at_least: int = 0) -> tuple[list[PlannedPose], Coverage]:
+def hole_poses(
+    archive,
+    site: Site,
+    plan: RunPlan,
+    station: tuple[str, float],
+    kinematics: ArmKinematics,  # type: ignore[no-untyped-def]
+    hand_eye: HandEyeCalibration | None,
+    *,
+    limit: int,
+    at_least: int = 0,
+) -> tuple[list[PlannedPose], Coverage]:
     """Manual poses for the largest holes of the station's coverage (at most ``limit``; if
     fewer holes are large enough, the ``at_least`` largest holes of any size), and the
     coverage they were proposed from."""
     at = station_of(site, plan.section, station)
     T_room_base = nominal_T_room_base(at)
     field = head_field()
-    coverage, T_room_heads = station_coverage(archive, site, plan, station, split_mm=(HOLE_PIECE * field.width_mm, HOLE_PIECE * field.height_mm))
+    coverage, T_room_heads = station_coverage(
+        archive,
+        site,
+        plan,
+        station,
+        split_mm=(HOLE_PIECE * field.width_mm, HOLE_PIECE * field.height_mm),
+    )
     patch = section_patch(at, T_room_base)
     T_base_room = np.linalg.inv(T_room_base)
     context = station_context(at, T_room_base, kinematics, hand_eye)
-    proposals = propose_hole_poses(coverage, patch, [T_base_room @ T for T in T_room_heads], context, field, limit=limit,
-                                   min_area_mm2=None if sum(h.area_mm2 >= 25.0 for h in coverage.holes) >= at_least else 0.0)
+    proposals = propose_hole_poses(
+        coverage,
+        patch,
+        [T_base_room @ T for T in T_room_heads],
+        context,
+        field,
+        limit=limit,
+        min_area_mm2=None if sum(h.area_mm2 >= 25.0 for h in coverage.holes) >= at_least else 0.0,
+    )
     poses = []
     for k, proposal in enumerate(proposals):
         if proposal.pose is None:
-            logger.warning("no pose can fill the hole at (%.0f, %.0f) mm: %s", *proposal.hole.centre_mm, proposal.reason)
+            logger.warning(
+                "no pose can fill the hole at (%.0f, %.0f) mm: %s",
+                *proposal.hole.centre_mm,
+                proposal.reason,
+            )
             continue
-        tilt = "" if proposal.tilt_deg == (0.0, 0.0) else f", tilted {proposal.tilt_deg[0]:g}/{proposal.tilt_deg[1]:g} deg"
+        tilt = (
+            ""
+            if proposal.tilt_deg == (0.0, 0.0)
+            else f", tilted {proposal.tilt_deg[0]:g}/{proposal.tilt_deg[1]:g} deg"
+        )
         label = f"{station[0]} lift {station[1]:.0f} manual {k + 1} (hole of {proposal.hole.area_mm2:.0f} mm2{tilt})"
-        poses.append(planned_pose(-1, at, "manual", label, proposal.pose, T_room_base, context.T_flange_head, proposal.hole.centre_mm))
+        poses.append(
+            planned_pose(
+                -1,
+                at,
+                "manual",
+                label,
+                proposal.pose,
+                T_room_base,
+                context.T_flange_head,
+                proposal.hole.centre_mm,
+            )
+        )
     return poses, coverage

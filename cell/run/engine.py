@@ -92,9 +92,23 @@ class RunEngine:
     revisions are saved in ``run_folder``. Constructing it does nothing; :meth:`run` does
     the work."""
 
-    def __init__(self, devices: CellDevices, site: Site, plan: RunPlan, archive: Path, processing: Processing, hooks: RunHooks,
-                 run_folder: Path) -> None:
-        self.devices, self.site, self.plan, self.archive, self.run_folder = devices, site, plan, Path(archive), Path(run_folder)
+    def __init__(
+        self,
+        devices: CellDevices,
+        site: Site,
+        plan: RunPlan,
+        archive: Path,
+        processing: Processing,
+        hooks: RunHooks,
+        run_folder: Path,
+    ) -> None:
+        self.devices, self.site, self.plan, self.archive, self.run_folder = (
+            devices,
+            site,
+            plan,
+            Path(archive),
+            Path(run_folder),
+        )
         self.processing, self.hooks = processing, hooks
         self.state = RunState.READY
         self.current: PlannedPose | None = None
@@ -116,10 +130,16 @@ class RunEngine:
             self.state = RunState.FINISHED
         except (ProtectiveStopError, DeviceError) as exc:
             self.state = RunState.PAUSED
-            where = self.current.label if self.current else f"the set-up of {self.setting_up[0]} at lift {self.setting_up[1]:.0f} mm"
-            raise RunPaused(f"run {self.plan.run_id} paused at {where}: {exc}. "
-                            f"Make the cell safe and clear the fault, then run the same command with --resume "
-                            f"(measurements already written are kept).") from exc
+            where = (
+                self.current.label
+                if self.current
+                else f"the set-up of {self.setting_up[0]} at lift {self.setting_up[1]:.0f} mm"
+            )
+            raise RunPaused(
+                f"run {self.plan.run_id} paused at {where}: {exc}. "
+                f"Make the cell safe and clear the fault, then run the same command with --resume "
+                f"(measurements already written are kept)."
+            ) from exc
         finally:
             self.devices.make_safe()
             if self.state not in (RunState.FINISHED, RunState.PAUSED):
@@ -131,7 +151,9 @@ class RunEngine:
         ``queue_manual`` hook asks for (saved in a new plan revision first), and those. The
         operator is asked to move the platform only if there is something to take."""
         pending = [p for p in self.pending() if p.station == station]
-        queue = self.hooks.queue_manual is not None and not any(p.station == station and p.kind == "manual" for p in self.plan.poses)
+        queue = self.hooks.queue_manual is not None and not any(
+            p.station == station and p.kind == "manual" for p in self.plan.poses
+        )
         if pending:
             self._set_up(station)
             self._take_all(pending, summary)
@@ -156,23 +178,40 @@ class RunEngine:
     def _set_up(self, key: tuple[str, float]) -> None:
         self.current, self.setting_up = None, key
         station = station_of(self.site, self.plan.section, key)
-        here, wanted = self.devices.platform.position(), PlatformPosition(station.spot.name, station.wall.T_room_platform(station.spot))
-        if here is None or here.name != wanted.name or not np.array_equal(here.T_room_platform, wanted.T_room_platform):
+        here, wanted = (
+            self.devices.platform.position(),
+            PlatformPosition(station.spot.name, station.wall.T_room_platform(station.spot)),
+        )
+        if (
+            here is None
+            or here.name != wanted.name
+            or not np.array_equal(here.T_room_platform, wanted.T_room_platform)
+        ):
             self._confirm_platform(station, wanted)
         self.state = RunState.MOVING_LIFT
         self.devices.lift.move_to(station.lift_height_mm)
-        logger.info("station %s at lift %.0f mm (reported %.1f mm)", wanted.name, station.lift_height_mm, self.devices.lift.height_mm())
+        logger.info(
+            "station %s at lift %.0f mm (reported %.1f mm)",
+            wanted.name,
+            station.lift_height_mm,
+            self.devices.lift.height_mm(),
+        )
 
     def _confirm_platform(self, station: Station, position: PlatformPosition) -> None:
         """Wait for the operator to move the platform to the station's spot (RunPaused if not)."""
         self.state = RunState.WAITING_FOR_PLATFORM
         spot = station.spot
-        where = (f"floor ({spot.floor_mm[0]:.0f}, {spot.floor_mm[1]:.0f}) mm, heading {spot.heading_deg:.0f} deg" if spot.floor_mm
-                 else f"{spot.along_mm:.0f} mm along wall {station.wall.name}, {spot.distance_mm:.0f} mm from it")
+        where = (
+            f"floor ({spot.floor_mm[0]:.0f}, {spot.floor_mm[1]:.0f}) mm, heading {spot.heading_deg:.0f} deg"
+            if spot.floor_mm
+            else f"{spot.along_mm:.0f} mm along wall {station.wall.name}, {spot.distance_mm:.0f} mm from it"
+        )
         if not self.hooks.confirm_platform(spot.name, where):
             self.state = RunState.PAUSED
-            raise RunPaused(f"run {self.plan.run_id}: the operator did not confirm platform position {spot.name}; "
-                            "nothing was moved. Run the same command with --resume when the platform stands there.")
+            raise RunPaused(
+                f"run {self.plan.run_id}: the operator did not confirm platform position {spot.name}; "
+                "nothing was moved. Run the same command with --resume when the platform stands there."
+            )
         self.devices.platform.confirm_position(position)
 
     def _take(self, pose: PlannedPose, summary: RunSummary) -> None:
@@ -181,7 +220,9 @@ class RunEngine:
             self.hooks.before_pose(pose)
         station = station_of(self.site, self.plan.section, pose.station)
         try:
-            folder, record = take_pose(self.devices, station, self.plan, pose, self.archive, self.processing)
+            folder, record = take_pose(
+                self.devices, station, self.plan, pose, self.archive, self.processing
+            )
         except PoseFailed as failure:
             folder, record = failure.folder, failure.record
             summary.failed[pose.index] = failure.reason

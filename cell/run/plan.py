@@ -12,7 +12,7 @@ estimate its own duration and be printed as a dry run without moving anything.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -66,15 +66,29 @@ class PlannedPose:
         return self.platform_position, self.lift_height_mm
 
     def to_dict(self) -> dict:
-        return {"index": self.index, "platform_position": self.platform_position, "lift_height_mm": self.lift_height_mm,
-                "kind": self.kind, "label": self.label, "T_room_head": self.T_room_head.tolist(),
-                "joints_rad": list(self.joints_rad), "spot_mm": list(self.spot_mm)}
+        return {
+            "index": self.index,
+            "platform_position": self.platform_position,
+            "lift_height_mm": self.lift_height_mm,
+            "kind": self.kind,
+            "label": self.label,
+            "T_room_head": self.T_room_head.tolist(),
+            "joints_rad": list(self.joints_rad),
+            "spot_mm": list(self.spot_mm),
+        }
 
     @classmethod
     def from_dict(cls, data: dict) -> PlannedPose:
-        return cls(int(data["index"]), str(data["platform_position"]), float(data["lift_height_mm"]), str(data["kind"]),
-                   str(data["label"]), np.asarray(data["T_room_head"], dtype=float), tuple(float(q) for q in data["joints_rad"]),
-                   (float(data["spot_mm"][0]), float(data["spot_mm"][1])))
+        return cls(
+            int(data["index"]),
+            str(data["platform_position"]),
+            float(data["lift_height_mm"]),
+            str(data["kind"]),
+            str(data["label"]),
+            np.asarray(data["T_room_head"], dtype=float),
+            tuple(float(q) for q in data["joints_rad"]),
+            (float(data["spot_mm"][0]), float(data["spot_mm"][1])),
+        )
 
 
 @dataclass(frozen=True)
@@ -124,16 +138,30 @@ class RunPlan:
         queued = tuple(replace(p, index=start + k, kind="manual") for k, p in enumerate(poses))
         return replace(self, poses=self.poses + queued, revision=self.revision + 1)
 
-    def estimate_s(self, done: set[int] = frozenset(), *, measurement_s: float = MEASUREMENT_S) -> float:
+    def estimate_s(
+        self, done: set[int] = frozenset(), *, measurement_s: float = MEASUREMENT_S
+    ) -> float:
         """Seconds left for the poses not in ``done``: moves, measurements, one lift move per station."""
         left = [p for p in self.poses if p.index not in done]
         return len(left) * (measurement_s + MOVE_S) + LIFT_MOVE_S * len({p.station for p in left})
 
     def to_dict(self) -> dict:
-        return {"format": FORMAT_NAME, "version": FORMAT_VERSION, "run_id": self.run_id, "site": self.site,
-                "section": self.section, "created_utc": self.created_utc, "hand_eye_id": self.hand_eye_id,
-                "revision": self.revision, "fill_holes": self.fill_holes, "poses": [p.to_dict() for p in self.poses],
-                "windows": [{"platform_position": n, "lift_height_mm": h, "window_mm": list(w)} for n, h, w in self.windows]}
+        return {
+            "format": FORMAT_NAME,
+            "version": FORMAT_VERSION,
+            "run_id": self.run_id,
+            "site": self.site,
+            "section": self.section,
+            "created_utc": self.created_utc,
+            "hand_eye_id": self.hand_eye_id,
+            "revision": self.revision,
+            "fill_holes": self.fill_holes,
+            "poses": [p.to_dict() for p in self.poses],
+            "windows": [
+                {"platform_position": n, "lift_height_mm": h, "window_mm": list(w)}
+                for n, h, w in self.windows
+            ],
+        }
 
     def save(self, folder: Path) -> Path:
         """Write ``folder/plan.json`` atomically (a later revision replaces the earlier)."""
@@ -144,29 +172,55 @@ class RunPlan:
     def load(cls, folder: Path) -> RunPlan:
         """The plan in ``folder``; ArchiveError naming the file if it is missing or damaged."""
         path = Path(folder) / PLAN_FILE
-        data = read_json(path, ArchiveError, missing="not there: this is not a run folder", damaged="the run cannot resume; start it again")
+        data = read_json(
+            path,
+            ArchiveError,
+            missing="not there: this is not a run folder",
+            damaged="the run cannot resume; start it again",
+        )
         if data.get("format") != FORMAT_NAME or data.get("version") != FORMAT_VERSION:
             raise ArchiveError(f"{path}: not a scancell run plan version {FORMAT_VERSION}")
         try:
             poses = tuple(PlannedPose.from_dict(p) for p in data["poses"])
-            windows = tuple((str(w["platform_position"]), float(w["lift_height_mm"]), tuple(float(x) for x in w["window_mm"]))
-                            for w in data.get("windows", []))
-            return cls(str(data["run_id"]), str(data["site"]), str(data["section"]), str(data["created_utc"]), data.get("hand_eye_id"),
-                       poses, windows, int(data.get("revision", 1)), int(data.get("fill_holes", 0)))
+            windows = tuple(
+                (
+                    str(w["platform_position"]),
+                    float(w["lift_height_mm"]),
+                    tuple(float(x) for x in w["window_mm"]),
+                )
+                for w in data.get("windows", [])
+            )
+            return cls(
+                str(data["run_id"]),
+                str(data["site"]),
+                str(data["section"]),
+                str(data["created_utc"]),
+                data.get("hand_eye_id"),
+                poses,
+                windows,
+                int(data.get("revision", 1)),
+                int(data.get("fill_holes", 0)),
+            )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise ArchiveError(f"{path}: damaged run plan ({exc}); the run cannot resume; start it again") from None
+            raise ArchiveError(
+                f"{path}: damaged run plan ({exc}); the run cannot resume; start it again"
+            ) from None
 
 
 def new_run_id(section: str, when: datetime | None = None) -> str:
     """``YYYYMMDD_HHMMSS_<section>`` (UTC)."""
-    return f"{(when or datetime.now(timezone.utc)).astimezone(timezone.utc).strftime('%Y%m%d_%H%M%S')}_{section}"
+    return f"{(when or datetime.now(UTC)).astimezone(UTC).strftime('%Y%m%d_%H%M%S')}_{section}"
 
 
 def dry_run_lines(plan: RunPlan) -> list[str]:
     """What the run will do, station by station, and how long it should take."""
-    lines = [f"run {plan.run_id}: section {plan.section}, {len(plan.poses)} poses, about {plan.estimate_s() / 60:.0f} min"]
+    lines = [
+        f"run {plan.run_id}: section {plan.section}, {len(plan.poses)} poses, about {plan.estimate_s() / 60:.0f} min"
+    ]
     for name, height in plan.stations:
         poses = [p for p in plan.poses if p.station == (name, height)]
         manual = sum(p.kind == "manual" for p in poses)
-        lines.append(f"  {name} at lift {height:.0f} mm: {len(poses) - manual} automatic, {manual} manual")
+        lines.append(
+            f"  {name} at lift {height:.0f} mm: {len(poses) - manual} automatic, {manual} manual"
+        )
     return lines

@@ -76,12 +76,17 @@ def _raw_errors(rng: np.random.Generator) -> np.ndarray:
 
 def _apply_errors(nominal: DHParameters, errors: np.ndarray) -> tuple[DHParameters, np.ndarray]:
     """The true DH model and ``T_base_dhbase`` (4, 4) for errors (30,) (see _raw_errors)."""
-    def shifted(values: tuple[float, ...], k: int) -> tuple[float, ...]:
-        return tuple(float(v) for v in np.add(values, errors[6 * k:6 * k + 6]))
 
-    true_dh = replace(nominal, a_mm=shifted(nominal.a_mm, 0), d_mm=shifted(nominal.d_mm, 1),
-                      alpha_rad=shifted(nominal.alpha_rad, 2),
-                      theta_offset_rad=shifted(nominal.theta_offset_rad, 3))
+    def shifted(values: tuple[float, ...], k: int) -> tuple[float, ...]:
+        return tuple(float(v) for v in np.add(values, errors[6 * k : 6 * k + 6]))
+
+    true_dh = replace(
+        nominal,
+        a_mm=shifted(nominal.a_mm, 0),
+        d_mm=shifted(nominal.d_mm, 1),
+        alpha_rad=shifted(nominal.alpha_rad, 2),
+        theta_offset_rad=shifted(nominal.theta_offset_rad, 3),
+    )
     T_base_dhbase = np.eye(4)
     T_base_dhbase[:3, 3] = errors[24:27]
     T_base_dhbase[:3, :3] = Rotation.from_rotvec(errors[27:30]).as_matrix()
@@ -118,8 +123,9 @@ def perturbed_model(
     """
     errors = _raw_errors(rng)
     target_mm = rng.uniform(*TARGET_MEDIAN_ERROR_MM)
-    median_mm = float(np.median(position_errors_mm(nominal, *_apply_errors(nominal, errors),
-                                                   _reference_joints())))
+    median_mm = float(
+        np.median(position_errors_mm(nominal, *_apply_errors(nominal, errors), _reference_joints()))
+    )
     return _apply_errors(nominal, errors * (target_mm / median_mm))
 
 
@@ -207,8 +213,10 @@ class VirtualArm(Arm):
         if kind not in ("protective_stop", "no_answer"):
             raise ValueError(f"{self.name}: unknown fault {kind!r}")
         if on_move <= self._moves_started:
-            raise ValueError(f"{self.name}: move {on_move} has already started "
-                             f"({self._moves_started} moves so far)")
+            raise ValueError(
+                f"{self.name}: move {on_move} has already started "
+                f"({self._moves_started} moves so far)"
+            )
         self._faults[on_move] = kind
 
     def clear_protective_stop(self) -> None:
@@ -220,15 +228,20 @@ class VirtualArm(Arm):
     # -- internals -----------------------------------------------------------------------
     def _refuse_if_stopped(self) -> None:
         if self._state is ArmState.PROTECTIVE_STOP:
-            raise ProtectiveStopError(self.name, "the arm is in a protective stop",
-                                      "Check the cell, then clear the stop on the pendant.")
+            raise ProtectiveStopError(
+                self.name,
+                "the arm is in a protective stop",
+                "Check the cell, then clear the stop on the pendant.",
+            )
 
     def _refuse_outside_limits(self, target: np.ndarray) -> None:
         if not self.kinematics.limits.contains(target):
             raise UnreachablePoseError(
-                self.name, f"target joints {np.round(target, 4).tolist()} rad are outside the "
+                self.name,
+                f"target joints {np.round(target, 4).tolist()} rad are outside the "
                 "controller's joint limits",
-                "Re-plan the pose with the controller's joint limits in check_pose.")
+                "Re-plan the pose with the controller's joint limits in check_pose.",
+            )
 
     def _travel(
         self, target: np.ndarray, *, speed_fraction: float, fault: FaultKind | None
@@ -244,15 +257,21 @@ class VirtualArm(Arm):
     def _stop_halfway(self, target: np.ndarray, *, speed_fraction: float) -> None:
         self._arrive(0.5 * (self._joints + target), speed_fraction=speed_fraction)
         self._state = ArmState.PROTECTIVE_STOP
-        raise ProtectiveStopError(self.name, "protective stop during the move (contact?)",
-                                  "Check the head and the wall for contact, clear the stop on "
-                                  "the pendant, then re-run from this pose.")
+        raise ProtectiveStopError(
+            self.name,
+            "protective stop during the move (contact?)",
+            "Check the head and the wall for contact, clear the stop on "
+            "the pendant, then re-run from this pose.",
+        )
 
     def _drop_link(self) -> None:
         self._connected = False
-        raise DeviceTimeoutError(self.name, "no answer from the controller after a move",
-                                 "Check the network cable and the controller, reconnect, and "
-                                 "read joint_positions() before moving again.")
+        raise DeviceTimeoutError(
+            self.name,
+            "no answer from the controller after a move",
+            "Check the network cable and the controller, reconnect, and "
+            "read joint_positions() before moving again.",
+        )
 
     def _arrive(self, joints: np.ndarray, *, speed_fraction: float) -> None:
         duration = self._duration_s(joints, speed_fraction=speed_fraction)
@@ -264,4 +283,3 @@ class VirtualArm(Arm):
         """Move time (s): the slowest joint at ``speed_fraction`` of its top speed, + settling."""
         travel = np.max(np.abs(target - self._joints) / MAX_JOINT_SPEED_RAD_S)
         return float(travel / speed_fraction + SETTLE_S) if travel > 0 else 0.0
-

@@ -14,10 +14,10 @@ import trimesh
 
 from cell.calibrate.artefacts import BallBarSpec, CharucoSpec, PatchChartSpec, PlaneSpec, SphereSpec
 from cell.sim.decoration.wall_section import MaterialSample
-from cell.sim.room.pigments import Finish, Pigment, historic_finishes
-from cell.sim.render.raster import sample
-from cell.sim.room.spectral import WAVELENGTHS_NM
 from cell.sim.render.projection import CAMERA_PSF_PX
+from cell.sim.render.raster import sample
+from cell.sim.room.pigments import Finish, Pigment, historic_finishes
+from cell.sim.room.spectral import WAVELENGTHS_NM
 from cell.sim.room.surfaces import Prepared, Surface, ViewRays
 
 PRINT_MM_PER_PX = 0.05
@@ -46,19 +46,27 @@ class ArtefactSurface(Surface):
 
     def _prepared(self, mesh: trimesh.Trimesh) -> Prepared:
         vertices = mesh.vertices @ self.T[:3, :3].T + self.T[:3, 3]
-        return Prepared(self, vertices.astype(np.float32), np.asarray(mesh.faces, dtype=np.uint32), self._refine)
+        return Prepared(
+            self, vertices.astype(np.float32), np.asarray(mesh.faces, dtype=np.uint32), self._refine
+        )
 
-    def _refine(self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _refine(
+        self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         o = self.T_inv[:3, :3] @ np.asarray(origin, dtype=np.float64) + self.T_inv[:3, 3]
         d = directions @ self.T_inv[:3, :3].T
         t_exact, normals = self.intersect(o, d)
         return t_exact, normals @ self.T[:3, :3].T
 
-    def intersect(self, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(
+        self, origin: np.ndarray, directions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Exact first hits (n,) (NaN: miss) and normals (n, 3), artefact frame."""
         raise NotImplementedError
 
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         n = len(points)
         return MaterialSample(np.ones((n, 1), dtype=np.float32), np.zeros(n, dtype=np.uint8))
 
@@ -66,7 +74,9 @@ class ArtefactSurface(Surface):
 class SphereSet(ArtefactSurface):
     """Matte ceramic spheres of one diameter with centres (k, 3) in the artefact frame."""
 
-    def __init__(self, name: str, T_room_artefact: np.ndarray, centres: np.ndarray, diameter_mm: float) -> None:
+    def __init__(
+        self, name: str, T_room_artefact: np.ndarray, centres: np.ndarray, diameter_mm: float
+    ) -> None:
         super().__init__(name, T_room_artefact)
         self.centres, self.radius = np.atleast_2d(centres).astype(float), diameter_mm / 2
         self.pigments = (flat_pigment("matte grey ceramic", 0.55),)
@@ -77,13 +87,17 @@ class SphereSet(ArtefactSurface):
         meshes = [ball.copy().apply_translation(c) for c in self.centres]
         return self._prepared(trimesh.util.concatenate(meshes))
 
-    def intersect(self, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(
+        self, origin: np.ndarray, directions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         best, normals = np.full(len(directions), np.nan), np.zeros((len(directions), 3))
         directions = directions / np.linalg.norm(directions, axis=1, keepdims=True)
         for centre in self.centres:
             oc = origin - centre
             b = directions @ oc
-            miss = oc - b[:, None] * directions  # centre to the ray's closest point: no cancellation
+            miss = (
+                oc - b[:, None] * directions
+            )  # centre to the ray's closest point: no cancellation
             disc = self.radius**2 - np.einsum("ij,ij->i", miss, miss)
             with np.errstate(invalid="ignore"):
                 t = -b - np.sqrt(disc)
@@ -94,14 +108,24 @@ class SphereSet(ArtefactSurface):
 
     def surface_distance(self, points: np.ndarray) -> np.ndarray:
         local = self.to_local(points)
-        return np.min(np.linalg.norm(local[:, None, :] - self.centres[None], axis=2), axis=1) - self.radius
+        return (
+            np.min(np.linalg.norm(local[:, None, :] - self.centres[None], axis=2), axis=1)
+            - self.radius
+        )
 
 
 class Plate(ArtefactSurface):
     """A box ``size_mm`` (x, y) by ``thickness_mm``: front face z = 0 spanning
     ``x0..x0 + sx``, ``y0..y0 + sy`` of the artefact frame, the body behind it (z > 0)."""
 
-    def __init__(self, name: str, T_room_artefact: np.ndarray, corner_mm: tuple[float, float], size_mm: tuple[float, float], thickness_mm: float) -> None:
+    def __init__(
+        self,
+        name: str,
+        T_room_artefact: np.ndarray,
+        corner_mm: tuple[float, float],
+        size_mm: tuple[float, float],
+        thickness_mm: float,
+    ) -> None:
         super().__init__(name, T_room_artefact)
         self.low = np.array([corner_mm[0], corner_mm[1], 0.0])
         self.high = np.array([corner_mm[0] + size_mm[0], corner_mm[1] + size_mm[1], thickness_mm])
@@ -112,7 +136,9 @@ class Plate(ArtefactSurface):
         box.apply_translation((self.low + self.high) / 2)
         return self._prepared(box)
 
-    def intersect(self, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(
+        self, origin: np.ndarray, directions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Slab method: entry parameter and the normal of the face entered."""
         with np.errstate(divide="ignore", invalid="ignore"):
             t1 = (self.low - origin) / directions
@@ -121,7 +147,9 @@ class Plate(ArtefactSurface):
         entry, axis = near.max(axis=1), near.argmax(axis=1)
         hit = (entry <= far.min(axis=1)) & (entry > 0)
         normals = np.zeros((len(directions), 3))
-        normals[np.arange(len(directions)), axis] = -np.sign(directions[np.arange(len(directions)), axis])
+        normals[np.arange(len(directions)), axis] = -np.sign(
+            directions[np.arange(len(directions)), axis]
+        )
         return np.where(hit, entry, np.nan), normals
 
     def surface_distance(self, points: np.ndarray) -> np.ndarray:
@@ -138,22 +166,39 @@ class PrintedPlate(Plate):
     Without this, sharp print edges would be point-sampled and land on whole pixels.
     """
 
-    def __init__(self, name: str, T_room_artefact: np.ndarray, size_mm: tuple[float, float], thickness_mm: float, image: np.ndarray) -> None:
+    def __init__(
+        self,
+        name: str,
+        T_room_artefact: np.ndarray,
+        size_mm: tuple[float, float],
+        thickness_mm: float,
+        image: np.ndarray,
+    ) -> None:
         super().__init__(name, T_room_artefact, (0.0, 0.0), size_mm, thickness_mm)
         self.pyramid = [image.astype(np.float32)]
         while min(self.pyramid[-1].shape) > 16:
             self.pyramid.append(cv2.pyrDown(self.pyramid[-1]))
-        self.pigments = (flat_pigment("matte white print", 0.85), flat_pigment("matte black ink", 0.035))
+        self.pigments = (
+            flat_pigment("matte white print", 0.85),
+            flat_pigment("matte black ink", 0.035),
+        )
 
-    def _print(self, x_mm: np.ndarray, y_mm: np.ndarray, footprint_mm: np.ndarray | None) -> np.ndarray:
+    def _print(
+        self, x_mm: np.ndarray, y_mm: np.ndarray, footprint_mm: np.ndarray | None
+    ) -> np.ndarray:
         """White fraction (n,) at print coordinates, averaged over the footprint."""
         sigma = CAMERA_PSF_PX * (footprint_mm if footprint_mm is not None else np.zeros_like(x_mm))
-        level = np.clip(np.log2(np.maximum(sigma, 1e-9) / (0.5 * PRINT_MM_PER_PX)), 0, len(self.pyramid) - 1.001)
+        level = np.clip(
+            np.log2(np.maximum(sigma, 1e-9) / (0.5 * PRINT_MM_PER_PX)), 0, len(self.pyramid) - 1.001
+        )
         low = np.floor(level).astype(int)
         out = np.empty(len(x_mm), dtype=np.float32)
         for k in np.unique(low):
             rows = np.flatnonzero(low == k)
-            a, b = (self._level(k, x_mm[rows], y_mm[rows]), self._level(k + 1, x_mm[rows], y_mm[rows]))
+            a, b = (
+                self._level(k, x_mm[rows], y_mm[rows]),
+                self._level(k + 1, x_mm[rows], y_mm[rows]),
+            )
             frac = (level[rows] - k).astype(np.float32)
             out[rows] = a * (1 - frac) + b * frac
         return out
@@ -164,7 +209,9 @@ class PrintedPlate(Plate):
         offset = 0.5 / 2**k
         return sample(self.pyramid[k], x_mm * scale - offset, y_mm * scale - offset, cubic=False)
 
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         local = self.to_local(points)
         white = self._print(local[:, 0], local[:, 1], footprint_mm)
         white = np.where(local[:, 2] < 0.01, white, 1.0)
@@ -176,7 +223,9 @@ def charuco_board(T_room_board: np.ndarray, spec: CharucoSpec = CharucoSpec()) -
     """The ChArUco board of ``spec`` at ``T_room_board`` (its OpenCV board frame)."""
     width, height = spec.size_mm
     pixels = (round(width / PRINT_MM_PER_PX), round(height / PRINT_MM_PER_PX))
-    image = spec.board().generateImage(pixels, marginSize=0, borderBits=1).astype(np.float32) / 255.0
+    image = (
+        spec.board().generateImage(pixels, marginSize=0, borderBits=1).astype(np.float32) / 255.0
+    )
     return PrintedPlate("charuco", T_room_board, (width, height), spec.thickness_mm, image)
 
 
@@ -187,16 +236,30 @@ class PatchChart(Plate):
         super().__init__(spec.name, T_room_chart, (0.0, 0.0), spec.size_mm, 3.0)
         self.spec = spec
         self.pigments = (flat_pigment("black surround", 0.03),) + tuple(
-            Pigment(name, spectrum, spec.name) for name, spectrum in zip(spec.names, spec.spectra))
+            Pigment(name, spectrum, spec.name)
+            for name, spectrum in zip(spec.names, spec.spectra, strict=True)
+        )
 
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         local = self.to_local(points)
         pitch = self.spec.patch_mm + self.spec.gap_mm
-        gx, gy = (local[:, 0] - self.spec.border_mm) / pitch, (local[:, 1] - self.spec.border_mm) / pitch
+        gx, gy = (
+            (local[:, 0] - self.spec.border_mm) / pitch,
+            (local[:, 1] - self.spec.border_mm) / pitch,
+        )
         column, row = np.floor(gx).astype(int), np.floor(gy).astype(int)
-        inside = ((gx - column) * pitch <= self.spec.patch_mm) & ((gy - row) * pitch <= self.spec.patch_mm)
+        inside = ((gx - column) * pitch <= self.spec.patch_mm) & (
+            (gy - row) * pitch <= self.spec.patch_mm
+        )
         index = row * self.spec.columns + column
-        inside &= (column >= 0) & (column < self.spec.columns) & (row >= 0) & (index < len(self.spec.names))
+        inside &= (
+            (column >= 0)
+            & (column < self.spec.columns)
+            & (row >= 0)
+            & (index < len(self.spec.names))
+        )
         inside &= local[:, 2] < 0.01
         weights = np.zeros((len(points), len(self.pigments)), dtype=np.float32)
         weights[np.flatnonzero(~inside), 0] = 1.0
@@ -211,8 +274,16 @@ def sphere(T_room_centre: np.ndarray, spec: SphereSpec = SphereSpec()) -> Sphere
 def ball_bar(T_room_bar: np.ndarray, spec: BallBarSpec = BallBarSpec()) -> SphereSet:
     """The two spheres of a ball bar (the bar itself, behind them, is not modelled)."""
     half = spec.distance_mm / 2
-    return SphereSet("ball-bar", T_room_bar, np.array([[-half, 0.0, 0.0], [half, 0.0, 0.0]]), spec.diameter_mm)
+    return SphereSet(
+        "ball-bar", T_room_bar, np.array([[-half, 0.0, 0.0], [half, 0.0, 0.0]]), spec.diameter_mm
+    )
 
 
 def flat_plane(T_room_plane: np.ndarray, spec: PlaneSpec = PlaneSpec()) -> Plate:
-    return Plate("plane", T_room_plane, (-spec.length_mm / 2, -spec.width_mm / 2), (spec.length_mm, spec.width_mm), 20.0)
+    return Plate(
+        "plane",
+        T_room_plane,
+        (-spec.length_mm / 2, -spec.width_mm / 2),
+        (spec.length_mm, spec.width_mm),
+        20.0,
+    )

@@ -29,7 +29,9 @@ class VirtualLift(Lift):
         super().__init__(name)
         self._design = design
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x1F7]))
-        self._lean = Rotation.from_rotvec(np.radians(LIFT_LEAN_DEG) * self._rng.standard_normal(3) * [1, 1, 0])
+        self._lean = Rotation.from_rotvec(
+            np.radians(LIFT_LEAN_DEG) * self._rng.standard_normal(3) * [1, 1, 0]
+        )
         self._scale = 1.0 + LIFT_SCALE_ERROR * self._rng.standard_normal()
         self._reported = design.lift_travel_mm[0]
         self._true = self._reported
@@ -50,8 +52,11 @@ class VirtualLift(Lift):
         self.faults.tick()
         low, high = self.travel_mm
         if not low <= height_mm <= high:
-            raise LiftLimitError(self.name, f"height {height_mm:.0f} mm is outside the travel {low:.0f}-{high:.0f} mm",
-                                 "Choose a lift height within the travel (site file lift_heights_mm).")
+            raise LiftLimitError(
+                self.name,
+                f"height {height_mm:.0f} mm is outside the travel {low:.0f}-{high:.0f} mm",
+                "Choose a lift height within the travel (site file lift_heights_mm).",
+            )
         self._reported = float(height_mm)
         self._true = height_mm * self._scale + LIFT_STOP_SIGMA_MM * self._rng.standard_normal()
 
@@ -85,7 +90,9 @@ class VirtualPlatform(Platform):
     def confirm_position(self, position: PlatformPosition) -> None:
         self._require_connected()
         error = np.eye(4)
-        error[:3, :3] = Rotation.from_euler("z", np.radians(PLATFORM_YAW_SIGMA_DEG) * self._rng.standard_normal()).as_matrix()
+        error[:3, :3] = Rotation.from_euler(
+            "z", np.radians(PLATFORM_YAW_SIGMA_DEG) * self._rng.standard_normal()
+        ).as_matrix()
         error[:2, 3] = PLATFORM_SIGMA_MM * self._rng.standard_normal(2)
         self._entered = position
         self._true = position.T_room_platform @ error

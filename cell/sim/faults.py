@@ -27,8 +27,14 @@ class FaultPlan:
         self.calls += 1
         kind = self._planned.pop(self.calls, None)
         if kind == "no_answer":
-            raise DeviceTimeoutError(self.device, "did not answer within its timeout",
-                                     "Check its cable and power, then reconnect; the run can resume.")
+            raise DeviceTimeoutError(
+                self.device,
+                "did not answer within its timeout",
+                "Check its cable and power, then reconnect; the run can resume.",
+            )
         if kind == "garbled":
-            raise GarbledReplyError(self.device, "sent a reply that does not parse",
-                                    "Check the serial cable and baud rate; retry the command.")
+            raise GarbledReplyError(
+                self.device,
+                "sent a reply that does not parse",
+                "Check the serial cable and baud rate; retry the command.",
+            )

@@ -32,7 +32,9 @@ class ProjectorOptics:
     coc_px_per_inv_mm: float = 3600.0
 
     def blur_sigma_px(self, depth_mm: np.ndarray) -> np.ndarray:
-        return self.base_sigma_px + self.coc_px_per_inv_mm * np.abs(1.0 / depth_mm - 1.0 / self.focus_mm)
+        return self.base_sigma_px + self.coc_px_per_inv_mm * np.abs(
+            1.0 / depth_mm - 1.0 / self.focus_mm
+        )
 
 
 @dataclass(frozen=True)
@@ -48,17 +50,24 @@ class VirtualHead:
     serials: tuple[str, str]
 
 
-def _perturbed_pose(T: np.ndarray, rng: np.random.Generator, shift_mm: float, angle_deg: float) -> np.ndarray:
+def _perturbed_pose(
+    T: np.ndarray, rng: np.random.Generator, shift_mm: float, angle_deg: float
+) -> np.ndarray:
     delta = np.eye(4)
     delta[:3, :3] = Rotation.from_rotvec(np.radians(angle_deg) * rng.standard_normal(3)).as_matrix()
     delta[:3, 3] = shift_mm * rng.standard_normal(3)
     return T @ delta
 
 
-def _perturbed_intrinsics(model: CameraModel, rng: np.random.Generator, centre_px: float, distortion: tuple) -> CameraModel:
+def _perturbed_intrinsics(
+    model: CameraModel, rng: np.random.Generator, centre_px: float, distortion: tuple
+) -> CameraModel:
     f = model.fx * (1 + 0.004 * rng.standard_normal())
     aspect = 1 + 0.0005 * rng.standard_normal()
-    cx, cy = model.cx + centre_px * rng.standard_normal(), model.cy + centre_px * rng.standard_normal()
+    cx, cy = (
+        model.cx + centre_px * rng.standard_normal(),
+        model.cy + centre_px * rng.standard_normal(),
+    )
     spread = np.array([0.01, 0.02, 0.0002, 0.0002, 0.01])
     dist = tuple(float(d) for d in np.asarray(distortion) + spread * rng.standard_normal(5))
     return CameraModel(model.width, model.height, f, f * aspect, cx, cy, dist)
@@ -67,7 +76,10 @@ def _perturbed_intrinsics(model: CameraModel, rng: np.random.Generator, centre_p
 def build_virtual_head(design: HeadDesign, seed: int) -> VirtualHead:
     """A head built to ``design`` with manufacturing scatter drawn from ``seed``."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x4EAD]))
-    cameras = tuple(_perturbed_intrinsics(design.camera_model(), rng, 15.0, (-0.08, 0.12, 0, 0, -0.05)) for _ in range(2))
+    cameras = tuple(
+        _perturbed_intrinsics(design.camera_model(), rng, 15.0, (-0.08, 0.12, 0, 0, -0.05))
+        for _ in range(2)
+    )
     T_head_cams = tuple(_perturbed_pose(design.T_head_cam(i), rng, 0.5, 0.15) for i in range(2))
     projector = _perturbed_intrinsics(design.projector_model(), rng, 8.0, (0.03, -0.02, 0, 0, 0))
     return VirtualHead(

@@ -33,7 +33,9 @@ class VirtualProjector(Projector):
         width, height = self.resolution
         for i, frame in enumerate(frames):
             if frame.shape != (height, width) or frame.dtype != np.uint8:
-                raise ValueError(f"{self.name}: frame {i} must be ({height}, {width}) uint8, got {frame.shape} {frame.dtype}")
+                raise ValueError(
+                    f"{self.name}: frame {i} must be ({height}, {width}) uint8, got {frame.shape} {frame.dtype}"
+                )
         self._world.load_frames(frames)
 
     def show(self, index: int) -> None:
@@ -55,10 +57,16 @@ class VirtualCamera(Camera):
         height, width = world.camera_shapes[index]
         design_pitch_um = 3.69
         self._info = SensorInfo(
-            width=width, height=height, bit_depth=world.sensor.bit_depth, bayer_pattern=world.bayer_pattern,
-            black_level_dn=world.sensor.black_level_dn, pixel_pitch_um=design_pitch_um / world.scale,
-            model="scancell virtual 9MP colour camera", serial=world.head.serials[index],
-            electrons_per_dn=1.0 / world.sensor.gain_dn_per_e, read_noise_e=world.sensor.read_noise_e,
+            width=width,
+            height=height,
+            bit_depth=world.sensor.bit_depth,
+            bayer_pattern=world.bayer_pattern,
+            black_level_dn=world.sensor.black_level_dn,
+            pixel_pitch_um=design_pitch_um / world.scale,
+            model="scancell virtual 9MP colour camera",
+            serial=world.head.serials[index],
+            electrons_per_dn=1.0 / world.sensor.gain_dn_per_e,
+            read_noise_e=world.sensor.read_noise_e,
         )
 
     @property
@@ -75,7 +83,9 @@ class VirtualCamera(Camera):
         self._require_connected()
         self.faults.tick()
         if not 0.01 <= exposure_ms <= 10000.0:
-            raise ValueError(f"{self.name}: exposure_ms must be within 0.01..10000, got {exposure_ms}")
+            raise ValueError(
+                f"{self.name}: exposure_ms must be within 0.01..10000, got {exposure_ms}"
+            )
         return self._world.capture(self._index, self._info.serial, exposure_ms)
 
 

@@ -25,15 +25,21 @@ class VirtualStagehand:
         """Put the virtual ChArUco board up at ``T_room_board`` (as an operator mounts it)."""
         self._truth.room.place(charuco_board(T_room_board, spec or CharucoSpec()))
 
-    def place_colour_chart(self, T_head_chart: np.ndarray, spec: PatchChartSpec | None = None) -> None:
+    def place_colour_chart(
+        self, T_head_chart: np.ndarray, spec: PatchChartSpec | None = None
+    ) -> None:
         """Put the ColorChecker (or another chart ``spec``) up in front of the head where
         ``T_head_chart`` (4, 4) asks: relative to where the head really is, a few mm and
         about a degree off."""
         mounting = np.eye(4)
-        mounting[:3, :3] = Rotation.from_euler("xyz", CHART_MOUNTING_EULER_DEG, degrees=True).as_matrix()
+        mounting[:3, :3] = Rotation.from_euler(
+            "xyz", CHART_MOUNTING_EULER_DEG, degrees=True
+        ).as_matrix()
         mounting[:3, 3] = CHART_MOUNTING_MM
         T_room_head = self._truth.rig_pose().T_room_head
-        self._truth.room.place(PatchChart(T_room_head @ T_head_chart @ mounting, spec or colorchecker_spec()))
+        self._truth.room.place(
+            PatchChart(T_room_head @ T_head_chart @ mounting, spec or colorchecker_spec())
+        )
 
     def place_verification_artefact(self, kind: str, T_head_artefact: np.ndarray) -> str:
         """Put a VDI/VDE 2634-2 artefact (``sphere``, ``ball-bar`` or ``plane``, with its

@@ -10,15 +10,17 @@ import numpy as np
 from cell.sim.arm import VirtualArm
 from cell.sim.carriers import VirtualLift, VirtualPlatform
 from cell.sim.head import VirtualHead
-from cell.sim.room.virtual_room import VirtualRoom
 from cell.sim.render.view import CameraView, RigPose
+from cell.sim.room.virtual_room import VirtualRoom
 from cell.sim.world import VirtualWorld
 
 
 class SimTruth:
     """True poses, optics, surfaces and per-pixel views of one virtual cell."""
 
-    def __init__(self, world: VirtualWorld, arm: VirtualArm, lift: VirtualLift, platform: VirtualPlatform) -> None:
+    def __init__(
+        self, world: VirtualWorld, arm: VirtualArm, lift: VirtualLift, platform: VirtualPlatform
+    ) -> None:
         self._world, self._arm, self._lift, self._platform = world, arm, lift, platform
 
     @property
@@ -64,11 +66,19 @@ class SimTruth:
         for section in self.room.sections.values():
             local = section.to_plane(points)
             inside = (local[:, 0] >= 0) & (local[:, 0] <= section.size_mm[0])
-            inside &= (local[:, 1] >= 0) & (local[:, 1] <= section.size_mm[1]) & (np.abs(local[:, 2]) < 20.0)
+            inside &= (
+                (local[:, 1] >= 0)
+                & (local[:, 1] <= section.size_mm[1])
+                & (np.abs(local[:, 2]) < 20.0)
+            )
             if inside.any():
                 material = section.materials(points[inside])
-                diffuse_scale = np.array([f.diffuse_scale for f in section.finishes])[material.finish]
-                lab[inside] = mixture_lab(material.weights * diffuse_scale[:, None], section.pigments)
+                diffuse_scale = np.array([f.diffuse_scale for f in section.finishes])[
+                    material.finish
+                ]
+                lab[inside] = mixture_lab(
+                    material.weights * diffuse_scale[:, None], section.pigments
+                )
         return lab
 
     def lights_in_head(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -79,14 +89,22 @@ class SimTruth:
         pose = self.rig_pose()
         T_head_room = np.linalg.inv(pose.T_room_head)
         placed = place_sources(self._world.illumination, pose, self._world.head)
-        return {name: (T_head_room[:3, :3] @ p.position + T_head_room[:3, 3], T_head_room[:3, :3] @ p.axis)
-                for name, p in placed.items() if name != "projector"}
+        return {
+            name: (
+                T_head_room[:3, :3] @ p.position + T_head_room[:3, 3],
+                T_head_room[:3, :3] @ p.axis,
+            )
+            for name, p in placed.items()
+            if name != "projector"
+        }
 
     def glossy_pixels(self, camera: int, section: str) -> np.ndarray:
         """(h, w) bool: pixels of camera ``camera`` that see a glossy (lacquer or gilt) part of
         the section now, lit by the projector (not in its shadow nor outside its image)."""
         finish = self.finish_pixels(camera, section)
-        shiny = np.array([f.specular_reflectance.max() > 0 for f in self.room.sections[section].finishes])
+        shiny = np.array(
+            [f.specular_reflectance.max() > 0 for f in self.room.sections[section].finishes]
+        )
         return (finish >= 0) & shiny[np.maximum(finish, 0)]
 
     def finish_names(self, section: str) -> tuple[str, ...]:
@@ -101,7 +119,12 @@ class SimTruth:
         out = np.full(len(view.hits.points), -1, dtype=np.int8)
         rows = np.flatnonzero(view.hits.surface >= 0)
         local = surface.to_plane(view.hits.points[rows])
-        inside = (local[:, 0] >= 0) & (local[:, 0] <= surface.size_mm[0]) & (local[:, 1] >= 0) & (local[:, 1] <= surface.size_mm[1])
+        inside = (
+            (local[:, 0] >= 0)
+            & (local[:, 0] <= surface.size_mm[0])
+            & (local[:, 1] >= 0)
+            & (local[:, 1] <= surface.size_mm[1])
+        )
         rows = rows[inside & (np.abs(local[:, 2]) < 20.0)]
         out[rows] = surface.materials(view.hits.points[rows]).finish
         out[~(view.projection.u_px.ravel() > -1e4)] = -1

@@ -10,9 +10,7 @@ x along the wall, y towards the wall, z up, its origin on the floor under the ar
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -92,7 +90,9 @@ class Wall:
             heading = np.radians(spot.heading_deg)
             forward = np.array([np.cos(heading), np.sin(heading), 0.0])
             T = np.eye(4)
-            T[:3, :3] = np.stack([np.cross(forward, [0.0, 0.0, 1.0]), forward, [0.0, 0.0, 1.0]], axis=1)
+            T[:3, :3] = np.stack(
+                [np.cross(forward, [0.0, 0.0, 1.0]), forward, [0.0, 0.0, 1.0]], axis=1
+            )
             T[:3, 3] = [spot.floor_mm[0], spot.floor_mm[1], 0.0]
             return T
         up = np.array([0.0, 0.0, 1.0])
@@ -149,7 +149,9 @@ class Site:
         for wall in self.walls:
             if wall.name == name:
                 return wall
-        raise UnknownSiteName(f"{self.path}: no wall named {name!r} (walls: {', '.join(w.name for w in self.walls)})")
+        raise UnknownSiteName(
+            f"{self.path}: no wall named {name!r} (walls: {', '.join(w.name for w in self.walls)})"
+        )
 
     def section(self, name: str) -> tuple[Wall, Section]:
         for wall in self.planes:
@@ -157,4 +159,6 @@ class Site:
                 if section.name == name:
                     return wall, section
         names = [s.name for w in self.planes for s in w.sections]
-        raise UnknownSiteName(f"{self.path}: no section named {name!r} (sections: {', '.join(names)})")
+        raise UnknownSiteName(
+            f"{self.path}: no section named {name!r} (sections: {', '.join(names)})"
+        )

@@ -48,14 +48,28 @@ def load_site(path: Path | str) -> Site:
 def _parse_site(top: Fields, path: Path) -> Site:
     schema = top.integer("schema")
     if schema != SCHEMA_VERSION:
-        raise top.error("schema", f"must be {SCHEMA_VERSION} (this scancell reads schema {SCHEMA_VERSION}), got {schema}")
+        raise top.error(
+            "schema",
+            f"must be {SCHEMA_VERSION} (this scancell reads schema {SCHEMA_VERSION}), got {schema}",
+        )
     name = top.text("name")
     walls = tuple(_parse_wall(w) for w in top.table_list("walls"))
     ceilings = tuple(_parse_ceiling(c) for c in top.table_list("ceilings", required=False))
     _require_unique(top, "walls and ceilings", [w.name for w in walls + ceilings])
-    _require_unique(top, "walls[*].sections and ceilings[*].sections", [s.name for w in walls + ceilings for s in w.sections])
-    site = Site(name, str(path), walls, _parse_head(top.sub("head")), _parse_safety(top.sub("safety")), ceilings,
-                _parse_lights(top.sub("lights")))
+    _require_unique(
+        top,
+        "walls[*].sections and ceilings[*].sections",
+        [s.name for w in walls + ceilings for s in w.sections],
+    )
+    site = Site(
+        name,
+        str(path),
+        walls,
+        _parse_head(top.sub("head")),
+        _parse_safety(top.sub("safety")),
+        ceilings,
+        _parse_lights(top.sub("lights")),
+    )
     top.reject_unknown()
     return site
 
@@ -65,9 +79,14 @@ def _parse_wall(fields: Fields, kind: str = "wall") -> Wall:
     u_axis, v_axis = fields.unit_vector("u_axis"), fields.unit_vector("v_axis")
     if abs(float(u_axis @ v_axis)) > 1e-6:
         raise fields.error("v_axis", "must be perpendicular to u_axis")
-    if kind == "ceiling" and (abs(u_axis[2]) > 1e-6 or abs(v_axis[2]) > 1e-6 or np.cross(u_axis, v_axis)[2] > 0):
-        raise fields.error("v_axis", "a ceiling's u_axis and v_axis must be horizontal, with u x v pointing down into the room "
-                                     f"(got u {u_axis.tolist()}, v {v_axis.tolist()}: swap or negate v_axis)")
+    if kind == "ceiling" and (
+        abs(u_axis[2]) > 1e-6 or abs(v_axis[2]) > 1e-6 or np.cross(u_axis, v_axis)[2] > 0
+    ):
+        raise fields.error(
+            "v_axis",
+            "a ceiling's u_axis and v_axis must be horizontal, with u x v pointing down into the room "
+            f"(got u {u_axis.tolist()}, v {v_axis.tolist()}: swap or negate v_axis)",
+        )
     width, height = fields.number("width_mm", low=1.0), fields.number("height_mm", low=1.0)
     origin = np.array(fields.numbers("origin_mm", 3))
     wall = Wall(name, origin, u_axis, v_axis, width, height, kind=kind)
@@ -112,8 +131,11 @@ def _parse_spot(fields: Fields, wall: Wall) -> PlatformSpot:
 
 
 def _parse_floor_spot(fields: Fields, wall: Wall) -> PlatformSpot:
-    spot = PlatformSpot(fields.text("name"), floor_mm=tuple(fields.numbers("floor_mm", 2)),  # type: ignore[arg-type]
-                        heading_deg=fields.number("heading_deg", 90.0, low=-360.0, high=360.0))
+    spot = PlatformSpot(
+        fields.text("name"),
+        floor_mm=tuple(fields.numbers("floor_mm", 2)),  # type: ignore[arg-type]
+        heading_deg=fields.number("heading_deg", 90.0, low=-360.0, high=360.0),
+    )
     fields.reject_unknown()
     return spot
 
@@ -121,20 +143,32 @@ def _parse_floor_spot(fields: Fields, wall: Wall) -> PlatformSpot:
 def _lift_heights(fields: Fields, wall: Wall) -> tuple[float, ...]:
     """A section's lift heights: the presets for a wall by default; a ceiling must name its own."""
     if wall.kind == "ceiling" and "lift_heights_mm" not in fields.table:
-        raise fields.error("lift_heights_mm", "is required for a ceiling section (the extended lift set-up: up to "
-                                              f"{MAX_LIFT_MM:.0f} mm)")
+        raise fields.error(
+            "lift_heights_mm",
+            "is required for a ceiling section (the extended lift set-up: up to "
+            f"{MAX_LIFT_MM:.0f} mm)",
+        )
     heights = fields.numbers("lift_heights_mm", default=list(DEFAULT_LIFT_HEIGHTS_MM), low=0.0)
     if max(heights) > MAX_LIFT_MM:
-        raise fields.error("lift_heights_mm", f"must be at most {MAX_LIFT_MM:.0f} mm (the extended lift set-up), got {list(heights)}")
+        raise fields.error(
+            "lift_heights_mm",
+            f"must be at most {MAX_LIFT_MM:.0f} mm (the extended lift set-up), got {list(heights)}",
+        )
     return heights
 
 
 def _colour_exposures(fields: Fields, default: tuple[float, ...]) -> tuple[float, ...]:
     if "colour_exposure_ms" in fields.table:
-        raise fields.error("colour_exposure_ms", "was replaced by colour_exposures_ms, a list shortest first, e.g. [150, 600]")
+        raise fields.error(
+            "colour_exposure_ms",
+            "was replaced by colour_exposures_ms, a list shortest first, e.g. [150, 600]",
+        )
     exposures = fields.numbers("colour_exposures_ms", default=list(default), low=0.01)
     if not exposures or list(exposures) != sorted(set(exposures)) or max(exposures) > 10000.0:
-        raise fields.error("colour_exposures_ms", f"must be distinct exposures in ms, shortest first, each <= 10000; got {list(exposures)}")
+        raise fields.error(
+            "colour_exposures_ms",
+            f"must be distinct exposures in ms, shortest first, each <= 10000; got {list(exposures)}",
+        )
     return exposures
 
 
@@ -158,7 +192,10 @@ def _parse_lights(fields: Fields) -> LightSettings:
         raise fields.error("colour", f"must be a list of light names ({allowed})")
     unknown = [n for n in names if n not in LIGHT_NAMES]
     if unknown or len(set(names)) != len(names) or len(names) < 3:
-        raise fields.error("colour", f"must name at least three distinct lights of the cell ({allowed}); got {names}")
+        raise fields.error(
+            "colour",
+            f"must name at least three distinct lights of the cell ({allowed}); got {names}",
+        )
     fields.reject_unknown()
     return LightSettings(tuple(n for n in LIGHT_NAMES if n in names))
 

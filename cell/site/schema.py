@@ -31,7 +31,9 @@ class Fields:
 
     def __init__(self, path: Path | str, where: str, table: Any) -> None:
         if not isinstance(table, dict):
-            raise SiteFileError(path, where or "(top level)", f"must be a table, got {type(table).__name__}")
+            raise SiteFileError(
+                path, where or "(top level)", f"must be a table, got {type(table).__name__}"
+            )
         self.path, self.where, self.table = path, where, table
         self._used: set[str] = set()
 
@@ -55,7 +57,9 @@ class Fields:
             raise self.error(key, f"must be a non-empty string, got {value!r}")
         return value
 
-    def number(self, key: str, default: Any = ..., *, low: float | None = None, high: float | None = None) -> float:
+    def number(
+        self, key: str, default: Any = ..., *, low: float | None = None, high: float | None = None
+    ) -> float:
         value = self.get(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(key, f"must be a number, got {value!r}")
@@ -65,14 +69,24 @@ class Fields:
 
     def integer(self, key: str, default: Any = ..., *, low: int | None = None) -> int:
         value = self.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or (low is not None and value < low):
-            raise self.error(key, f"must be an integer{f' >= {low}' if low is not None else ''}, got {value!r}")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int)
+            or (low is not None and value < low)
+        ):
+            raise self.error(
+                key, f"must be an integer{f' >= {low}' if low is not None else ''}, got {value!r}"
+            )
         return value
 
-    def numbers(self, key: str, count: int | None = None, default: Any = ..., *, low: float | None = None) -> tuple[float, ...]:
+    def numbers(
+        self, key: str, count: int | None = None, default: Any = ..., *, low: float | None = None
+    ) -> tuple[float, ...]:
         value = self.get(key, default)
-        ok = isinstance(value, Sequence) and not isinstance(value, str) and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        ok = (
+            isinstance(value, Sequence)
+            and not isinstance(value, str)
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
         )
         if not ok or (count is not None and len(value) != count) or not value:
             size = f"{count} numbers" if count else "a non-empty list of numbers"
@@ -84,7 +98,10 @@ class Fields:
     def interval(self, key: str, low: float, high: float) -> tuple[float, float]:
         start, stop = self.numbers(key, 2)
         if not low <= start < stop <= high:
-            raise self.error(key, f"must be [start, stop] with {low} <= start < stop <= {high}, got {[start, stop]}")
+            raise self.error(
+                key,
+                f"must be [start, stop] with {low} <= start < stop <= {high}, got {[start, stop]}",
+            )
         return start, stop
 
     def unit_vector(self, key: str) -> np.ndarray:
@@ -106,4 +123,6 @@ class Fields:
     def reject_unknown(self) -> None:
         unknown = sorted(set(self.table) - self._used)
         if unknown:
-            raise self.error(unknown[0], f"unknown field (known here: {', '.join(sorted(self._used))})")
+            raise self.error(
+                unknown[0], f"unknown field (known here: {', '.join(sorted(self._used))})"
+            )

@@ -38,7 +38,9 @@ def kept_by_lightness(lightness: np.ndarray, usable: np.ndarray) -> np.ndarray:
     return usable & np.where(rejecting, inner, True)
 
 
-def combine_lab(lab: np.ndarray, usable: np.ndarray, *, ab_statistic: str = "median") -> CombinedLab:
+def combine_lab(
+    lab: np.ndarray, usable: np.ndarray, *, ab_statistic: str = "median"
+) -> CombinedLab:
     """Combine per-image CIELab into one per point.
 
     lab: (n, k, 3) CIELab of each point in each of k images; usable: (n, k) bool, False
@@ -49,7 +51,9 @@ def combine_lab(lab: np.ndarray, usable: np.ndarray, *, ab_statistic: str = "med
         raise ValueError(f"ab_statistic must be one of {AB_STATISTICS}, not {ab_statistic!r}")
     lab, usable = np.asarray(lab, dtype=np.float64), np.asarray(usable, dtype=bool)
     if lab.ndim != 3 or lab.shape[2] != 3 or usable.shape != lab.shape[:2]:
-        raise ValueError(f"lab must be (n, k, 3) and usable (n, k); got {lab.shape} and {usable.shape}")
+        raise ValueError(
+            f"lab must be (n, k, 3) and usable (n, k); got {lab.shape} and {usable.shape}"
+        )
     usable = usable & np.isfinite(lab).all(axis=2)
     used = kept_by_lightness(lab[..., 0], usable)
     chosen = np.where(used[..., None], lab, np.nan)

@@ -35,7 +35,9 @@ def _read_only(values: np.ndarray) -> np.ndarray:
     return values
 
 
-def display_colour(points: Sequence[np.ndarray], lab: Sequence[np.ndarray], *, radius_mm: float) -> DisplayColour:
+def display_colour(
+    points: Sequence[np.ndarray], lab: Sequence[np.ndarray], *, radius_mm: float
+) -> DisplayColour:
     """Average each point's CIELab with every measured point within ``radius_mm`` of it,
     in any of the measurements.
 
@@ -43,8 +45,13 @@ def display_colour(points: Sequence[np.ndarray], lab: Sequence[np.ndarray], *, r
     measurement (n_i, 3) CIELab, NaN where a point has no colour (left out of the
     averages; a point with no coloured neighbour stays NaN). Inputs are not modified.
     """
-    if len(points) != len(lab) or any(np.shape(p) != np.shape(c) or np.shape(p)[1:] != (3,) for p, c in zip(points, lab)):
-        raise ValueError("points and lab must be matching lists of (n, 3) arrays, one pair per measurement")
+    if len(points) != len(lab) or any(
+        np.shape(p) != np.shape(c) or np.shape(p)[1:] != (3,)
+        for p, c in zip(points, lab, strict=True)
+    ):
+        raise ValueError(
+            "points and lab must be matching lists of (n, 3) arrays, one pair per measurement"
+        )
     if not radius_mm > 0:
         raise ValueError(f"radius_mm must be > 0, got {radius_mm}")
     all_points = np.concatenate([np.asarray(p, dtype=np.float64) for p in points])
@@ -58,9 +65,13 @@ def display_colour(points: Sequence[np.ndarray], lab: Sequence[np.ndarray], *, r
     return DisplayColour(tuple(_read_only(m) for m in np.split(mean, splits)), float(radius_mm))
 
 
-def _neighbour_sums(tree: cKDTree, queries: np.ndarray, values: np.ndarray, radius_mm: float) -> tuple[np.ndarray, np.ndarray]:
+def _neighbour_sums(
+    tree: cKDTree, queries: np.ndarray, values: np.ndarray, radius_mm: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Sums of ``values`` (m, 3) and counts of the tree's points within ``radius_mm`` of
     each query (n, 3), through the sparse neighbour matrix."""
-    near = cKDTree(queries).sparse_distance_matrix(tree, radius_mm, output_type="coo_matrix").tocsr()
+    near = (
+        cKDTree(queries).sparse_distance_matrix(tree, radius_mm, output_type="coo_matrix").tocsr()
+    )
     near.data[:] = 1.0
     return near @ values, np.asarray(near.sum(axis=1)).ravel()

@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import colour
 import numpy as np
 
+import colour
 from scancolour import logger
 from scancolour.model_forms import ModelForm, expand
 
@@ -50,7 +50,9 @@ def _lab_to_xyz(lab: np.ndarray, illuminant_xy: np.ndarray) -> np.ndarray:
 def _read_only(a: Any, field: str, shape: tuple[int, ...]) -> np.ndarray:
     values = np.array(a, dtype=np.float64)
     if values.shape != shape or not np.isfinite(values).all():
-        raise ValueError(f"{field} must be a finite array of shape {shape}, got shape {values.shape}")
+        raise ValueError(
+            f"{field} must be a finite array of shape {shape}, got shape {values.shape}"
+        )
     values.flags.writeable = False
     return values
 
@@ -94,8 +96,12 @@ class ColourModel:
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable; :meth:`from_dict` restores it exactly."""
         form = {"kind": self.form.kind, "degree": int(self.form.degree)}
-        return {"form": form, "matrix": self.matrix.tolist(), "illuminant_xy": self.illuminant_xy.tolist(),
-                "observer": self.observer}
+        return {
+            "form": form,
+            "matrix": self.matrix.tolist(),
+            "illuminant_xy": self.illuminant_xy.tolist(),
+            "observer": self.observer,
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> ColourModel:
@@ -106,7 +112,9 @@ class ColourModel:
         if missing:
             raise ValueError(f"colour model is missing field(s) {missing}")
         form = _parsed("form", lambda: ModelForm(**d["form"]))
-        matrix = _parsed("matrix", lambda: _read_only(_numbers(d["matrix"]), "matrix", (form.terms, 3)))
+        matrix = _parsed(
+            "matrix", lambda: _read_only(_numbers(d["matrix"]), "matrix", (form.terms, 3))
+        )
         xy = _parsed("illuminant_xy", lambda: checked_xy(_numbers(d["illuminant_xy"])))
         observer = _parsed("observer", lambda: _checked_observer(d["observer"]))
         return cls(form, matrix, xy, observer)
@@ -134,11 +142,17 @@ def checked_patches(rgb: Any, xyz: Any, min_patches: int) -> tuple[np.ndarray, n
             raise ValueError(f"{name} must have shape (n, 3), one row per patch; got {a.shape}")
         if not np.isfinite(a).all():
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
-            raise ValueError(f"{name} has NaN/inf in patch rows {bad}; drop or re-measure those patches")
+            raise ValueError(
+                f"{name} has NaN/inf in patch rows {bad}; drop or re-measure those patches"
+            )
     if len(rgb) != len(xyz):
-        raise ValueError(f"rgb has {len(rgb)} patches but xyz has {len(xyz)}; pass the same patches in the same order")
+        raise ValueError(
+            f"rgb has {len(rgb)} patches but xyz has {len(xyz)}; pass the same patches in the same order"
+        )
     if len(rgb) < min_patches:
-        raise ValueError(f"{len(rgb)} patches is too few (need >= {min_patches}); photograph a full chart")
+        raise ValueError(
+            f"{len(rgb)} patches is too few (need >= {min_patches}); photograph a full chart"
+        )
     _check_signal(rgb, xyz)
     return rgb, xyz
 
@@ -146,16 +160,28 @@ def checked_patches(rgb: Any, xyz: Any, min_patches: int) -> tuple[np.ndarray, n
 def _check_signal(rgb: np.ndarray, xyz: np.ndarray) -> None:
     dark = np.flatnonzero((rgb <= MIN_PATCH_SIGNAL).any(axis=1)).tolist()
     if dark:
-        raise ValueError(f"rgb patch rows {dark} have zero or negative signal; check the dark offset and "
-                         "exposure, or leave those patches out")
+        raise ValueError(
+            f"rgb patch rows {dark} have zero or negative signal; check the dark offset and "
+            "exposure, or leave those patches out"
+        )
     if (xyz < 0).any() or (xyz[:, 1] <= 0).any():
-        raise ValueError("xyz has negative components or Y <= 0; reference XYZ must be of real reflectances")
+        raise ValueError(
+            "xyz has negative components or Y <= 0; reference XYZ must be of real reflectances"
+        )
     if xyz[:, 1].max() > MAX_PLAUSIBLE_Y:
-        raise ValueError(f"xyz has Y up to {xyz[:, 1].max():.3g}: looks like the 0-100 scale; divide by 100")
+        raise ValueError(
+            f"xyz has Y up to {xyz[:, 1].max():.3g}: looks like the 0-100 scale; divide by 100"
+        )
 
 
-def fit_colour_model(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, *, illuminant_xy: np.ndarray,
-                     observer: str = DEFAULT_OBSERVER) -> ColourModel:
+def fit_colour_model(
+    rgb: np.ndarray,
+    xyz: np.ndarray,
+    form: ModelForm,
+    *,
+    illuminant_xy: np.ndarray,
+    observer: str = DEFAULT_OBSERVER,
+) -> ColourModel:
     """Least-squares fit of ``form`` on all patches (in CIELab for ``cube-root-lab``).
 
     rgb: (n, 3) linear camera RGB, dark removed; xyz: (n, 3) 0-1 XYZ; n >= form.terms.
@@ -164,12 +190,19 @@ def fit_colour_model(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, *, illum
     return fit_checked(rgb, xyz, form, checked_xy(illuminant_xy), observer)
 
 
-def fit_checked(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray, observer: str) -> ColourModel:
+def fit_checked(
+    rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray, observer: str
+) -> ColourModel:
     """:func:`fit_colour_model` on arrays already checked by :func:`checked_patches`."""
     target = _xyz_to_lab(xyz, xy) if form.targets_lab else xyz
     matrix, _, rank, _ = np.linalg.lstsq(expand(rgb, form), target, rcond=None)
     if rank < form.terms:
-        logger.debug("%s: design matrix has rank %d < %d terms (leave-one-out will judge it)", form.name, rank, form.terms)
+        logger.debug(
+            "%s: design matrix has rank %d < %d terms (leave-one-out will judge it)",
+            form.name,
+            rank,
+            form.terms,
+        )
     return ColourModel(form, matrix, xy, observer)
 
 
@@ -177,7 +210,11 @@ def delta_e2000(xyz_a: np.ndarray, xyz_b: np.ndarray, *, illuminant_xy: np.ndarr
     """CIEDE2000 between (n, 3) 0-1 XYZ arrays, both taken relative to ``illuminant_xy``: (n,)."""
     a, b = np.asarray(xyz_a, dtype=np.float64), np.asarray(xyz_b, dtype=np.float64)
     if a.shape != b.shape or a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"xyz_a and xyz_b must both have shape (n, 3); got {a.shape} and {b.shape}")
+        raise ValueError(
+            f"xyz_a and xyz_b must both have shape (n, 3); got {a.shape} and {b.shape}"
+        )
     xy = checked_xy(illuminant_xy)
     lab_a, lab_b = _xyz_to_lab(a, xy), _xyz_to_lab(b, xy)
-    return np.atleast_1d(np.asarray(colour.delta_E(lab_a, lab_b, method="CIE 2000"), dtype=np.float64))
+    return np.atleast_1d(
+        np.asarray(colour.delta_E(lab_a, lab_b, method="CIE 2000"), dtype=np.float64)
+    )

@@ -56,7 +56,9 @@ class ModelForm:
             raise ValueError(f"ModelForm degree must be an int, got {self.degree!r}")
         allowed = sorted(d for k, d in _TERMS if k == self.kind)
         if self.degree not in allowed:
-            raise ValueError(f"ModelForm {self.kind!r} supports degree {allowed}, got {self.degree}")
+            raise ValueError(
+                f"ModelForm {self.kind!r} supports degree {allowed}, got {self.degree}"
+            )
 
     @property
     def name(self) -> str:
@@ -105,7 +107,11 @@ def expand(rgb: np.ndarray, form: ModelForm) -> np.ndarray:
     if not len(rgb):  # colour-science's expansions cannot reshape zero rows
         return np.empty((0, form.terms))
     if form.kind == "root-polynomial":
-        return np.asarray(polynomial_expansion_Finlayson2015(rgb, form.degree), dtype=np.float64).reshape(len(rgb), -1)
+        return np.asarray(
+            polynomial_expansion_Finlayson2015(rgb, form.degree), dtype=np.float64
+        ).reshape(len(rgb), -1)
     base = spow(rgb, 1.0 / 3.0) if form.targets_lab else rgb
     terms = _CHEUNG_TERMS_OF_DEGREE[form.degree]
-    return np.asarray(matrix_augmented_Cheung2004(base, terms), dtype=np.float64).reshape(len(rgb), -1)
+    return np.asarray(matrix_augmented_Cheung2004(base, terms), dtype=np.float64).reshape(
+        len(rgb), -1
+    )

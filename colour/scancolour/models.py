@@ -34,23 +34,36 @@ from scancolour.model_fit import (
 from scancolour.model_forms import DEFAULT_FORMS, ModelForm, expand
 
 __all__ = [
-    "DEFAULT_FORMS", "DEFAULT_OBSERVER", "ColourModel", "FitReport", "ModelForm", "delta_e2000",
-    "expand", "fit_colour_model", "leave_one_out_de2000", "select_colour_model",
+    "DEFAULT_FORMS",
+    "DEFAULT_OBSERVER",
+    "ColourModel",
+    "FitReport",
+    "ModelForm",
+    "delta_e2000",
+    "expand",
+    "fit_colour_model",
+    "leave_one_out_de2000",
+    "select_colour_model",
 ]
 
 
-def leave_one_out_de2000(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, *,
-                         illuminant_xy: np.ndarray) -> np.ndarray:
+def leave_one_out_de2000(
+    rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, *, illuminant_xy: np.ndarray
+) -> np.ndarray:
     """(n,) dE2000 of each patch as predicted by ``form`` fitted on the other n - 1 patches."""
     rgb, xyz = checked_patches(rgb, xyz, form.terms + 1)
     xy = checked_xy(illuminant_xy)
     return delta_e2000(_loo_predictions(rgb, xyz, form, xy), xyz, illuminant_xy=xy)
 
 
-def _loo_predictions(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray) -> np.ndarray:
+def _loo_predictions(
+    rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray
+) -> np.ndarray:
     rows = []
     for i in range(len(rgb)):
-        model = fit_checked(np.delete(rgb, i, axis=0), np.delete(xyz, i, axis=0), form, xy, DEFAULT_OBSERVER)
+        model = fit_checked(
+            np.delete(rgb, i, axis=0), np.delete(xyz, i, axis=0), form, xy, DEFAULT_OBSERVER
+        )
         rows.append(model.apply(rgb[i : i + 1])[0])
     return np.array(rows)
 
@@ -72,12 +85,22 @@ class FitReport:
 def _report(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray) -> FitReport:
     limit = len(rgb) - MIN_DEGREES_OF_FREEDOM
     if form.terms > limit:
-        reason = f"{form.terms} terms > {len(rgb)} patches - {MIN_DEGREES_OF_FREEDOM} degrees of freedom"
+        reason = (
+            f"{form.terms} terms > {len(rgb)} patches - {MIN_DEGREES_OF_FREEDOM} degrees of freedom"
+        )
         return FitReport(form.name, form.terms, *([float("nan")] * 4), skipped=reason)
-    train = delta_e2000(fit_checked(rgb, xyz, form, xy, DEFAULT_OBSERVER).apply(rgb), xyz, illuminant_xy=xy)
+    train = delta_e2000(
+        fit_checked(rgb, xyz, form, xy, DEFAULT_OBSERVER).apply(rgb), xyz, illuminant_xy=xy
+    )
     loo = delta_e2000(_loo_predictions(rgb, xyz, form, xy), xyz, illuminant_xy=xy)
-    return FitReport(form.name, form.terms, float(train.mean()), float(train.max()),
-                     float(loo.mean()), float(loo.max()))
+    return FitReport(
+        form.name,
+        form.terms,
+        float(train.mean()),
+        float(train.max()),
+        float(loo.mean()),
+        float(loo.max()),
+    )
 
 
 def _best(reports: Sequence[FitReport]) -> FitReport:
@@ -87,9 +110,14 @@ def _best(reports: Sequence[FitReport]) -> FitReport:
     return min(tied, key=lambda r: (r.terms, r.loo_mean_de2000))
 
 
-def select_colour_model(rgb: np.ndarray, xyz: np.ndarray, forms: Sequence[ModelForm] = DEFAULT_FORMS, *,
-                        illuminant_xy: np.ndarray, observer: str = DEFAULT_OBSERVER,
-                        ) -> tuple[ColourModel, tuple[FitReport, ...]]:
+def select_colour_model(
+    rgb: np.ndarray,
+    xyz: np.ndarray,
+    forms: Sequence[ModelForm] = DEFAULT_FORMS,
+    *,
+    illuminant_xy: np.ndarray,
+    observer: str = DEFAULT_OBSERVER,
+) -> tuple[ColourModel, tuple[FitReport, ...]]:
     """Fit every form with terms <= n - MIN_DEGREES_OF_FREEDOM, pick the lowest leave-one-out
     mean dE2000 (within LOO_TIE_DE2000: fewer terms), refit it on all n >= MIN_PATCHES patches.
     Returns the model and one report per form, in the order of ``forms``."""
@@ -97,10 +125,16 @@ def select_colour_model(rgb: np.ndarray, xyz: np.ndarray, forms: Sequence[ModelF
     xy = checked_xy(illuminant_xy)
     reports = tuple(_report(rgb, xyz, form, xy) for form in forms)
     if all(r.skipped for r in reports):
-        raise ValueError(f"no candidate form fits {len(rgb)} patches with {MIN_DEGREES_OF_FREEDOM} spare; "
-                         "photograph more patches or pass simpler forms")
+        raise ValueError(
+            f"no candidate form fits {len(rgb)} patches with {MIN_DEGREES_OF_FREEDOM} spare; "
+            "photograph more patches or pass simpler forms"
+        )
     best = _best(reports)
     form = next(f for f in forms if f.name == best.form_name)
-    logger.info("colour model %s: LOO dE2000 mean %.2f max %.2f", best.form_name, best.loo_mean_de2000,
-                best.loo_max_de2000)
+    logger.info(
+        "colour model %s: LOO dE2000 mean %.2f max %.2f",
+        best.form_name,
+        best.loo_mean_de2000,
+        best.loo_max_de2000,
+    )
     return fit_checked(rgb, xyz, form, xy, observer), reports

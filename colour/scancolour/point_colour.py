@@ -10,19 +10,28 @@ so the kernel can never drift from the forms the models were fitted with.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import numpy as np
 
-from scancolour.point_colour_kernels import OUT_LAB, OUT_LAB_OTHER_WHITE, OUT_XYZ, POOLED, POOLED_COVERING, POOLED_NONE, colour_points_kernel
 from scancolour.lighting import LightGeometry
 from scancolour.model_forms import ModelForm, expand
 from scancolour.models import ColourModel
+from scancolour.point_colour_kernels import (
+    OUT_LAB,
+    OUT_LAB_OTHER_WHITE,
+    OUT_XYZ,
+    POOLED,
+    POOLED_COVERING,
+    POOLED_NONE,
+    colour_points_kernel,
+)
+
 
 @dataclass(frozen=True)
 class ColourSettings:
@@ -60,7 +69,7 @@ MAX_DENOMINATOR = 12
 """Largest denominator an exponent of a model term may have (root-polynomial 4: 1/4)."""
 
 
-@lru_cache(maxsize=None)
+@cache
 def exponent_table(form: ModelForm) -> tuple[np.ndarray, int]:
     """(terms, 3) int64 numerators and their common denominator: term t of ``expand`` is
     r^(e[t,0]/d) g^(e[t,1]/d) b^(e[t,2]/d) for positive rgb. Solved from ``expand`` at a few
@@ -68,20 +77,32 @@ def exponent_table(form: ModelForm) -> tuple[np.ndarray, int]:
     form is not such a monomial table)."""
     rng = np.random.default_rng(1)
     rgb = rng.uniform(0.3, 3.0, (8, 3))
-    exponents = np.linalg.lstsq(np.log(rgb), np.log(expand(rgb, form)), rcond=None)[0].T  # (terms, 3)
-    fractions = [[Fraction(float(e)).limit_denominator(MAX_DENOMINATOR) for e in row] for row in exponents]
+    exponents = np.linalg.lstsq(np.log(rgb), np.log(expand(rgb, form)), rcond=None)[
+        0
+    ].T  # (terms, 3)
+    fractions = [
+        [Fraction(float(e)).limit_denominator(MAX_DENOMINATOR) for e in row] for row in exponents
+    ]
     denominator = math.lcm(*(f.denominator for row in fractions for f in row))
-    numerators = np.array([[int(f * denominator) for f in row] for row in fractions], dtype=np.int64)
+    numerators = np.array(
+        [[int(f * denominator) for f in row] for row in fractions], dtype=np.int64
+    )
     check = rng.uniform(0.05, 20.0, (16, 3))
-    if not np.allclose(monomials(check, numerators, denominator), expand(check, form), rtol=1e-12, atol=0.0):
-        raise ValueError(f"model form {form.name}: its terms are not monomials with exponents of denominator <= {MAX_DENOMINATOR}")
+    if not np.allclose(
+        monomials(check, numerators, denominator), expand(check, form), rtol=1e-12, atol=0.0
+    ):
+        raise ValueError(
+            f"model form {form.name}: its terms are not monomials with exponents of denominator <= {MAX_DENOMINATOR}"
+        )
     numerators.flags.writeable = False
     return numerators, denominator
 
 
 def monomials(rgb: np.ndarray, numerators: np.ndarray, denominator: int) -> np.ndarray:
     """(n, terms) the monomials of an exponent table at rgb (n, 3) > 0 (numpy, for checks)."""
-    return np.prod(np.asarray(rgb, dtype=np.float64)[:, None, :] ** (numerators[None] / denominator), axis=2)
+    return np.prod(
+        np.asarray(rgb, dtype=np.float64)[:, None, :] ** (numerators[None] / denominator), axis=2
+    )
 
 
 def white_xyz(illuminant_xy: np.ndarray) -> np.ndarray:
@@ -100,28 +121,54 @@ def _root_steps(denominator: int) -> tuple[int, int, int]:
     return squares, cubes, denominator
 
 
-def _model_tables(models: Sequence[ColourModel], illuminant_xy: np.ndarray) -> tuple[np.ndarray, ...]:
+def _model_tables(
+    models: Sequence[ColourModel], illuminant_xy: np.ndarray
+) -> tuple[np.ndarray, ...]:
     """Models packed for the kernel: exponents (k, T, 3) int64 (T the most terms); per model
     (terms, top power, square roots, cube roots, other root, what it predicts) (k, 6) int64;
     matrices (k, T, 3) zero-padded; each model's white XYZ (k, 3)."""
     k, most = len(models), max(m.form.terms for m in models)
-    exponents, matrices, ints = np.zeros((k, most, 3), np.int64), np.zeros((k, most, 3)), np.zeros((k, 6), np.int64)
+    exponents, matrices, ints = (
+        np.zeros((k, most, 3), np.int64),
+        np.zeros((k, most, 3)),
+        np.zeros((k, 6), np.int64),
+    )
     for j, model in enumerate(models):
         numerators, denominator = exponent_table(model.form)
-        same_white = np.array_equal(model.illuminant_xy, np.asarray(illuminant_xy, dtype=np.float64))
-        output = OUT_XYZ if not model.form.targets_lab else (OUT_LAB if same_white else OUT_LAB_OTHER_WHITE)
-        ints[j] = (len(numerators), max(int(numerators.max()), 1), *_root_steps(denominator), output)
-        exponents[j, :len(numerators)], matrices[j, :len(numerators)] = numerators, model.matrix
+        same_white = np.array_equal(
+            model.illuminant_xy, np.asarray(illuminant_xy, dtype=np.float64)
+        )
+        output = (
+            OUT_XYZ
+            if not model.form.targets_lab
+            else (OUT_LAB if same_white else OUT_LAB_OTHER_WHITE)
+        )
+        ints[j] = (
+            len(numerators),
+            max(int(numerators.max()), 1),
+            *_root_steps(denominator),
+            output,
+        )
+        exponents[j, : len(numerators)], matrices[j, : len(numerators)] = numerators, model.matrix
     return exponents, ints, matrices, np.array([white_xyz(m.illuminant_xy) for m in models])
 
 
-def _light_tables(lights: Sequence[LightGeometry], chart_irradiance: Sequence[float]) -> tuple[np.ndarray, ...]:
+def _light_tables(
+    lights: Sequence[LightGeometry], chart_irradiance: Sequence[float]
+) -> tuple[np.ndarray, ...]:
     """Positions (k, 3), axes (k, 3) and (emission exponent, reference distance mm, chart
     irradiance) (k, 3), float64."""
-    return (np.array([light.position_mm for light in lights], dtype=np.float64),
-            np.array([light.axis for light in lights], dtype=np.float64),
-            np.array([(light.emission_exponent, light.reference_distance_mm, chart) for light, chart in zip(lights, chart_irradiance)],
-                     dtype=np.float64))
+    return (
+        np.array([light.position_mm for light in lights], dtype=np.float64),
+        np.array([light.axis for light in lights], dtype=np.float64),
+        np.array(
+            [
+                (light.emission_exponent, light.reference_distance_mm, chart)
+                for light, chart in zip(lights, chart_irradiance, strict=True)
+            ],
+            dtype=np.float64,
+        ),
+    )
 
 
 def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
@@ -134,22 +181,42 @@ def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
     if any(tuple(float(e) for e in image.exposures_ms) != exposures for image in images):
         raise ValueError("every light's exposure stack must have the same exposures")
     raws = tuple(np.ascontiguousarray(image.raw) for image in images)
-    if raws[0].ndim != 3 or raws[0].dtype not in (np.int16, np.int32) or any(r.shape != raws[0].shape or r.dtype != raws[0].dtype for r in raws):
-        raise ValueError(f"every light's raw frames must be (E, h, w) int16 or int32 of one shape; got {sorted({(r.shape, str(r.dtype)) for r in raws})}")
-    if any(not np.array_equal(image.cell_channels, images[0].cell_channels) or image.saturated_dn != images[0].saturated_dn
-           for image in images):
-        raise ValueError("every light's frames must come from one camera (one Bayer pattern and raw type)")
+    if (
+        raws[0].ndim != 3
+        or raws[0].dtype not in (np.int16, np.int32)
+        or any(r.shape != raws[0].shape or r.dtype != raws[0].dtype for r in raws)
+    ):
+        raise ValueError(
+            f"every light's raw frames must be (E, h, w) int16 or int32 of one shape; got {sorted({(r.shape, str(r.dtype)) for r in raws})}"
+        )
+    if any(
+        not np.array_equal(image.cell_channels, images[0].cell_channels)
+        or image.saturated_dn != images[0].saturated_dn
+        for image in images
+    ):
+        raise ValueError(
+            "every light's frames must come from one camera (one Bayer pattern and raw type)"
+        )
     pooled = images[0].chroma is not None
     cells = (*raws[0].shape[:1], -(-raws[0].shape[1] // 2), -(-raws[0].shape[2] // 2), 3)
     if any((image.chroma is not None) != pooled for image in images):
         raise ValueError("every light's frames must be made with the same chroma window")
-    chromas = tuple(np.ascontiguousarray(image.chroma) if pooled else np.zeros((1, 1, 1, 3), np.float32) for image in images)
+    chromas = tuple(
+        np.ascontiguousarray(image.chroma) if pooled else np.zeros((1, 1, 1, 3), np.float32)
+        for image in images
+    )
     if pooled and any(c.shape != cells or c.dtype != np.float32 for c in chromas):
         raise ValueError(f"every light's chroma must be {cells} float32")
-    return {"raws": raws, "chromas": chromas, "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64),
-            "pooled": POOLED_NONE if not pooled else (POOLED_COVERING if min(i.chroma_window_cells for i in images) >= 3 else POOLED),
-            "channels": np.ascontiguousarray(images[0].cell_channels, dtype=np.int64),
-            "saturated_dn": int(images[0].saturated_dn)}
+    return {
+        "raws": raws,
+        "chromas": chromas,
+        "exposure_scale": np.array([exposures[0] / e for e in exposures], dtype=np.float64),
+        "pooled": POOLED_NONE
+        if not pooled
+        else (POOLED_COVERING if min(i.chroma_window_cells for i in images) >= 3 else POOLED),
+        "channels": np.ascontiguousarray(images[0].cell_channels, dtype=np.int64),
+        "saturated_dn": int(images[0].saturated_dn),
+    }
 
 
 def _settings_table(settings: ColourSettings) -> np.ndarray:
@@ -157,8 +224,16 @@ def _settings_table(settings: ColourSettings) -> np.ndarray:
     lit image is outside it, -1: none is); the cone in degrees; min images; 1 for the mean."""
     cosine = float(np.cos(np.radians(settings.specular_cone_deg)))
     cone2 = 2.0 if settings.specular_cone_deg <= 0 else (cosine * cosine if cosine > 0 else -1.0)
-    return np.array([settings.min_irradiance_ratio, cone2, settings.specular_cone_deg, settings.min_images,
-                     settings.ab_statistic == "mean"], dtype=np.float64)
+    return np.array(
+        [
+            settings.min_irradiance_ratio,
+            cone2,
+            settings.specular_cone_deg,
+            settings.min_images,
+            settings.ab_statistic == "mean",
+        ],
+        dtype=np.float64,
+    )
 
 
 def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -166,7 +241,10 @@ def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     pixels = np.ascontiguousarray(pixels)
     if pixels.ndim != 2 or pixels.shape[1] != 2 or pixels.dtype.kind not in "iu":
         raise ValueError(f"pixels must be (n, 2) integer (x, y); got {pixels.shape} {pixels.dtype}")
-    x, y = pixels[:, 0], pixels[:, 1]  # column by column: numpy reduces (n, 2) along axis 0 sixteen times slower
+    x, y = (
+        pixels[:, 0],
+        pixels[:, 1],
+    )  # column by column: numpy reduces (n, 2) along axis 0 sixteen times slower
     if len(pixels) and (x.min() < 0 or y.min() < 0 or x.max() >= shape[-1] or y.max() >= shape[-2]):
         raise ValueError(f"pixels must lie inside the {shape[-1]} x {shape[-2]} images")
     return pixels
@@ -174,17 +252,39 @@ def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 def _check_out(out: PointColour, n: int, k: int, keep_signals: bool) -> None:
     """ValueError unless ``out`` holds C-contiguous arrays of the result's shapes and types."""
-    wanted = [(out.xyz, (n, 3), np.float32), (out.lab, (n, 3), np.float32), (out.images, (n,), np.uint8)]
+    wanted = [
+        (out.xyz, (n, 3), np.float32),
+        (out.lab, (n, 3), np.float32),
+        (out.images, (n,), np.uint8),
+    ]
     wanted += [(out.image_signal, (n, k), np.float32)] if keep_signals else []
     for array, shape, dtype in wanted:
-        if not isinstance(array, np.ndarray) or array.shape != shape or array.dtype != dtype or not array.flags.c_contiguous:
-            raise ValueError(f"out arrays must be C-contiguous {', '.join(f'{s} {d.__name__}' for _, s, d in wanted)}")
+        if (
+            not isinstance(array, np.ndarray)
+            or array.shape != shape
+            or array.dtype != dtype
+            or not array.flags.c_contiguous
+        ):
+            raise ValueError(
+                f"out arrays must be C-contiguous {', '.join(f'{s} {d.__name__}' for _, s, d in wanted)}"
+            )
 
 
-def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, images: Sequence[Any],
-                  lights: Sequence[LightGeometry], camera_centre_mm: np.ndarray, chart_irradiance: Sequence[float],
-                  models: Sequence[ColourModel], *, illuminant_xy: np.ndarray, settings: ColourSettings = ColourSettings(),
-                  keep_signals: bool = False, out: PointColour | None = None) -> PointColour:
+def colour_points(
+    points: np.ndarray,
+    normals: np.ndarray,
+    pixels: np.ndarray,
+    images: Sequence[Any],
+    lights: Sequence[LightGeometry],
+    camera_centre_mm: np.ndarray,
+    chart_irradiance: Sequence[float],
+    models: Sequence[ColourModel],
+    *,
+    illuminant_xy: np.ndarray,
+    settings: ColourSettings = ColourSettings(),
+    keep_signals: bool = False,
+    out: PointColour | None = None,
+) -> PointColour:
     """Colour of n points seen by one camera under k lights, in parallel over the points.
 
     points: (n, 3) head frame mm; normals: (n, 3) unit (a row with a NaN: the direction from
@@ -204,19 +304,53 @@ def colour_points(points: np.ndarray, normals: np.ndarray, pixels: np.ndarray, i
     if settings.ab_statistic not in ("median", "mean"):
         raise ValueError(f"ab_statistic must be 'median' or 'mean', not {settings.ab_statistic!r}")
     if not len(images) == len(lights) == len(chart_irradiance) == len(models) > 0:
-        raise ValueError(f"need one light, chart irradiance and model per image; got {len(images)}, {len(lights)}, "
-                         f"{len(chart_irradiance)}, {len(models)}")
-    points, normals = np.ascontiguousarray(points, np.float32), np.ascontiguousarray(normals, np.float32)
-    if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape or len(pixels) != len(points):
-        raise ValueError(f"points and normals must be (n, 3) and pixels (n, 2); got {points.shape}, {normals.shape}, {np.shape(pixels)}")
+        raise ValueError(
+            f"need one light, chart irradiance and model per image; got {len(images)}, {len(lights)}, "
+            f"{len(chart_irradiance)}, {len(models)}"
+        )
+    points, normals = (
+        np.ascontiguousarray(points, np.float32),
+        np.ascontiguousarray(normals, np.float32),
+    )
+    if (
+        points.ndim != 2
+        or points.shape[1] != 3
+        or normals.shape != points.shape
+        or len(pixels) != len(points)
+    ):
+        raise ValueError(
+            f"points and normals must be (n, 3) and pixels (n, 2); got {points.shape}, {normals.shape}, {np.shape(pixels)}"
+        )
     arrays = _image_tuples(images)
     pixels = _checked_pixels(pixels, arrays["raws"][0].shape)
     n, k = len(points), len(images)
     if out is None:
-        out = PointColour(np.empty((n, 3), np.float32), np.empty((n, 3), np.float32), np.empty(n, np.uint8), np.empty((n, k), np.float32) if keep_signals else None)
+        out = PointColour(
+            np.empty((n, 3), np.float32),
+            np.empty((n, 3), np.float32),
+            np.empty(n, np.uint8),
+            np.empty((n, k), np.float32) if keep_signals else None,
+        )
     _check_out(out, n, k, keep_signals)
     signal = out.image_signal if keep_signals else np.empty((0, k), np.float32)
-    colour_points_kernel(points, normals, pixels, *arrays.values(), np.ascontiguousarray(camera_centre_mm, dtype=np.float64).reshape(3),
-                         *_light_tables(lights, chart_irradiance), _settings_table(settings), *_model_tables(models, illuminant_xy),
-                         white_xyz(illuminant_xy), out.xyz, out.lab, out.images, keep_signals, signal)
-    return out if keep_signals or out.image_signal is None else PointColour(out.xyz, out.lab, out.images)
+    colour_points_kernel(
+        points,
+        normals,
+        pixels,
+        *arrays.values(),
+        np.ascontiguousarray(camera_centre_mm, dtype=np.float64).reshape(3),
+        *_light_tables(lights, chart_irradiance),
+        _settings_table(settings),
+        *_model_tables(models, illuminant_xy),
+        white_xyz(illuminant_xy),
+        out.xyz,
+        out.lab,
+        out.images,
+        keep_signals,
+        signal,
+    )
+    return (
+        out
+        if keep_signals or out.image_signal is None
+        else PointColour(out.xyz, out.lab, out.images)
+    )

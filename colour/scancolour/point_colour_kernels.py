@@ -39,6 +39,7 @@ _EPSILON, _KAPPA_116, _F_EPSILON = 216.0 / 24389.0, 841.0 / 108.0, 24.0 / 116.0
 def _bits(typingctx, value):  # type: ignore[no-untyped-def]
     def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
         return builder.bitcast(args[0], ir.IntType(64))
+
     return types.uint64(types.float64), codegen
 
 
@@ -46,6 +47,7 @@ def _bits(typingctx, value):  # type: ignore[no-untyped-def]
 def _double(typingctx, value):  # type: ignore[no-untyped-def]
     def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
         return builder.bitcast(args[0], ir.DoubleType())
+
     return types.float64(types.uint64), codegen
 
 
@@ -53,7 +55,9 @@ def _double(typingctx, value):  # type: ignore[no-untyped-def]
 def _refined_cbrt(x):  # pragma: no cover - compiled
     """Cube root of a positive normal x within 0.7 ulp, by multiplications only (SIMD):
     y = x ** (-1/3) guessed from the bits, two fourth-order steps, x y^2 and a Newton step."""
-    third = (_bits(x) >> np.uint64(32)) * np.uint64(0xAAAAAAAB) >> np.uint64(33)  # high word // 3, as SIMD does it
+    third = (_bits(x) >> np.uint64(32)) * np.uint64(0xAAAAAAAB) >> np.uint64(
+        33
+    )  # high word // 3, as SIMD does it
     y = _double((_RCBRT_MAGIC - third) << np.uint64(32))
     for _ in range(2):
         e = 1.0 - x * (y * y) * y
@@ -99,7 +103,11 @@ def _xyz_to_lab(xyz, m, inverse_white, lab):  # pragma: no cover - compiled
     """lab (3, B) from xyz (3, B) for the first m points (colour-science's XYZ_to_Lab)."""
     rare = 0
     for i in range(m):
-        t0, t1, t2 = xyz[0, i] * inverse_white[0], xyz[1, i] * inverse_white[1], xyz[2, i] * inverse_white[2]
+        t0, t1, t2 = (
+            xyz[0, i] * inverse_white[0],
+            xyz[1, i] * inverse_white[1],
+            xyz[2, i] * inverse_white[2],
+        )
         f0, f1, f2 = _f(t0), _f(t1), _f(t2)
         lab[0, i], lab[1, i], lab[2, i] = 116.0 * f1 - 16.0, 500.0 * (f0 - f1), 200.0 * (f1 - f2)
         rare += ~((t0 < _CBRT_HIGH) & (t1 < _CBRT_HIGH) & (t2 < _CBRT_HIGH))
@@ -107,15 +115,28 @@ def _xyz_to_lab(xyz, m, inverse_white, lab):  # pragma: no cover - compiled
         t = xyz[:, i] * inverse_white
         if not (t[0] < _CBRT_HIGH and t[1] < _CBRT_HIGH and t[2] < _CBRT_HIGH):
             f = np.where(t > _EPSILON, np.cbrt(t), _KAPPA_116 * t + 16.0 / 116.0)
-            lab[0, i], lab[1, i], lab[2, i] = 116.0 * f[1] - 16.0, 500.0 * (f[0] - f[1]), 200.0 * (f[1] - f[2])
+            lab[0, i], lab[1, i], lab[2, i] = (
+                116.0 * f[1] - 16.0,
+                500.0 * (f[0] - f[1]),
+                200.0 * (f[1] - f[2]),
+            )
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _model_lab(rgb, m, exponents, model, matrix, model_white, inverse_white, powers, xyz, ratio, lab):  # pragma: no cover
+def _model_lab(
+    rgb, m, exponents, model, matrix, model_white, inverse_white, powers, xyz, ratio, lab
+):  # pragma: no cover
     """lab (3, B) of one model at the first m of corrected rgb (3, B) > 0: each term a product
     of integer powers of the channels' roots. model: (terms, top power, square roots, cube
     roots, other root, output); powers (3, top + 1, B) with powers[:, 0] = 1; xyz, ratio (3, B)."""
-    terms, top, squares, cubes, other, output = model[0], model[1], model[2], model[3], model[4], model[5]
+    terms, top, squares, cubes, other, output = (
+        model[0],
+        model[1],
+        model[2],
+        model[3],
+        model[4],
+        model[5],
+    )
     for c in range(3):
         first = powers[c, 1]
         first[:m] = rgb[c, :m]
@@ -146,28 +167,51 @@ def _model_lab(rgb, m, exponents, model, matrix, model_white, inverse_white, pow
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _load_points(points, normals, pixels, camera_centre, start, m, geometry, where):  # pragma: no cover - compiled
+def _load_points(
+    points, normals, pixels, camera_centre, start, m, geometry, where
+):  # pragma: no cover - compiled
     """geometry (9, B): points, normals (towards the head origin where unknown) and unit
     directions to the camera of points start..start + m, float64; where (2, B): x, y."""
     for i in range(m):
-        p0, p1, p2 = np.float64(points[start + i, 0]), np.float64(points[start + i, 1]), np.float64(points[start + i, 2])
-        n0, n1, n2 = np.float64(normals[start + i, 0]), np.float64(normals[start + i, 1]), np.float64(normals[start + i, 2])
+        p0, p1, p2 = (
+            np.float64(points[start + i, 0]),
+            np.float64(points[start + i, 1]),
+            np.float64(points[start + i, 2]),
+        )
+        n0, n1, n2 = (
+            np.float64(normals[start + i, 0]),
+            np.float64(normals[start + i, 1]),
+            np.float64(normals[start + i, 2]),
+        )
         if not (np.isfinite(n0) and np.isfinite(n1) and np.isfinite(n2)):
             length = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
             n0, n1, n2 = -p0 / length, -p1 / length, -p2 / length
         c0, c1, c2 = camera_centre[0] - p0, camera_centre[1] - p1, camera_centre[2] - p2
         inverse = 1.0 / np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        geometry[0, i], geometry[1, i], geometry[2, i], geometry[3, i], geometry[4, i], geometry[5, i] = p0, p1, p2, n0, n1, n2
+        (
+            geometry[0, i],
+            geometry[1, i],
+            geometry[2, i],
+            geometry[3, i],
+            geometry[4, i],
+            geometry[5, i],
+        ) = p0, p1, p2, n0, n1, n2
         geometry[6, i], geometry[7, i], geometry[8, i] = c0 * inverse, c1 * inverse, c2 * inverse
         where[0, i], where[1, i] = pixels[start + i, 0], pixels[start + i, 1]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_at_points(geometry, m, position, axis, exponent, reference, irradiance, cosine2, factor):  # pragma: no cover
+def _light_at_points(
+    geometry, m, position, axis, exponent, reference, irradiance, cosine2, factor
+):  # pragma: no cover
     """irradiance (B,): scancolour.lighting.relative_irradiance of one light; cosine2 (B,):
     the squared cosine of scancolour.lighting.mirror_angle_deg (at most 1); factor scratch."""
     for i in range(m):
-        d0, d1, d2 = position[0] - geometry[0, i], position[1] - geometry[1, i], position[2] - geometry[2, i]
+        d0, d1, d2 = (
+            position[0] - geometry[0, i],
+            position[1] - geometry[1, i],
+            position[2] - geometry[2, i],
+        )
         inverse = 1.0 / np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         d0, d1, d2 = d0 * inverse, d1 * inverse, d2 * inverse
         incidence = geometry[3, i] * d0 + geometry[4, i] * d1 + geometry[5, i] * d2
@@ -207,16 +251,36 @@ def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - comp
     v00, v01, v02 = raw[e, up, left], raw[e, up, x], raw[e, up, right]
     v10, v11, v12 = raw[e, y, left], raw[e, y, x], raw[e, y, right]
     v20, v21, v22 = raw[e, down, left], raw[e, down, x], raw[e, down, right]
-    saturated = ((v00 == saturated_dn) | (v01 == saturated_dn) | (v02 == saturated_dn) | (v10 == saturated_dn) | (v11 == saturated_dn)
-                 | (v12 == saturated_dn) | (v20 == saturated_dn) | (v21 == saturated_dn) | (v22 == saturated_dn))
+    saturated = (
+        (v00 == saturated_dn)
+        | (v01 == saturated_dn)
+        | (v02 == saturated_dn)
+        | (v10 == saturated_dn)
+        | (v11 == saturated_dn)
+        | (v12 == saturated_dn)
+        | (v20 == saturated_dn)
+        | (v21 == saturated_dn)
+        | (v22 == saturated_dn)
+    )
     own, beside = channels[y & 1, x & 1], channels[y & 1, 1 - (x & 1)]
     centre = np.float64(v11)
     if own == 1:
-        across, along = (np.float64(v10) + np.float64(v12)) / 2.0, (np.float64(v01) + np.float64(v21)) / 2.0
-        return (across, centre, along, saturated) if beside == 0 else (along, centre, across, saturated)
+        across, along = (
+            (np.float64(v10) + np.float64(v12)) / 2.0,
+            (np.float64(v01) + np.float64(v21)) / 2.0,
+        )
+        return (
+            (across, centre, along, saturated)
+            if beside == 0
+            else (along, centre, across, saturated)
+        )
     orthogonal = (np.float64(v01) + np.float64(v21) + np.float64(v10) + np.float64(v12)) / 4.0
     diagonal = (np.float64(v00) + np.float64(v02) + np.float64(v20) + np.float64(v22)) / 4.0
-    return (centre, orthogonal, diagonal, saturated) if own == 0 else (diagonal, orthogonal, centre, saturated)
+    return (
+        (centre, orthogonal, diagonal, saturated)
+        if own == 0
+        else (diagonal, orthogonal, centre, saturated)
+    )
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -225,7 +289,12 @@ def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
     if channels[y & 1, x & 1] == 1:
         return np.float64(raw[e, y, x])
     up, down, left, right = _neighbours(y, x, raw.shape[1], raw.shape[2])
-    return (np.float64(raw[e, up, x]) + np.float64(raw[e, down, x]) + np.float64(raw[e, y, left]) + np.float64(raw[e, y, right])) / 4.0
+    return (
+        np.float64(raw[e, up, x])
+        + np.float64(raw[e, down, x])
+        + np.float64(raw[e, y, left])
+        + np.float64(raw[e, y, right])
+    ) / 4.0
 
 
 @numba.njit(cache=True)
@@ -242,15 +311,19 @@ def _reach(channels):  # pragma: no cover - compiled
                     site_y, site_x = np.float64(sy), np.float64(sx)
         for py in range(2):
             for px in range(2):
-                reach[py, px, c, 0], reach[py, px, c, 1] = abs(py - site_y) / 2.0, abs(px - site_x) / 2.0
+                reach[py, px, c, 0], reach[py, px, c, 1] = (
+                    abs(py - site_y) / 2.0,
+                    abs(px - site_x) / 2.0,
+                )
     return reach
 
 
 @numba.njit(cache=True, inline="always")
 def _between(own, along, across, corner, c, wy, wx):  # pragma: no cover - compiled
     """Colour c of four cells' means (3,), bilinear: the neighbour along x weighs wx, along y wy."""
-    return ((1.0 - wy) * ((1.0 - wx) * np.float64(own[c]) + wx * np.float64(along[c]))
-            + wy * ((1.0 - wx) * np.float64(across[c]) + wx * np.float64(corner[c])))
+    return (1.0 - wy) * ((1.0 - wx) * np.float64(own[c]) + wx * np.float64(along[c])) + wy * (
+        (1.0 - wx) * np.float64(across[c]) + wx * np.float64(corner[c])
+    )
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -262,25 +335,57 @@ def _chroma_at(chroma, e, y, x, reach):  # pragma: no cover - compiled
     row_beside = min(max(row + (1 if y & 1 else -1), 0), chroma.shape[1] - 1)
     column_beside = min(max(column + (1 if x & 1 else -1), 0), chroma.shape[2] - 1)
     own = chroma[e, row, column]
-    along, across, corner = chroma[e, row, column_beside], chroma[e, row_beside, column], chroma[e, row_beside, column_beside]
-    if not (np.isfinite(along[1]) and np.isfinite(across[1]) and np.isfinite(corner[1])):  # a cell is NaN in all three or none
+    along, across, corner = (
+        chroma[e, row, column_beside],
+        chroma[e, row_beside, column],
+        chroma[e, row_beside, column_beside],
+    )
+    if not (
+        np.isfinite(along[1]) and np.isfinite(across[1]) and np.isfinite(corner[1])
+    ):  # a cell is NaN in all three or none
         return np.float64(own[0]), np.float64(own[1]), np.float64(own[2])
     weights = reach[y & 1, x & 1]
-    return (_between(own, along, across, corner, 0, weights[0, 0], weights[0, 1]),
-            _between(own, along, across, corner, 1, weights[1, 0], weights[1, 1]),
-            _between(own, along, across, corner, 2, weights[2, 0], weights[2, 1]))
+    return (
+        _between(own, along, across, corner, 0, weights[0, 0], weights[0, 1]),
+        _between(own, along, across, corner, 1, weights[1, 0], weights[1, 1]),
+        _between(own, along, across, corner, 2, weights[2, 0], weights[2, 1]),
+    )
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, reach, saturated_dn, chart, settings, irradiance, cosine2,
-                  exposure, lit, outside, rgb, keep_signals, signal):  # pragma: no cover
+def _light_images(
+    m,
+    where,
+    raw,
+    chroma,
+    exposure_scale,
+    pooled,
+    channels,
+    reach,
+    saturated_dn,
+    chart,
+    settings,
+    irradiance,
+    cosine2,
+    exposure,
+    lit,
+    outside,
+    rgb,
+    keep_signals,
+    signal,
+):  # pragma: no cover
     """For one light at the block's points: lit (B,) (unsaturated at some exposure, lit well
     enough, signal in every channel), outside (B,) (lit, outside the specular cone), rgb
     (3, B) corrected for the irradiance (headdriver ExposureStack.rgb_at: the longest exposure
     unsaturated, in DN of the first; red and blue from the window's chroma where pooled and
     the window held no saturated value) and, with keep_signals, signal (B,); exposure (B,)
     scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled), reach: :func:`_reach` of channels."""
-    exposures, min_ratio, cos_cone2, cone_deg = exposure_scale.shape[0], settings[0], settings[1], settings[2]
+    exposures, min_ratio, cos_cone2, cone_deg = (
+        exposure_scale.shape[0],
+        settings[0],
+        settings[1],
+        settings[2],
+    )
     exposure[:m] = -1
     for e in range(exposures - 1, -1, -1):  # the longest exposure first
         for i in range(m):
@@ -290,7 +395,9 @@ def _light_images(m, where, raw, chroma, exposure_scale, pooled, channels, reach
             mean_r, mean_g, mean_b = np.nan, np.nan, np.nan
             if pooled:
                 mean_r, mean_g, mean_b = _chroma_at(chroma, e, y, x, reach)
-            if pooled == POOLED_COVERING and np.isfinite(mean_g):  # the window, and so the pixel's 3 x 3, held no saturated value
+            if pooled == POOLED_COVERING and np.isfinite(
+                mean_g
+            ):  # the window, and so the pixel's 3 x 3, held no saturated value
                 r, g, b = np.nan, _pixel_green(raw, e, y, x, channels), np.nan
             else:
                 r, g, b, saturated = _pixel_rgb(raw, e, y, x, channels, saturated_dn)
@@ -335,7 +442,11 @@ def _keep_farthest(lit, outside, cosine2, m, min_images, count):  # pragma: no c
         for _ in range(min_images):
             best = -1
             for j in range(k):
-                if lit[j, i] and not outside[j, i] and (best < 0 or cosine2[j, i] < cosine2[best, i]):
+                if (
+                    lit[j, i]
+                    and not outside[j, i]
+                    and (best < 0 or cosine2[j, i] < cosine2[best, i])
+                ):
                     best = j
             if best >= 0:
                 outside[best, i] = True
@@ -365,7 +476,9 @@ def _median(values, count):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _combine(lab, usable, m, ab_mean, count, ends, total, values, out):  # pragma: no cover - compiled
+def _combine(
+    lab, usable, m, ab_mean, count, ends, total, values, out
+):  # pragma: no cover - compiled
     """scancolour.combine.combine_lab of the block's points: out (3, B) from lab (k, 3, B)
     where usable (k, B) (a finite per-image CIELab); count (B,) how many were. With three or
     more the darkest and brightest (by L*, ties in image order: the first lowest, the last
@@ -395,16 +508,41 @@ def _combine(lab, usable, m, ab_mean, count, ends, total, values, out):  # pragm
             continue
         for c in range(1 if ab_mean else 3):
             n = 0
-            for j in range(k):  # the kept images' values (written always, counted where kept: no branch)
+            for j in range(
+                k
+            ):  # the kept images' values (written always, counted where kept: no branch)
                 values[n] = lab[j, c, i]
                 n += usable[j, i] & (j != ends[0, i]) & (j != ends[1, i])
             out[c, i] = _median(values, n)
 
 
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True, error_model="numpy")
-def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale, pooled, channels, saturated_dn, camera_centre,
-                         light_position, light_axis, light_scalars, settings, exponents, models, matrices, model_whites, white,
-                         out_xyz, out_lab, out_images, keep_signals, out_signal):  # pragma: no cover
+def colour_points_kernel(
+    points,
+    normals,
+    pixels,
+    raws,
+    chromas,
+    exposure_scale,
+    pooled,
+    channels,
+    saturated_dn,
+    camera_centre,
+    light_position,
+    light_axis,
+    light_scalars,
+    settings,
+    exponents,
+    models,
+    matrices,
+    model_whites,
+    white,
+    out_xyz,
+    out_lab,
+    out_images,
+    keep_signals,
+    out_signal,
+):  # pragma: no cover
     """Per-point colour of n points of one camera under k lights (scancolour.point_colour.colour_points).
 
     points, normals: (n, 3) head frame mm (a NaN normal: towards the head origin); pixels (n, 2)
@@ -423,40 +561,116 @@ def colour_points_kernel(points, normals, pixels, raws, chromas, exposure_scale,
     blocks = (n + BLOCK - 1) // BLOCK
     reach = _reach(channels)
     for task in numba.prange((blocks + BLOCKS_PER_TASK - 1) // BLOCKS_PER_TASK):
-        geometry, where, irradiance, cosine2 = np.empty((9, BLOCK)), np.empty((2, BLOCK), np.int64), np.empty((k, BLOCK)), np.empty((k, BLOCK))
-        lit, usable, rows = np.empty((k, BLOCK), np.bool_), np.empty((k, BLOCK), np.bool_), np.empty(BLOCK, np.int64)
-        rgb, chosen, lab, compact = np.empty((k, 3, BLOCK)), np.empty((3, BLOCK)), np.empty((k, 3, BLOCK)), np.empty((3, 3, BLOCK))
+        geometry, where, irradiance, cosine2 = (
+            np.empty((9, BLOCK)),
+            np.empty((2, BLOCK), np.int64),
+            np.empty((k, BLOCK)),
+            np.empty((k, BLOCK)),
+        )
+        lit, usable, rows = (
+            np.empty((k, BLOCK), np.bool_),
+            np.empty((k, BLOCK), np.bool_),
+            np.empty(BLOCK, np.int64),
+        )
+        rgb, chosen, lab, compact = (
+            np.empty((k, 3, BLOCK)),
+            np.empty((3, BLOCK)),
+            np.empty((k, 3, BLOCK)),
+            np.empty((3, 3, BLOCK)),
+        )
         powers = np.ones((3, max(models[:, 1].max(), 1) + 1, BLOCK))
         signal, values, combined = np.empty((k, BLOCK)), np.empty(k), np.empty((3, BLOCK))
-        exposure, counts, ends = np.empty(BLOCK, np.int64), np.empty(BLOCK, np.int64), np.empty((2, BLOCK), np.int64)
+        exposure, counts, ends = (
+            np.empty(BLOCK, np.int64),
+            np.empty(BLOCK, np.int64),
+            np.empty((2, BLOCK), np.int64),
+        )
         inverse_white = 1.0 / white
         for block in range(task * BLOCKS_PER_TASK, min(blocks, (task + 1) * BLOCKS_PER_TASK)):
             start = block * BLOCK
             m = min(BLOCK, n - start)
             _load_points(points, normals, pixels, camera_centre, start, m, geometry, where)
             for j in range(k):
-                _light_at_points(geometry, m, light_position[j], light_axis[j], light_scalars[j, 0], light_scalars[j, 1],
-                                 irradiance[j], cosine2[j], compact[0, 0])
-                _light_images(m, where, raws[j], chromas[j], exposure_scale, pooled, channels, reach, saturated_dn, light_scalars[j, 2],
-                              settings, irradiance[j], cosine2[j], exposure, lit[j], usable[j], rgb[j], keep_signals, signal[j])
+                _light_at_points(
+                    geometry,
+                    m,
+                    light_position[j],
+                    light_axis[j],
+                    light_scalars[j, 0],
+                    light_scalars[j, 1],
+                    irradiance[j],
+                    cosine2[j],
+                    compact[0, 0],
+                )
+                _light_images(
+                    m,
+                    where,
+                    raws[j],
+                    chromas[j],
+                    exposure_scale,
+                    pooled,
+                    channels,
+                    reach,
+                    saturated_dn,
+                    light_scalars[j, 2],
+                    settings,
+                    irradiance[j],
+                    cosine2[j],
+                    exposure,
+                    lit[j],
+                    usable[j],
+                    rgb[j],
+                    keep_signals,
+                    signal[j],
+                )
             _keep_farthest(lit, usable, cosine2, m, int(settings[3]), counts)
             for j in range(k):  # each model only where its image is usable
                 count = 0
                 for i in range(m):
-                    rows[count], chosen[0, count], chosen[1, count], chosen[2, count] = i, rgb[j, 0, i], rgb[j, 1, i], rgb[j, 2, i]
+                    rows[count], chosen[0, count], chosen[1, count], chosen[2, count] = (
+                        i,
+                        rgb[j, 0, i],
+                        rgb[j, 1, i],
+                        rgb[j, 2, i],
+                    )
                     count += usable[j, i]
-                _model_lab(chosen, count, exponents[j], models[j], matrices[j], model_whites[j], inverse_white, powers,
-                           compact[0], compact[1], compact[2])
+                _model_lab(
+                    chosen,
+                    count,
+                    exponents[j],
+                    models[j],
+                    matrices[j],
+                    model_whites[j],
+                    inverse_white,
+                    powers,
+                    compact[0],
+                    compact[1],
+                    compact[2],
+                )
                 for q in range(count):  # a per-image CIELab that is not finite is not usable
-                    lab[j, 0, rows[q]], lab[j, 1, rows[q]], lab[j, 2, rows[q]] = compact[2, 0, q], compact[2, 1, q], compact[2, 2, q]
-                    usable[j, rows[q]] = np.isfinite(compact[2, 0, q]) & np.isfinite(compact[2, 1, q]) & np.isfinite(compact[2, 2, q])
+                    lab[j, 0, rows[q]], lab[j, 1, rows[q]], lab[j, 2, rows[q]] = (
+                        compact[2, 0, q],
+                        compact[2, 1, q],
+                        compact[2, 2, q],
+                    )
+                    usable[j, rows[q]] = (
+                        np.isfinite(compact[2, 0, q])
+                        & np.isfinite(compact[2, 1, q])
+                        & np.isfinite(compact[2, 2, q])
+                    )
             _combine(lab, usable, m, settings[4] > 0, counts, ends, compact[0], values, combined)
             for i in range(m):
                 out_images[start + i] = counts[i]
                 if counts[i] == 0:
                     out_lab[start + i, :], out_xyz[start + i, :] = np.nan, np.nan
                 else:
-                    out_lab[start + i, 0], out_lab[start + i, 1], out_lab[start + i, 2] = combined[0, i], combined[1, i], combined[2, i]
-                    out_xyz[start + i, 0], out_xyz[start + i, 1], out_xyz[start + i, 2] = _lab_to_xyz(combined[0, i], combined[1, i], combined[2, i], white)
+                    out_lab[start + i, 0], out_lab[start + i, 1], out_lab[start + i, 2] = (
+                        combined[0, i],
+                        combined[1, i],
+                        combined[2, i],
+                    )
+                    out_xyz[start + i, 0], out_xyz[start + i, 1], out_xyz[start + i, 2] = (
+                        _lab_to_xyz(combined[0, i], combined[1, i], combined[2, i], white)
+                    )
                 if keep_signals:
                     out_signal[start + i, :] = signal[:, i]

@@ -11,16 +11,21 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import colour
 import numpy as np
 
+import colour
 from scancolour.combine import combine_lab
 from scancolour.models import ColourModel
 from scancolour.point_colour import ColourSettings, PointColour
 
 
-def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.ndarray, mirror_deg: np.ndarray,
-                  settings: ColourSettings) -> np.ndarray:
+def usable_images(
+    rgb: np.ndarray,
+    saturated: np.ndarray,
+    irradiance_ratio: np.ndarray,
+    mirror_deg: np.ndarray,
+    settings: ColourSettings,
+) -> np.ndarray:
     """(n, k) bool: unsaturated, lit well enough, with signal in every channel, and outside
     the specular cone (or among the ``min_images`` farthest from it)."""
     lit = ~saturated & (irradiance_ratio >= settings.min_irradiance_ratio) & (rgb > 0).all(axis=2)
@@ -33,15 +38,26 @@ def usable_images(rgb: np.ndarray, saturated: np.ndarray, irradiance_ratio: np.n
     return outside
 
 
-def _signals(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, lit: np.ndarray) -> np.ndarray:
+def _signals(
+    rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, lit: np.ndarray
+) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         signal = rgb[..., 1] / irradiance
     return np.where(saturated, np.inf, np.where(lit, signal, np.nan)).astype(np.float32)
 
 
-def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray, mirror_deg: np.ndarray,
-                 chart_irradiance: Sequence[float], models: Sequence[ColourModel], *, illuminant_xy: np.ndarray,
-                 settings: ColourSettings = ColourSettings(), keep_signals: bool = False) -> PointColour:
+def point_colour(
+    rgb: np.ndarray,
+    saturated: np.ndarray,
+    irradiance: np.ndarray,
+    mirror_deg: np.ndarray,
+    chart_irradiance: Sequence[float],
+    models: Sequence[ColourModel],
+    *,
+    illuminant_xy: np.ndarray,
+    settings: ColourSettings = ColourSettings(),
+    keep_signals: bool = False,
+) -> PointColour:
     """Colour of n points from k lights' images.
 
     rgb: (n, k, 3) linear camera RGB of the light alone (ambient removed); saturated: (n, k)
@@ -52,8 +68,12 @@ def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray,
     ``keep_signals``: also return each image's corrected signal (to inspect highlights).
     """
     rgb, irradiance = np.asarray(rgb, dtype=np.float64), np.asarray(irradiance, dtype=np.float64)
-    usable_ratio = irradiance / np.asarray(chart_irradiance)[None, :] >= settings.min_irradiance_ratio
-    usable = usable_images(rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], mirror_deg, settings)
+    usable_ratio = (
+        irradiance / np.asarray(chart_irradiance)[None, :] >= settings.min_irradiance_ratio
+    )
+    usable = usable_images(
+        rgb, saturated, irradiance / np.asarray(chart_irradiance)[None, :], mirror_deg, settings
+    )
     lab = np.full(rgb.shape, np.nan)
     for j, model in enumerate(models):
         rows = np.flatnonzero(usable[:, j])
@@ -61,4 +81,9 @@ def point_colour(rgb: np.ndarray, saturated: np.ndarray, irradiance: np.ndarray,
         lab[rows, j] = colour.XYZ_to_Lab(xyz, illuminant_xy)
     combined = combine_lab(lab, usable, ab_statistic=settings.ab_statistic)
     xyz = np.asarray(colour.Lab_to_XYZ(combined.lab, illuminant_xy), dtype=np.float64)
-    return PointColour(xyz, combined.lab, combined.images.astype(np.uint8), _signals(rgb, saturated, irradiance, usable_ratio) if keep_signals else None)
+    return PointColour(
+        xyz,
+        combined.lab,
+        combined.images.astype(np.uint8),
+        _signals(rgb, saturated, irradiance, usable_ratio) if keep_signals else None,
+    )

@@ -3,15 +3,18 @@ observer, on the 0-1 scale (a perfect white diffuser has Y = 1), and that white'
 
 from __future__ import annotations
 
-import colour
 import numpy as np
+
+import colour
 
 ILLUMINANT = "D65"
 OBSERVER = "CIE 1931 2 Degree Standard Observer"
 
 
 def _cmfs_and_illuminant(shape: colour.SpectralShape) -> tuple:
-    with colour.utilities.suppress_warnings(colour_runtime_warnings=True):  # interpolating 1 nm data to 5 nm is intended
+    with colour.utilities.suppress_warnings(
+        colour_runtime_warnings=True
+    ):  # interpolating 1 nm data to 5 nm is intended
         cmfs = colour.MSDS_CMFS[OBSERVER].copy().align(shape)
         illuminant = colour.SDS_ILLUMINANTS[ILLUMINANT].copy().align(shape)
     return cmfs, illuminant
@@ -22,7 +25,9 @@ def reference_xyz(reflectances: np.ndarray, shape: colour.SpectralShape) -> np.n
     cmfs, illuminant = _cmfs_and_illuminant(shape)
     values = np.asarray(reflectances, dtype=np.float64)
     if values.ndim != 2 or values.shape[1] != len(shape.wavelengths):
-        raise ValueError(f"reflectances must be (k, {len(shape.wavelengths)}) on {shape}, got {values.shape}")
+        raise ValueError(
+            f"reflectances must be (k, {len(shape.wavelengths)}) on {shape}, got {values.shape}"
+        )
     xyz = colour.msds_to_XYZ(values, cmfs, illuminant, method="Integration", shape=shape)
     return np.asarray(xyz, dtype=np.float64) / 100.0
 

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-import colour
 import numpy as np
+
+import colour
 
 D65_2DEG_XY = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
 NO_COLOUR_RGB = (128, 128, 128)
@@ -25,7 +26,9 @@ _EPSILON = 6.0 / 29.0  # CIE 1976: where the cube root gives way to the linear s
 def _xyz_to_linear_srgb(illuminant_xy: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """The white's XYZ (3,) for Y = 1 and the (3, 3) matrix from XYZ relative to it to linear sRGB."""
     xy = np.asarray(illuminant_xy, dtype=np.float64)
-    matrix = colour.XYZ_to_RGB(np.eye(3), colourspace="sRGB", illuminant=xy, apply_cctf_encoding=False).T
+    matrix = colour.XYZ_to_RGB(
+        np.eye(3), colourspace="sRGB", illuminant=xy, apply_cctf_encoding=False
+    ).T
     return colour.xy_to_XYZ(xy), matrix
 
 
@@ -36,7 +39,10 @@ def lab_to_srgb(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> 
     out-of-gamut colours clipped, NaN rows NaN. ``lab`` is not modified."""
     lab = np.asarray(lab)
     lab = lab.astype(lab.dtype if lab.dtype == np.float32 else np.float64, copy=False)
-    white, matrix = (a.astype(lab.dtype) for a in _xyz_to_linear_srgb(tuple(float(v) for v in np.asarray(illuminant_xy).ravel())))
+    white, matrix = (
+        a.astype(lab.dtype)
+        for a in _xyz_to_linear_srgb(tuple(float(v) for v in np.asarray(illuminant_xy).ravel()))
+    )
     fy = (lab[:, 0] + 16.0) / 116.0
     f = np.stack([fy + lab[:, 1] / 500.0, fy, fy - lab[:, 2] / 200.0], axis=1)
     xyz = np.where(f > _EPSILON, f**3, 3.0 * _EPSILON**2 * (f - 4.0 / 29.0)) * white

@@ -85,8 +85,15 @@ def fit_plane(points: np.ndarray) -> PlaneFit:
     return PlaneFit(centroid, normal, (points - centroid) @ normal, points)
 
 
-def find_spheres(points: np.ndarray, radius_mm: float, *, count: int, tolerance_mm: float = INLIER_TOLERANCE_MM,
-                 seed: int = 0, iterations: int = 2000) -> list[SphereFit]:
+def find_spheres(
+    points: np.ndarray,
+    radius_mm: float,
+    *,
+    count: int,
+    tolerance_mm: float = INLIER_TOLERANCE_MM,
+    seed: int = 0,
+    iterations: int = 2000,
+) -> list[SphereFit]:
     """The ``count`` spheres of about ``radius_mm`` with most points within ``tolerance_mm``:
     RANSAC on 4-point spheres whose points lie within a diameter of each other, each winner
     refit by least squares on its inliers."""
@@ -94,7 +101,9 @@ def find_spheres(points: np.ndarray, radius_mm: float, *, count: int, tolerance_
     remaining = np.asarray(points, dtype=np.float64)
     found = []
     for _ in range(count):
-        sample = remaining[rng.choice(len(remaining), min(len(remaining), RANSAC_SAMPLE), replace=False)]
+        sample = remaining[
+            rng.choice(len(remaining), min(len(remaining), RANSAC_SAMPLE), replace=False)
+        ]
         tree = cKDTree(sample)
         best, best_count, needed = None, 0, iterations
         for trial in range(iterations):
@@ -104,7 +113,11 @@ def find_spheres(points: np.ndarray, radius_mm: float, *, count: int, tolerance_
             candidate = _sphere_through(sample[rng.choice(near, 4, replace=False)])
             if candidate is None or abs(candidate[1] - radius_mm) > 2 * tolerance_mm:
                 continue
-            inliers = int((np.abs(np.linalg.norm(sample - candidate[0], axis=1) - radius_mm) < tolerance_mm).sum())
+            inliers = int(
+                (
+                    np.abs(np.linalg.norm(sample - candidate[0], axis=1) - radius_mm) < tolerance_mm
+                ).sum()
+            )
             if inliers > best_count:
                 best, best_count = candidate[0], inliers
                 needed = _ransac_trials(best_count / len(sample), 4)
@@ -128,7 +141,13 @@ def _sphere_through(four: np.ndarray) -> tuple[np.ndarray, float] | None:
     return (solution[:3], float(np.sqrt(value))) if value > 0 else None
 
 
-def find_plane(points: np.ndarray, *, tolerance_mm: float = INLIER_TOLERANCE_MM, seed: int = 0, iterations: int = 500) -> PlaneFit:
+def find_plane(
+    points: np.ndarray,
+    *,
+    tolerance_mm: float = INLIER_TOLERANCE_MM,
+    seed: int = 0,
+    iterations: int = 500,
+) -> PlaneFit:
     """The plane with most points within ``tolerance_mm`` (RANSAC), refit on its inliers."""
     rng = np.random.default_rng(seed)
     points = np.asarray(points, dtype=np.float64)

@@ -27,8 +27,12 @@ class CornerSet:
 def grey_image(raw: np.ndarray, *, bayer_pattern: str, black_level: float) -> np.ndarray:
     """8-bit grey image (h, w) of a raw Bayer frame, scaled so its 99.5th percentile is 240."""
     bgr_code = demosaic_code(bayer_pattern)
-    grey_code = {cv2.COLOR_BayerBG2BGR: cv2.COLOR_BayerBG2GRAY, cv2.COLOR_BayerRG2BGR: cv2.COLOR_BayerRG2GRAY,
-                 cv2.COLOR_BayerGB2BGR: cv2.COLOR_BayerGB2GRAY, cv2.COLOR_BayerGR2BGR: cv2.COLOR_BayerGR2GRAY}[bgr_code]
+    grey_code = {
+        cv2.COLOR_BayerBG2BGR: cv2.COLOR_BayerBG2GRAY,
+        cv2.COLOR_BayerRG2BGR: cv2.COLOR_BayerRG2GRAY,
+        cv2.COLOR_BayerGB2BGR: cv2.COLOR_BayerGB2GRAY,
+        cv2.COLOR_BayerGR2BGR: cv2.COLOR_BayerGR2GRAY,
+    }[bgr_code]
     signal = np.maximum(raw.astype(np.float32) - black_level, 0)
     top = max(float(np.percentile(signal, 99.5)), 1.0)
     mosaic = np.clip(signal * (240.0 / top), 0, 255).astype(np.uint8)
@@ -43,7 +47,9 @@ def detect_corners(grey: np.ndarray, board: cv2.aruco.CharucoBoard) -> CornerSet
     return CornerSet(ids.ravel().astype(int), corners.reshape(-1, 2).astype(np.float64))
 
 
-def projector_corners(corners: CornerSet, position_x: np.ndarray, position_y: np.ndarray, *, radius_px: int) -> CornerSet:
+def projector_corners(
+    corners: CornerSet, position_x: np.ndarray, position_y: np.ndarray, *, radius_px: int
+) -> CornerSet:
     """Projector coordinates of ``corners`` from decoded column and row maps (h, w) px.
 
     Around each corner the decoded pixels within ``radius_px`` define a local homography
@@ -51,7 +57,7 @@ def projector_corners(corners: CornerSet, position_x: np.ndarray, position_y: np
     position; corners with fewer than MIN_SAMPLES decoded neighbours are dropped."""
     h, w = position_x.shape
     ids, points = [], []
-    for corner_id, (cx, cy) in zip(corners.ids, corners.points):
+    for corner_id, (cx, cy) in zip(corners.ids, corners.points, strict=True):
         x0, x1 = max(int(cx) - radius_px, 0), min(int(cx) + radius_px + 1, w)
         y0, y1 = max(int(cy) - radius_px, 0), min(int(cy) + radius_px + 1, h)
         u, v = position_x[y0:y1, x0:x1], position_y[y0:y1, x0:x1]
@@ -81,8 +87,14 @@ class DenseSamples:
         return len(self.pixels)
 
 
-def dense_samples(corners: CornerSet, position_x: np.ndarray, position_y: np.ndarray, *, count: int,
-                  rng: np.random.Generator) -> DenseSamples:
+def dense_samples(
+    corners: CornerSet,
+    position_x: np.ndarray,
+    position_y: np.ndarray,
+    *,
+    count: int,
+    rng: np.random.Generator,
+) -> DenseSamples:
     """Up to ``count`` decoded pixels inside the hull of the detected corners (so on the
     board), drawn at random."""
     empty = DenseSamples(np.zeros((0, 2)), np.zeros((0, 2)))
@@ -97,5 +109,7 @@ def dense_samples(corners: CornerSet, position_x: np.ndarray, position_y: np.nda
         return empty
     pick = rng.choice(len(ys), size=min(count, len(ys)), replace=False)
     pixels = np.stack([xs[pick], ys[pick]], axis=1).astype(np.float64)
-    projector = np.stack([position_x[ys[pick], xs[pick]], position_y[ys[pick], xs[pick]]], axis=1).astype(np.float64)
+    projector = np.stack(
+        [position_x[ys[pick], xs[pick]], position_y[ys[pick], xs[pick]]], axis=1
+    ).astype(np.float64)
     return DenseSamples(pixels, projector)

@@ -47,7 +47,9 @@ def _pack_model(model: CameraModel) -> np.ndarray:
 
 
 def _unpack_model(values: np.ndarray, like: CameraModel) -> CameraModel:
-    return CameraModel(like.width, like.height, *map(float, values[:4]), tuple(map(float, values[4:9])))
+    return CameraModel(
+        like.width, like.height, *map(float, values[:4]), tuple(map(float, values[4:9]))
+    )
 
 
 def _pack_pose(T: np.ndarray) -> np.ndarray:
@@ -62,10 +64,14 @@ def _unpack_pose(values: np.ndarray) -> np.ndarray:
 
 
 def _matrix(intrinsics: np.ndarray) -> np.ndarray:
-    return np.array([[intrinsics[0], 0, intrinsics[2]], [0, intrinsics[1], intrinsics[3]], [0, 0, 1.0]])
+    return np.array(
+        [[intrinsics[0], 0, intrinsics[2]], [0, intrinsics[1], intrinsics[3]], [0, 0, 1.0]]
+    )
 
 
-def _project(intrinsics: np.ndarray, rvec: np.ndarray, tvec: np.ndarray, points: np.ndarray) -> np.ndarray:
+def _project(
+    intrinsics: np.ndarray, rvec: np.ndarray, tvec: np.ndarray, points: np.ndarray
+) -> np.ndarray:
     image, _ = cv2.projectPoints(points, rvec, tvec, _matrix(intrinsics), intrinsics[4:9])
     return image.reshape(-1, 2)
 
@@ -73,18 +79,35 @@ def _project(intrinsics: np.ndarray, rvec: np.ndarray, tvec: np.ndarray, points:
 class HeadBundle:
     """The parameter vector: 3 x intrinsics, 2 x camera pose in head, views x board pose."""
 
-    def __init__(self, devices: tuple[CameraModel, CameraModel, CameraModel], T_head_cams: tuple[np.ndarray, np.ndarray],
-                 T_head_boards: list[np.ndarray], observations: Observations, dense: DenseObservations | None = None) -> None:
+    def __init__(
+        self,
+        devices: tuple[CameraModel, CameraModel, CameraModel],
+        T_head_cams: tuple[np.ndarray, np.ndarray],
+        T_head_boards: list[np.ndarray],
+        observations: Observations,
+        dense: DenseObservations | None = None,
+    ) -> None:
         self.devices, self.observations, self.views = devices, observations, len(T_head_boards)
-        self.dense = dense if dense is not None else DenseObservations(np.zeros(0, int), np.zeros(0, int), np.zeros((0, 2)), np.zeros((0, 2)))
-        self.x0 = np.concatenate([*[_pack_model(d) for d in devices], *[_pack_pose(np.linalg.inv(T)) for T in T_head_cams],
-                                  *[_pack_pose(T) for T in T_head_boards]])
+        self.dense = (
+            dense
+            if dense is not None
+            else DenseObservations(
+                np.zeros(0, int), np.zeros(0, int), np.zeros((0, 2)), np.zeros((0, 2))
+            )
+        )
+        self.x0 = np.concatenate(
+            [
+                *[_pack_model(d) for d in devices],
+                *[_pack_pose(np.linalg.inv(T)) for T in T_head_cams],
+                *[_pack_pose(T) for T in T_head_boards],
+            ]
+        )
 
     def _split(self, x: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
-        intrinsics = [x[i * INTRINSICS:(i + 1) * INTRINSICS] for i in range(3)]
+        intrinsics = [x[i * INTRINSICS : (i + 1) * INTRINSICS] for i in range(3)]
         base = 3 * INTRINSICS
-        cams = [x[base + i * POSE: base + (i + 1) * POSE] for i in range(2)]
-        boards = x[base + 2 * POSE:].reshape(self.views, POSE)
+        cams = [x[base + i * POSE : base + (i + 1) * POSE] for i in range(2)]
+        boards = x[base + 2 * POSE :].reshape(self.views, POSE)
         return intrinsics, cams, boards
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
@@ -104,13 +127,17 @@ class HeadBundle:
                 if rows.size == 0:
                     continue
                 K, dist = _matrix(intrinsics[c]), intrinsics[c][4:9]
-                xy = cv2.undistortPointsIter(dense.pixels[rows].reshape(-1, 1, 2), K, dist, None, None, UNDISTORT).reshape(-1, 2)
+                xy = cv2.undistortPointsIter(
+                    dense.pixels[rows].reshape(-1, 1, 2), K, dist, None, None, UNDISTORT
+                ).reshape(-1, 2)
                 T_head_cam = np.linalg.inv(_unpack_pose(cams[c]))
                 rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1) @ T_head_cam[:3, :3].T
                 origin = T_head_cam[:3, 3]
                 t = ((point - origin) @ normal) / (rays @ normal)
                 hits = origin + t[:, None] * rays
-                out[rows] = _project(intrinsics[2], np.zeros(3), np.zeros(3), hits) - dense.projector[rows]
+                out[rows] = (
+                    _project(intrinsics[2], np.zeros(3), np.zeros(3), hits) - dense.projector[rows]
+                )
         return out.ravel()
 
     def _corner_residuals(self, x: np.ndarray) -> np.ndarray:
@@ -125,7 +152,10 @@ class HeadBundle:
                     continue
                 T = T_head_board if device == 2 else _unpack_pose(cams[device]) @ T_head_board
                 rvec, tvec = cv2.Rodrigues(T[:3, :3])[0], T[:3, 3].copy()
-                out[rows] = _project(intrinsics[device], rvec, tvec, obs.board_points[rows]) - obs.pixels[rows]
+                out[rows] = (
+                    _project(intrinsics[device], rvec, tvec, obs.board_points[rows])
+                    - obs.pixels[rows]
+                )
         return out.ravel()
 
     def sparsity(self) -> lil_matrix:
@@ -133,28 +163,39 @@ class HeadBundle:
         corners = len(obs.device)
         pattern = lil_matrix((2 * (corners + len(dense.camera)), len(self.x0)), dtype=np.int8)
         base = 3 * INTRINSICS
-        for row, (device, view) in enumerate(zip(obs.device, obs.view)):
+        for row, (device, view) in enumerate(zip(obs.device, obs.view, strict=True)):
             for k in (2 * row, 2 * row + 1):
-                pattern[k, device * INTRINSICS:(device + 1) * INTRINSICS] = 1
+                pattern[k, device * INTRINSICS : (device + 1) * INTRINSICS] = 1
                 if device < 2:
-                    pattern[k, base + device * POSE: base + (device + 1) * POSE] = 1
+                    pattern[k, base + device * POSE : base + (device + 1) * POSE] = 1
                 start = base + 2 * POSE + view * POSE
-                pattern[k, start:start + POSE] = 1
-        for row, (camera, view) in enumerate(zip(dense.camera, dense.view)):
+                pattern[k, start : start + POSE] = 1
+        for row, (camera, view) in enumerate(zip(dense.camera, dense.view, strict=True)):
             for k in (2 * (corners + row), 2 * (corners + row) + 1):
-                pattern[k, camera * INTRINSICS:(camera + 1) * INTRINSICS] = 1
-                pattern[k, 2 * INTRINSICS:3 * INTRINSICS] = 1
-                pattern[k, base + camera * POSE: base + (camera + 1) * POSE] = 1
+                pattern[k, camera * INTRINSICS : (camera + 1) * INTRINSICS] = 1
+                pattern[k, 2 * INTRINSICS : 3 * INTRINSICS] = 1
+                pattern[k, base + camera * POSE : base + (camera + 1) * POSE] = 1
                 start = base + 2 * POSE + view * POSE
-                pattern[k, start:start + POSE] = 1
+                pattern[k, start : start + POSE] = 1
         return pattern
 
     def solve(self) -> tuple[tuple[CameraModel, ...], tuple[np.ndarray, np.ndarray], float]:
         """Refined (cam0, cam1, projector), (T_head_cam0, T_head_cam1), RMS px."""
-        result = least_squares(self.residuals, self.x0, jac_sparsity=self.sparsity(), method="trf", x_scale="jac",
-                               loss="soft_l1", f_scale=0.5, max_nfev=60)
+        result = least_squares(
+            self.residuals,
+            self.x0,
+            jac_sparsity=self.sparsity(),
+            method="trf",
+            x_scale="jac",
+            loss="soft_l1",
+            f_scale=0.5,
+            max_nfev=60,
+        )
         intrinsics, cams, _ = self._split(result.x)
-        models = tuple(_unpack_model(values, like) for values, like in zip(intrinsics, self.devices))
+        models = tuple(
+            _unpack_model(values, like)
+            for values, like in zip(intrinsics, self.devices, strict=True)
+        )
         T_head_cams = tuple(np.linalg.inv(_unpack_pose(c)) for c in cams)
         rms = float(np.sqrt(np.mean(self._corner_residuals(result.x) ** 2)))
         return models, T_head_cams, rms

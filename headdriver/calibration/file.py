@@ -9,7 +9,7 @@ Saved as versioned JSON with an id that every scan records.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -56,27 +56,38 @@ class HeadCalibration:
     def save(self, path: Path | str) -> Path:
         path = Path(path)
         document = {
-            "format": FORMAT_NAME, "version": FORMAT_VERSION, "id": self.id,
+            "format": FORMAT_NAME,
+            "version": FORMAT_VERSION,
+            "id": self.id,
             "cameras": [c.to_dict() for c in self.cameras],
             "T_head_cams": [np.asarray(T).tolist() for T in self.T_head_cams],
-            "projector": self.projector.to_dict(), "report": self.report, "camera_serials": list(self.camera_serials),
+            "projector": self.projector.to_dict(),
+            "report": self.report,
+            "camera_serials": list(self.camera_serials),
         }
         return write_json_atomic(path, document)
 
     @classmethod
     def load(cls, path: Path | str) -> HeadCalibration:
         path = Path(path)
-        document = read_json(path, CalibrationFileError, missing="no such calibration file; run `cell calibrate head` first",
-                             damaged="restore the file from a copy")
+        document = read_json(
+            path,
+            CalibrationFileError,
+            missing="no such calibration file; run `cell calibrate head` first",
+            damaged="restore the file from a copy",
+        )
         if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
             raise CalibrationFileError(
                 f"{path}: not a scancell head calibration version {FORMAT_VERSION} "
                 f"(format {document.get('format')!r}, version {document.get('version')!r})"
             )
         return cls(
-            document["id"], tuple(CameraModel.from_dict(c) for c in document["cameras"]),
+            document["id"],
+            tuple(CameraModel.from_dict(c) for c in document["cameras"]),
             tuple(np.array(T, dtype=np.float64) for T in document["T_head_cams"]),
-            CameraModel.from_dict(document["projector"]), document.get("report", {}), tuple(document.get("camera_serials", ())),
+            CameraModel.from_dict(document["projector"]),
+            document.get("report", {}),
+            tuple(document.get("camera_serials", ())),
         )
 
     def check_cameras(self, serials: tuple[str, ...]) -> None:
@@ -91,4 +102,4 @@ class HeadCalibration:
 
 def new_calibration_id(prefix: str = "head") -> str:
     """A calibration id: ``head-YYYYMMDD-HHMMSS`` (UTC)."""
-    return f"{prefix}-{datetime.now(timezone.utc).strftime('%Y%m%d-%H%M%S')}"
+    return f"{prefix}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}"

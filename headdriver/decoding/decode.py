@@ -12,13 +12,13 @@ import numpy as np
 from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import RawCapture
 from headdriver.decoding.decode_kernels import decode_hdr, discontinuity_filter
+from headdriver.decoding.point_lists import compact_pixels, first_rows
+from headdriver.decoding.stereo import stereo_triangulate
+from headdriver.decoding.triangulation import triangulate
 from headdriver.interfaces import SensorInfo
 from headdriver.patterns import sequence_from_list
 from headdriver.scan import Scan
 from headdriver.sequence_layout import SequenceLayout, layout_of
-from headdriver.decoding.stereo import stereo_triangulate
-from headdriver.decoding.point_lists import compact_pixels, first_rows
-from headdriver.decoding.triangulation import triangulate
 
 logger = logging.getLogger("scancell.headdriver")
 
@@ -70,7 +70,9 @@ class DecodeSettings:
 
     def __post_init__(self) -> None:
         if self.triangulation not in ("stereo", "projector"):
-            raise ValueError(f"triangulation must be 'stereo' or 'projector', not {self.triangulation!r}")
+            raise ValueError(
+                f"triangulation must be 'stereo' or 'projector', not {self.triangulation!r}"
+            )
 
 
 @dataclass
@@ -98,16 +100,27 @@ class CameraMaps:
 FALLBACK_NOISE_FRACTION = 0.002
 """Without the camera's EMVA data the intensity noise is taken as this fraction of full scale
 (so B must reach 1 % of full scale at the default ratio of 5)."""
-CAMERA_DEFAULTS = {"bayer_pattern": "none", "black_level_dn": 0.0, "pixel_pitch_um": 0.0, "model": "unknown", "serial": "unknown"}
+CAMERA_DEFAULTS = {
+    "bayer_pattern": "none",
+    "black_level_dn": 0.0,
+    "pixel_pitch_um": 0.0,
+    "model": "unknown",
+    "serial": "unknown",
+}
 
 
 def _camera_info(capture: RawCapture, name: str) -> SensorInfo:
     """The camera's record, completed for captures from elsewhere (no EMVA data: a fixed
     noise floor; see FALLBACK_NOISE_FRACTION)."""
-    record = {**CAMERA_DEFAULTS, **next(c for c in capture.metadata["cameras"] if c["name"] == name)}
+    record = {
+        **CAMERA_DEFAULTS,
+        **next(c for c in capture.metadata["cameras"] if c["name"] == name),
+    }
     if "electrons_per_dn" not in record or "read_noise_e" not in record:
         record["electrons_per_dn"] = 1e9  # no shot-noise term
-        record["read_noise_e"] = 1e9 * FALLBACK_NOISE_FRACTION * ((1 << int(record["bit_depth"])) - 1)
+        record["read_noise_e"] = (
+            1e9 * FALLBACK_NOISE_FRACTION * ((1 << int(record["bit_depth"])) - 1)
+        )
     return SensorInfo(**{k: record[k] for k in SensorInfo.__dataclass_fields__})
 
 
@@ -120,10 +133,15 @@ def frame_images(capture: RawCapture, camera: str, frame_count: int) -> list[lis
     """[exposure][pattern index] raw (h, w) images of one camera, as stored (8 or 16 bit)."""
     images = []
     for exposure_ms in capture.metadata["exposures_ms"]:
-        records = {r.pattern_index: r for r in capture.select(camera=camera, kind="fringe", exposure_ms=exposure_ms)}
+        records = {
+            r.pattern_index: r
+            for r in capture.select(camera=camera, kind="fringe", exposure_ms=exposure_ms)
+        }
         missing = sorted(set(range(frame_count)) - set(records))
         if missing:
-            raise ValueError(f"capture has no {camera} frames {missing} at {exposure_ms} ms: it is incomplete")
+            raise ValueError(
+                f"capture has no {camera} frames {missing} at {exposure_ms} ms: it is incomplete"
+            )
         images.append([capture.image(records[index].file) for index in range(frame_count)])
     return images
 
@@ -147,36 +165,79 @@ class PixelDecode:
     usable: np.ndarray
 
 
-def decode_pixels(images: np.ndarray | list[list[np.ndarray]], layout: SequenceLayout, info: SensorInfo,
-                  settings: DecodeSettings, projector_width: int) -> PixelDecode:
+def decode_pixels(
+    images: np.ndarray | list[list[np.ndarray]],
+    layout: SequenceLayout,
+    info: SensorInfo,
+    settings: DecodeSettings,
+    projector_width: int,
+) -> PixelDecode:
     """Decode one camera's ``images`` ((exposures, frames, h, w) array, or [exposure][frame]
     (h, w) images) band by band of BAND_ROWS rows. The images are not modified."""
     exposures, frames = len(images), len(images[0])
     h, w = images[0][0].shape
-    out = PixelDecode(*(np.empty((h, w), np.float32) for _ in range(4)), np.empty((h, w), np.int8), np.empty((h, w), np.uint8))
+    out = PixelDecode(
+        *(np.empty((h, w), np.float32) for _ in range(4)),
+        np.empty((h, w), np.int8),
+        np.empty((h, w), np.uint8),
+    )
     band = np.empty((exposures, frames, min(BAND_ROWS, h), w), dtype=np.uint16)
     cos_shift, sin_shift = np.cos(layout.shifts), np.sin(layout.shifts)
     for y0 in range(0, h, BAND_ROWS):
         rows = min(BAND_ROWS, h - y0)
         for e in range(exposures):
             for f in range(frames):
-                band[e, f, :rows] = images[e][f][y0:y0 + rows]
-        rows_out = [a[y0:y0 + rows] for a in (out.position, out.modulation, out.mean, out.exposure, out.usable, out.sigma_px)]
-        decode_hdr(band[:, :, :rows], layout.phase, cos_shift, sin_shift, layout.gray, layout.gray_inverse,
-                   layout.complement, layout.complement_inverse, layout.white, layout.black,
-                   float(layout.period_px), float(projector_width), settings.edge_margin_px, float(info.black_level_dn),
-                   (1 << info.bit_depth) - 1, 1.0 / info.electrons_per_dn, info.read_noise_e / info.electrons_per_dn,
-                   settings.min_modulation_to_noise, *rows_out)
+                band[e, f, :rows] = images[e][f][y0 : y0 + rows]
+        rows_out = [
+            a[y0 : y0 + rows]
+            for a in (
+                out.position,
+                out.modulation,
+                out.mean,
+                out.exposure,
+                out.usable,
+                out.sigma_px,
+            )
+        ]
+        decode_hdr(
+            band[:, :, :rows],
+            layout.phase,
+            cos_shift,
+            sin_shift,
+            layout.gray,
+            layout.gray_inverse,
+            layout.complement,
+            layout.complement_inverse,
+            layout.white,
+            layout.black,
+            float(layout.period_px),
+            float(projector_width),
+            settings.edge_margin_px,
+            float(info.black_level_dn),
+            (1 << info.bit_depth) - 1,
+            1.0 / info.electrons_per_dn,
+            info.read_noise_e / info.electrons_per_dn,
+            settings.min_modulation_to_noise,
+            *rows_out,
+        )
     return out
 
 
-def decode_camera(capture: RawCapture, index: int, calibration: HeadCalibration, settings: DecodeSettings) -> CameraMaps:
+def decode_camera(
+    capture: RawCapture, index: int, calibration: HeadCalibration, settings: DecodeSettings
+) -> CameraMaps:
     """Everything per pixel for camera ``index`` of the capture."""
     name = capture.metadata["cameras"][index]["name"]
     info = _camera_info(capture, name)
     frames = sequence_from_list(capture.metadata["sequence"])
     layout = layout_of(frames)
-    pixels = decode_pixels(frame_images(capture, name, len(frames)), layout, info, settings, calibration.projector.width)
+    pixels = decode_pixels(
+        frame_images(capture, name, len(frames)),
+        layout,
+        info,
+        settings,
+        calibration.projector.width,
+    )
     position = pixels.position
     valid = np.empty(position.shape, dtype=bool)
     threshold_px = settings.filter_threshold_rad * layout.period_px / (2 * np.pi)
@@ -184,32 +245,67 @@ def decode_camera(capture: RawCapture, index: int, calibration: HeadCalibration,
     camera = calibration.for_sensor(index, info.width, info.height)
     T_head_cam = calibration.T_head_cams[index]
     points, sensitivity = triangulate(position, valid, camera, T_head_cam, calibration.projector)
-    usable_per_exposure = np.array([np.count_nonzero(pixels.usable & (1 << e)) for e in range(len(capture.metadata["exposures_ms"]))])
+    usable_per_exposure = np.array(
+        [
+            np.count_nonzero(pixels.usable & (1 << e))
+            for e in range(len(capture.metadata["exposures_ms"]))
+        ]
+    )
     valid &= np.isfinite(points[..., 2])
     sensitivity *= pixels.sigma_px  # now the predicted sigma, mm
-    return CameraMaps(position, pixels.modulation, pixels.mean, pixels.exposure, usable_per_exposure, pixels.usable,
-                      valid, points, sensitivity, pixels.sigma_px, np.zeros(position.shape, dtype=bool))
+    return CameraMaps(
+        position,
+        pixels.modulation,
+        pixels.mean,
+        pixels.exposure,
+        usable_per_exposure,
+        pixels.usable,
+        valid,
+        points,
+        sensitivity,
+        pixels.sigma_px,
+        np.zeros(position.shape, dtype=bool),
+    )
 
 
-def with_stereo(maps: list[CameraMaps], calibration: HeadCalibration, max_shift_mm: float) -> list[CameraMaps]:
+def with_stereo(
+    maps: list[CameraMaps], calibration: HeadCalibration, max_shift_mm: float
+) -> list[CameraMaps]:
     """Each camera's maps with its points re-triangulated against the other camera through
     equal phase where the other camera decoded the spot (see :mod:`headdriver.decoding.stereo`).
     The maps' points and sigma are updated in place (decode made them)."""
-    cameras = [calibration.for_sensor(i, m.position.shape[1], m.position.shape[0]) for i, m in enumerate(maps)]
+    cameras = [
+        calibration.for_sensor(i, m.position.shape[1], m.position.shape[0])
+        for i, m in enumerate(maps)
+    ]
     columns = [np.where(m.valid, m.position, np.nan).astype(np.float32) for m in maps]
     out = []
     for a, b in ((0, 1), (1, 0)):
         m = maps[a]  # its points are NaN wherever it is not valid
-        result = stereo_triangulate(columns[a], m.points, cameras[a], calibration.T_head_cams[a], columns[b], cameras[b],
-                                    calibration.T_head_cams[b], m.sigma_px, maps[b].sigma_px, max_shift_mm=max_shift_mm,
-                                    out=(m.points, m.sigma_mm))
+        result = stereo_triangulate(
+            columns[a],
+            m.points,
+            cameras[a],
+            calibration.T_head_cams[a],
+            columns[b],
+            cameras[b],
+            calibration.T_head_cams[b],
+            m.sigma_px,
+            maps[b].sigma_px,
+            max_shift_mm=max_shift_mm,
+            out=(m.points, m.sigma_mm),
+        )
         m.valid &= ~result.rejected
         out.append(replace(m, stereo=result.matched))
     return out
 
 
-def scan_from_maps(maps: list[CameraMaps], calibration: HeadCalibration, metadata: dict,
-                   normal_baseline_mm: float = DecodeSettings.normal_baseline_mm) -> Scan:
+def scan_from_maps(
+    maps: list[CameraMaps],
+    calibration: HeadCalibration,
+    metadata: dict,
+    normal_baseline_mm: float = DecodeSettings.normal_baseline_mm,
+) -> Scan:
     """The valid pixels of every camera as one point list, with grid normals over about
     ``normal_baseline_mm`` (see :class:`DecodeSettings`)."""
     n = int(sum(np.count_nonzero(m.valid) for m in maps))
@@ -218,9 +314,22 @@ def scan_from_maps(maps: list[CameraMaps], calibration: HeadCalibration, metadat
     camera, pixel = np.empty(n, np.uint8), np.empty((n, 2), np.uint16)
     row = 0
     for index, m in enumerate(maps):
-        compact_pixels(m.valid, m.points, calibration.T_head_cams[index][:3, 3].astype(np.float32), normal_baseline_mm, m.modulation,
-                       m.sigma_mm.astype(np.float32, copy=False), index, first_rows(m.valid, row),
-                       points, normals, modulation, sigma, camera, pixel)
+        compact_pixels(
+            m.valid,
+            m.points,
+            calibration.T_head_cams[index][:3, 3].astype(np.float32),
+            normal_baseline_mm,
+            m.modulation,
+            m.sigma_mm.astype(np.float32, copy=False),
+            index,
+            first_rows(m.valid, row),
+            points,
+            normals,
+            modulation,
+            sigma,
+            camera,
+            pixel,
+        )
         row += int(np.count_nonzero(m.valid))
     return Scan(points, normals, modulation, sigma, camera, pixel, metadata=metadata)
 
@@ -229,17 +338,29 @@ def _sigma_limit(maps: CameraMaps, settings: DecodeSettings) -> np.ndarray | flo
     """Per pixel, the largest predicted sigma (mm) a point may have to be kept."""
     if settings.triangulation != "stereo":
         return np.float32(settings.max_sigma_mm)
-    return np.where(maps.stereo, np.float32(settings.max_sigma_mm), np.float32(settings.max_sigma_projector_mm))
+    return np.where(
+        maps.stereo, np.float32(settings.max_sigma_mm), np.float32(settings.max_sigma_projector_mm)
+    )
 
 
-def decode_capture(capture: RawCapture, calibration: HeadCalibration, settings: DecodeSettings = DecodeSettings()) -> tuple[Scan, list[CameraMaps]]:
+def decode_capture(
+    capture: RawCapture, calibration: HeadCalibration, settings: DecodeSettings = DecodeSettings()
+) -> tuple[Scan, list[CameraMaps]]:
     """The scan of a capture (both cameras merged, head frame) and each camera's maps."""
-    calibration.check_cameras(tuple(str(c.get("serial", "unknown")) for c in capture.metadata["cameras"]))
-    maps = [decode_camera(capture, i, calibration, settings) for i in range(len(capture.metadata["cameras"]))]
+    calibration.check_cameras(
+        tuple(str(c.get("serial", "unknown")) for c in capture.metadata["cameras"])
+    )
+    maps = [
+        decode_camera(capture, i, calibration, settings)
+        for i in range(len(capture.metadata["cameras"]))
+    ]
     if settings.triangulation == "stereo" and len(maps) == 2:
         maps = with_stereo(maps, calibration, settings.stereo_max_shift_mm)
     for m in maps:
         m.valid &= m.sigma_mm <= _sigma_limit(m, settings)
-    metadata = {"capture_id": capture.metadata.get("id"), "calibration_id": calibration.id,
-                "triangulation": settings.triangulation}
+    metadata = {
+        "capture_id": capture.metadata.get("id"),
+        "calibration_id": calibration.id,
+        "triangulation": settings.triangulation,
+    }
     return scan_from_maps(maps, calibration, metadata, settings.normal_baseline_mm), maps

@@ -35,7 +35,9 @@ def _codes_agree(k1, k2, phi):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _fringe_sums(stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x):  # pragma: no cover
+def _fringe_sums(
+    stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x
+):  # pragma: no cover
     """(sin sum, cos sum, mean above black, saturated) of the phase frames of exposure e."""
     s, c, total, saturated = 0.0, 0.0, 0.0, False
     for n in range(phase.shape[0]):
@@ -57,8 +59,21 @@ def _bit(stack, e, frame, inverse, threshold, y, x):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True, inline="always")
-def _period_index(stack, e, gray, gray_inverse, complement, complement_inverse, white, black, mean_dn, phi,
-                  saturation_dn, y, x):  # pragma: no cover - compiled
+def _period_index(
+    stack,
+    e,
+    gray,
+    gray_inverse,
+    complement,
+    complement_inverse,
+    white,
+    black,
+    mean_dn,
+    phi,
+    saturation_dn,
+    y,
+    x,
+):  # pragma: no cover - compiled
     """The period index of a pixel at exposure e, or -1 (saturated code frames, or codes that
     disagree). With the complementary bit the index comes from whichever code has no edge
     near the pixel's phase, so period edges never jump."""
@@ -77,7 +92,12 @@ def _period_index(stack, e, gray, gray_inverse, complement, complement_inverse, 
         return k
     if stack[e, complement, y, x] >= saturation_dn:
         return -1
-    k2 = (_gray_to_binary((code << 1) | _bit(stack, e, complement, complement_inverse, threshold, y, x)) + 1) >> 1
+    k2 = (
+        _gray_to_binary(
+            (code << 1) | _bit(stack, e, complement, complement_inverse, threshold, y, x)
+        )
+        + 1
+    ) >> 1
     if not _codes_agree(k, k2, phi):
         return -1
     if phi < 0.5 * np.pi:
@@ -88,9 +108,32 @@ def _period_index(stack, e, gray, gray_inverse, complement, complement_inverse, 
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complement, complement_inverse,
-               white, black, period, projector_length, edge_margin, black_level, saturation_dn, shot_dn,
-               read_dn, min_ratio, out_x, out_modulation, out_mean, out_exposure, usable, out_sigma_px):  # pragma: no cover
+def decode_hdr(
+    stack,
+    phase,
+    cos_shift,
+    sin_shift,
+    gray,
+    gray_inverse,
+    complement,
+    complement_inverse,
+    white,
+    black,
+    period,
+    projector_length,
+    edge_margin,
+    black_level,
+    saturation_dn,
+    shot_dn,
+    read_dn,
+    min_ratio,
+    out_x,
+    out_modulation,
+    out_mean,
+    out_exposure,
+    usable,
+    out_sigma_px,
+):  # pragma: no cover
     """Decode every pixel of one camera from ``stack`` (exposures, frames, h, w) uint16.
 
     HDR: among the exposures where the pixel is unsaturated and its fringe modulation B is at
@@ -109,14 +152,23 @@ def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complemen
     for y in numba.prange(h):
         sums = np.empty((exposures, 4))
         for x in range(w):
-            out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = np.nan, 0.0, 0.0, -1
+            out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = (
+                np.nan,
+                0.0,
+                0.0,
+                -1,
+            )
             out_sigma_px[y, x] = np.nan
             candidates = 0
             for e in range(exposures):
-                s, c, a, saturated = _fringe_sums(stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x)
+                s, c, a, saturated = _fringe_sums(
+                    stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x
+                )
                 b = 2.0 / steps * np.sqrt(s * s + c * c)
                 sums[e, 0], sums[e, 1], sums[e, 2], sums[e, 3] = s, c, a, b
-                if not saturated and b >= min_ratio * np.sqrt(max(a, 0.0) * shot_dn + read_dn * read_dn):
+                if not saturated and b >= min_ratio * np.sqrt(
+                    max(a, 0.0) * shot_dn + read_dn * read_dn
+                ):
                     candidates |= 1 << e
             usable[y, x] = candidates
             while candidates:
@@ -128,13 +180,31 @@ def decode_hdr(stack, phase, cos_shift, sin_shift, gray, gray_inverse, complemen
                 phi = np.arctan2(sums[best, 0], sums[best, 1])
                 if phi < 0.0:
                     phi += TWO_PI
-                k = _period_index(stack, best, gray, gray_inverse, complement, complement_inverse, white, black,
-                                  sums[best, 2] + black_level, phi, saturation_dn, y, x)
+                k = _period_index(
+                    stack,
+                    best,
+                    gray,
+                    gray_inverse,
+                    complement,
+                    complement_inverse,
+                    white,
+                    black,
+                    sums[best, 2] + black_level,
+                    phi,
+                    saturation_dn,
+                    y,
+                    x,
+                )
                 if k < 0:
                     continue
                 position = period * (k + phi / TWO_PI)
                 if edge_margin <= position <= projector_length - 1.0 - edge_margin:
-                    out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = position, best_b, sums[best, 2], best
+                    out_x[y, x], out_modulation[y, x], out_mean[y, x], out_exposure[y, x] = (
+                        position,
+                        best_b,
+                        sums[best, 2],
+                        best,
+                    )
                     noise = np.sqrt(max(sums[best, 2], 0.0) * shot_dn + read_dn * read_dn)
                     out_sigma_px[y, x] = px_per_rad * noise / best_b
                 break
@@ -145,7 +215,9 @@ PAIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
 
 @numba.njit(parallel=True, cache=True)
-def discontinuity_filter(position, threshold_px, max_differing, out_valid):  # pragma: no cover - compiled
+def discontinuity_filter(
+    position, threshold_px, max_differing, out_valid
+):  # pragma: no cover - compiled
     """Mask pixels whose projector coordinate differs by more than ``threshold_px`` from what
     more than ``max_differing`` of their four opposite-neighbour pairs predict (the pair's
     mean: exact on any smooth slope, at any sampling): the scattered points of glossy edges,

@@ -17,31 +17,54 @@ def _gray_to_binary(code: np.ndarray) -> np.ndarray:
     return value
 
 
-def _bits(stack: np.ndarray, frames: np.ndarray, inverses: np.ndarray, threshold: np.ndarray) -> np.ndarray:
+def _bits(
+    stack: np.ndarray, frames: np.ndarray, inverses: np.ndarray, threshold: np.ndarray
+) -> np.ndarray:
     code = np.zeros(stack.shape[1:], dtype=np.int64)
-    for frame, inverse in zip(frames, inverses):
+    for frame, inverse in zip(frames, inverses, strict=True):
         reference = stack[inverse] if inverse >= 0 else threshold
         code = (code << 1) | (stack[frame] > reference)
     return code
 
 
-def _period_index(stack: np.ndarray, layout: SequenceLayout, mean_dn: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    threshold = mean_dn if layout.white < 0 else 0.5 * (stack[layout.white].astype(np.float64) + stack[layout.black])
+def _period_index(
+    stack: np.ndarray, layout: SequenceLayout, mean_dn: np.ndarray, phi: np.ndarray
+) -> np.ndarray:
+    threshold = (
+        mean_dn
+        if layout.white < 0
+        else 0.5 * (stack[layout.white].astype(np.float64) + stack[layout.black])
+    )
     code = _bits(stack, layout.gray, layout.gray_inverse, threshold)
     k1 = _gray_to_binary(code)
     if layout.complement < 0:
         return k1
-    fine = _bits(stack, np.array([layout.complement]), np.array([layout.complement_inverse]), threshold)
+    fine = _bits(
+        stack, np.array([layout.complement]), np.array([layout.complement_inverse]), threshold
+    )
     k2 = (_gray_to_binary((code << 1) | fine) + 1) >> 1
     q = np.pi / 4
-    agree = np.where((phi >= q) & (phi < 3 * q), k2 == k1,
-                     np.where((phi >= 5 * q) & (phi < 7 * q), k2 == k1 + 1, (k2 == k1) | (k2 == k1 + 1)))
+    agree = np.where(
+        (phi >= q) & (phi < 3 * q),
+        k2 == k1,
+        np.where((phi >= 5 * q) & (phi < 7 * q), k2 == k1 + 1, (k2 == k1) | (k2 == k1 + 1)),
+    )
     k = np.where(phi < 2 * q, k2, np.where(phi >= 6 * q, k2 - 1, k1))
     return np.where(agree, k, -1)
 
 
-def decode_hdr_reference(stack: np.ndarray, layout: SequenceLayout, *, projector_length: int, edge_margin: float,
-                         black_level: float, saturation_dn: int, shot_dn: float, read_dn: float, min_ratio: float) -> tuple[np.ndarray, ...]:
+def decode_hdr_reference(
+    stack: np.ndarray,
+    layout: SequenceLayout,
+    *,
+    projector_length: int,
+    edge_margin: float,
+    black_level: float,
+    saturation_dn: int,
+    shot_dn: float,
+    read_dn: float,
+    min_ratio: float,
+) -> tuple[np.ndarray, ...]:
     """(position, modulation, mean, exposure) (h, w) from ``stack`` (E, F, h, w) uint16."""
     exposures = stack.shape[0]
     data = stack[:, layout.phase].astype(np.float64) - black_level
@@ -73,11 +96,17 @@ def decode_hdr_reference(stack: np.ndarray, layout: SequenceLayout, *, projector
     out[np.isinf(out)] = np.nan
     chosen[np.isnan(out)] = -1
     pick = np.maximum(chosen, 0)[None]
-    return (out.astype(np.float32), np.where(chosen >= 0, np.take_along_axis(modulation, pick, 0)[0], 0).astype(np.float32),
-            np.where(chosen >= 0, np.take_along_axis(mean, pick, 0)[0], 0).astype(np.float32), chosen.astype(np.int8))
+    return (
+        out.astype(np.float32),
+        np.where(chosen >= 0, np.take_along_axis(modulation, pick, 0)[0], 0).astype(np.float32),
+        np.where(chosen >= 0, np.take_along_axis(mean, pick, 0)[0], 0).astype(np.float32),
+        chosen.astype(np.int8),
+    )
 
 
-def discontinuity_filter_reference(position: np.ndarray, threshold_px: float, max_differing: int) -> np.ndarray:
+def discontinuity_filter_reference(
+    position: np.ndarray, threshold_px: float, max_differing: int
+) -> np.ndarray:
     """The compiled filter's rule with shifted arrays."""
     padded = np.pad(position.astype(np.float64), 1, constant_values=np.nan)
     h, w = position.shape
@@ -91,8 +120,14 @@ def discontinuity_filter_reference(position: np.ndarray, threshold_px: float, ma
     return np.isfinite(position) & (differing * 4 <= max_differing * complete)
 
 
-def triangulate_reference(position: np.ndarray, valid: np.ndarray, camera: CameraModel, T_head_cam: np.ndarray,
-                          projector: CameraModel, iterations: int = 3) -> np.ndarray:
+def triangulate_reference(
+    position: np.ndarray,
+    valid: np.ndarray,
+    camera: CameraModel,
+    T_head_cam: np.ndarray,
+    projector: CameraModel,
+    iterations: int = 3,
+) -> np.ndarray:
     """Points (h, w, 3) float32: Newton along each ray with numerical derivatives."""
     h, w = position.shape
     d = camera.pixel_grid_rays().astype(np.float64) @ T_head_cam[:3, :3].T

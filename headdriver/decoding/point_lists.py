@@ -6,7 +6,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-
 MAX_NORMAL_STEP_PX = 8
 """The widest grid stencil a normal is taken over (pixels either side)."""
 
@@ -34,13 +33,25 @@ def _stencil_normal(points, y, x, s, camera_centre):  # pragma: no cover - compi
     h, w, _ = points.shape
     if y < s or x < s or y + s > h - 1 or x + s > w - 1:
         return np.nan, np.nan, np.nan
-    ax, ay, az = points[y, x + s, 0] - points[y, x - s, 0], points[y, x + s, 1] - points[y, x - s, 1], points[y, x + s, 2] - points[y, x - s, 2]
-    bx, by, bz = points[y + s, x, 0] - points[y - s, x, 0], points[y + s, x, 1] - points[y - s, x, 1], points[y + s, x, 2] - points[y - s, x, 2]
+    ax, ay, az = (
+        points[y, x + s, 0] - points[y, x - s, 0],
+        points[y, x + s, 1] - points[y, x - s, 1],
+        points[y, x + s, 2] - points[y, x - s, 2],
+    )
+    bx, by, bz = (
+        points[y + s, x, 0] - points[y - s, x, 0],
+        points[y + s, x, 1] - points[y - s, x, 1],
+        points[y + s, x, 2] - points[y - s, x, 2],
+    )
     nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
     length = np.sqrt(nx * nx + ny * ny + nz * nz)
     if not np.isfinite(length) or length == 0.0:
         return np.nan, np.nan, np.nan
-    facing = (camera_centre[0] - points[y, x, 0]) * nx + (camera_centre[1] - points[y, x, 1]) * ny + (camera_centre[2] - points[y, x, 2]) * nz
+    facing = (
+        (camera_centre[0] - points[y, x, 0]) * nx
+        + (camera_centre[1] - points[y, x, 1]) * ny
+        + (camera_centre[2] - points[y, x, 2]) * nz
+    )
     scale = (1.0 if facing >= 0 else -1.0) / length
     return nx * scale, ny * scale, nz * scale
 
@@ -58,8 +69,22 @@ def _grid_normal(points, y, x, camera_centre, baseline_mm):  # pragma: no cover 
 
 
 @numba.njit(parallel=True, cache=True)
-def compact_pixels(valid, points, camera_centre, normal_baseline_mm, modulation, sigma, camera_index, first_rows, out_points,
-                   out_normals, out_modulation, out_sigma, out_camera, out_pixel):  # pragma: no cover - compiled
+def compact_pixels(
+    valid,
+    points,
+    camera_centre,
+    normal_baseline_mm,
+    modulation,
+    sigma,
+    camera_index,
+    first_rows,
+    out_points,
+    out_normals,
+    out_modulation,
+    out_sigma,
+    out_camera,
+    out_pixel,
+):  # pragma: no cover - compiled
     """Copy the valid pixels of one camera into the point lists: image row y starts at list
     row ``first_rows[y]``. ``points`` (h, w, 3) head frame (NaN where not measured); normals
     from the grid over about ``normal_baseline_mm`` (facing ``camera_centre`` (3,));
@@ -71,7 +96,9 @@ def compact_pixels(valid, points, camera_centre, normal_baseline_mm, modulation,
             if valid[y, x]:
                 for k in range(3):
                     out_points[row, k] = points[y, x, k]
-                out_normals[row, 0], out_normals[row, 1], out_normals[row, 2] = _grid_normal(points, y, x, camera_centre, normal_baseline_mm)
+                out_normals[row, 0], out_normals[row, 1], out_normals[row, 2] = _grid_normal(
+                    points, y, x, camera_centre, normal_baseline_mm
+                )
                 out_modulation[row] = modulation[y, x]
                 out_sigma[row] = sigma[y, x]
                 out_camera[row] = camera_index

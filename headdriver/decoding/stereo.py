@@ -58,18 +58,39 @@ def _sample(position, noise, u, v):  # pragma: no cover - compiled
     if i < 0 or j < 0 or i >= w - 1 or j >= h - 1:
         return np.nan, 0.0, 0.0, 0.0
     a, b = u - i, v - j
-    p00, p10, p01, p11 = position[j, i], position[j, i + 1], position[j + 1, i], position[j + 1, i + 1]
+    p00, p10, p01, p11 = (
+        position[j, i],
+        position[j, i + 1],
+        position[j + 1, i],
+        position[j + 1, i + 1],
+    )
     value = (p00 * (1 - a) + p10 * a) * (1 - b) + (p01 * (1 - a) + p11 * a) * b
     du = (p10 - p00) * (1 - b) + (p11 - p01) * b
     dv = (p01 - p00) * (1 - a) + (p11 - p10) * a
-    weights2 = ((1 - a) * (1 - b)) ** 2 * noise[j, i] ** 2 + (a * (1 - b)) ** 2 * noise[j, i + 1] ** 2
+    weights2 = ((1 - a) * (1 - b)) ** 2 * noise[j, i] ** 2 + (a * (1 - b)) ** 2 * noise[
+        j, i + 1
+    ] ** 2
     weights2 += ((1 - a) * b) ** 2 * noise[j + 1, i] ** 2 + (a * b) ** 2 * noise[j + 1, i + 1] ** 2
     return value, du, dv, np.sqrt(weights2)
 
 
 @numba.njit(parallel=True, cache=True)
-def stereo_depths(position_a, noise_a, points, rays, R_a, t_a, position_b, noise_b, R_b, t_b, intrinsics_b, max_shift_mm,
-                  sigma_mm, state):  # pragma: no cover - compiled
+def stereo_depths(
+    position_a,
+    noise_a,
+    points,
+    rays,
+    R_a,
+    t_a,
+    position_b,
+    noise_b,
+    R_b,
+    t_b,
+    intrinsics_b,
+    max_shift_mm,
+    sigma_mm,
+    state,
+):  # pragma: no cover - compiled
     """Per pixel of A with a finite guess in ``points`` (h, w, 3) head frame, replaced in
     place by the result (NaN for a false match) and, where matched, its ``sigma_mm`` (the
     depth per column of mismatch times the two columns' noise ``noise_a`` and B's
@@ -101,7 +122,9 @@ def stereo_depths(position_a, noise_a, points, rays, R_a, t_a, position_b, noise
                 ez = R_b[2, 0] * dx + R_b[2, 1] * dy + R_b[2, 2] * dz
                 u, v = _project(bx, by, bz, fx, fy, cx, cy, k1, k2, p1, p2, k3)
                 eps = 0.01
-                u2, v2 = _project(bx + eps * ex, by + eps * ey, bz + eps * ez, fx, fy, cx, cy, k1, k2, p1, p2, k3)
+                u2, v2 = _project(
+                    bx + eps * ex, by + eps * ey, bz + eps * ez, fx, fy, cx, cy, k1, k2, p1, p2, k3
+                )
                 value, du, dv, sigma = _sample(position_b, noise_b, u, v)
                 if not np.isfinite(value):
                     residual = np.nan
@@ -121,14 +144,28 @@ def stereo_depths(position_a, noise_a, points, rays, R_a, t_a, position_b, noise
                 points[y, x, 0] = points[y, x, 1] = points[y, x, 2] = np.nan
                 continue
             state[y, x] = 1
-            points[y, x, 0], points[y, x, 1], points[y, x, 2] = t_a[0] + s * dx, t_a[1] + s * dy, t_a[2] + s * dz
+            points[y, x, 0], points[y, x, 1], points[y, x, 2] = (
+                t_a[0] + s * dx,
+                t_a[1] + s * dy,
+                t_a[2] + s * dz,
+            )
             sigma_mm[y, x] = np.sqrt(noise_a[y, x] ** 2 + sigma * sigma) / abs(slope)
 
 
-def stereo_triangulate(position_a: np.ndarray, guess_a: np.ndarray, camera_a: CameraModel, T_head_a: np.ndarray,
-                       position_b: np.ndarray, camera_b: CameraModel, T_head_b: np.ndarray, noise_a: np.ndarray,
-                       noise_b: np.ndarray, *, max_shift_mm: float,
-                       out: tuple[np.ndarray, np.ndarray] | None = None) -> StereoResult:
+def stereo_triangulate(
+    position_a: np.ndarray,
+    guess_a: np.ndarray,
+    camera_a: CameraModel,
+    T_head_a: np.ndarray,
+    position_b: np.ndarray,
+    camera_b: CameraModel,
+    T_head_b: np.ndarray,
+    noise_a: np.ndarray,
+    noise_b: np.ndarray,
+    *,
+    max_shift_mm: float,
+    out: tuple[np.ndarray, np.ndarray] | None = None,
+) -> StereoResult:
     """Camera A's points through equal phase with camera B.
 
     position_a, position_b: (h, w) float32 projector columns (NaN: none); guess_a (h, w, 3)
@@ -142,14 +179,31 @@ def stereo_triangulate(position_a: np.ndarray, guess_a: np.ndarray, camera_a: Ca
     if out is None:
         out = (np.array(guess_a, dtype=np.float32, order="C"), np.full((h, w), np.nan, np.float32))
     points, sigma_mm = out
-    if points.dtype != np.float32 or sigma_mm.dtype != np.float32 or not (points.flags.c_contiguous and sigma_mm.flags.c_contiguous):
+    if (
+        points.dtype != np.float32
+        or sigma_mm.dtype != np.float32
+        or not (points.flags.c_contiguous and sigma_mm.flags.c_contiguous)
+    ):
         raise ValueError("out must be C-contiguous float32 arrays")
     state = np.empty((h, w), dtype=np.uint8)
     T_b_head = np.linalg.inv(T_head_b)
-    intrinsics = np.array([camera_b.fx, camera_b.fy, camera_b.cx, camera_b.cy, *camera_b.distortion], dtype=np.float64)
-    stereo_depths(position_a, np.ascontiguousarray(noise_a, dtype=np.float32), points, camera_a.pixel_grid_rays(),
-                  np.ascontiguousarray(T_head_a[:3, :3]), T_head_a[:3, 3].copy(),
-                  np.ascontiguousarray(position_b, dtype=np.float32), np.ascontiguousarray(noise_b, dtype=np.float32),
-                  np.ascontiguousarray(T_b_head[:3, :3]), T_b_head[:3, 3].copy(), intrinsics, float(max_shift_mm),
-                  sigma_mm, state)
+    intrinsics = np.array(
+        [camera_b.fx, camera_b.fy, camera_b.cx, camera_b.cy, *camera_b.distortion], dtype=np.float64
+    )
+    stereo_depths(
+        position_a,
+        np.ascontiguousarray(noise_a, dtype=np.float32),
+        points,
+        camera_a.pixel_grid_rays(),
+        np.ascontiguousarray(T_head_a[:3, :3]),
+        T_head_a[:3, 3].copy(),
+        np.ascontiguousarray(position_b, dtype=np.float32),
+        np.ascontiguousarray(noise_b, dtype=np.float32),
+        np.ascontiguousarray(T_b_head[:3, :3]),
+        T_b_head[:3, 3].copy(),
+        intrinsics,
+        float(max_shift_mm),
+        sigma_mm,
+        state,
+    )
     return StereoResult(points, sigma_mm, state == 1, state == 3)

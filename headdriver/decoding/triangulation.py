@@ -28,7 +28,9 @@ def _projector_u(X, Y, Z, dX, dY, dZ, fx, cx, k1, k2, p1, p2, k3):  # pragma: no
 
 
 @numba.njit(parallel=True, cache=True)
-def triangulate_columns(position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3, points, sensitivity):  # pragma: no cover
+def triangulate_columns(
+    position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3, points, sensitivity
+):  # pragma: no cover
     """Points (h, w, 3) float32 (NaN where not valid) where each pixel's ray meets the
     projector column ``position`` (h, w) px; ``sensitivity`` (h, w): mm moved along the ray
     per projector pixel (for the uncertainty). ``rays`` (h*w, 3): unit rays, camera frame;
@@ -52,7 +54,21 @@ def triangulate_columns(position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3,
             s = (a * t[2] - t[0]) / denom
             slope = 0.0
             for _ in range(NEWTON_ITERATIONS):
-                u, slope = _projector_u(t[0] + s * dx, t[1] + s * dy, t[2] + s * dz, dx, dy, dz, fx, cx, k1, k2, p1, p2, k3)
+                u, slope = _projector_u(
+                    t[0] + s * dx,
+                    t[1] + s * dy,
+                    t[2] + s * dz,
+                    dx,
+                    dy,
+                    dz,
+                    fx,
+                    cx,
+                    k1,
+                    k2,
+                    p1,
+                    p2,
+                    k3,
+                )
                 if slope == 0.0:
                     break
                 s -= (u - target) / slope
@@ -64,12 +80,28 @@ def triangulate_columns(position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3,
             sensitivity[y, x] = 1.0 / abs(slope)
 
 
-def triangulate(position: np.ndarray, valid: np.ndarray, camera: CameraModel, T_head_cam: np.ndarray, projector: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+def triangulate(
+    position: np.ndarray,
+    valid: np.ndarray,
+    camera: CameraModel,
+    T_head_cam: np.ndarray,
+    projector: CameraModel,
+) -> tuple[np.ndarray, np.ndarray]:
     """Points (h, w, 3) float32 head frame and sensitivity (h, w) mm/px for one camera."""
     h, w = position.shape
     points = np.empty((h, w, 3), dtype=np.float32)
     sensitivity = np.empty((h, w), dtype=np.float32)
     R = np.ascontiguousarray(T_head_cam[:3, :3], dtype=np.float64)
-    triangulate_columns(position, valid, camera.pixel_grid_rays(), R, T_head_cam[:3, 3].astype(np.float64),
-                        projector.fx, projector.cx, *projector.distortion, points, sensitivity)
+    triangulate_columns(
+        position,
+        valid,
+        camera.pixel_grid_rays(),
+        R,
+        T_head_cam[:3, 3].astype(np.float64),
+        projector.fx,
+        projector.cx,
+        *projector.distortion,
+        points,
+        sensitivity,
+    )
     return points, sensitivity

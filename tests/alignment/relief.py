@@ -13,12 +13,20 @@ BOSSES = np.random.default_rng(3).uniform([0, 0, 1.0, 4.0], [420, 120, 4.0, 12.0
 """(x, y, height, width) mm of the relief's bosses."""
 
 
-def relief(x0: float, x1: float, *, step_mm: float = 0.3, noise_mm: float = 0.01, seed: int = 0, flat: bool = False) -> Cloud:
+def relief(
+    x0: float,
+    x1: float,
+    *,
+    step_mm: float = 0.3,
+    noise_mm: float = 0.01,
+    seed: int = 0,
+    flat: bool = False,
+) -> Cloud:
     """Points of z = f(x, y) over [x0, x1] x [0, 120] mm with analytic normals."""
     x, y = np.meshgrid(np.arange(x0, x1, step_mm), np.arange(0.0, 120.0, step_mm))
     x, y = x.ravel(), y.ravel()
     z, dzdx, dzdy = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
-    for bx, by, height, width in ([] if flat else BOSSES):
+    for bx, by, height, width in [] if flat else BOSSES:
         g = height * np.exp(-((x - bx) ** 2 + (y - by) ** 2) / (2 * width**2))
         z, dzdx, dzdy = z + g, dzdx - g * (x - bx) / width**2, dzdy - g * (y - by) / width**2
     normals = np.column_stack([-dzdx, -dzdy, np.ones_like(x)])
@@ -33,8 +41,9 @@ PAINTS = np.array([[45.0, 60.0, 40.0], [60.0, -20.0, 60.0], [50.0, 50.0, -45.0]]
 """CIELab of vermilion, a green, a blue, on lacquer of L* 25."""
 
 
-def painted_panel(x0: float, x1: float, *, step_mm: float = 0.15, seed: int = 0,
-                  normal_scatter_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def painted_panel(
+    x0: float, x1: float, *, step_mm: float = 0.15, seed: int = 0, normal_scatter_rad: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A flat lacquered panel z = 0 (0.01 mm noise) over [x0, x1] x [0, 40] mm painted with
     :data:`PAINTED_DISCS`, measured on a pixel grid of ``step_mm``: (points (n, 3), normals
     (n, 3), CIELab (n, 3), pixel (n, 2) (x, y)). ``normal_scatter_rad``: the normals' scatter,
@@ -56,7 +65,9 @@ def misalignment(seed: int, *, shift_mm: float = 1.2, angle_deg: float = 0.5) ->
     rng = np.random.default_rng(seed)
     axis, direction = rng.normal(size=3), rng.normal(size=3)
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(np.radians(angle_deg) * axis / np.linalg.norm(axis)).as_matrix()
+    T[:3, :3] = Rotation.from_rotvec(
+        np.radians(angle_deg) * axis / np.linalg.norm(axis)
+    ).as_matrix()
     T[:3, 3] = shift_mm * direction / np.linalg.norm(direction)
     return T
 

@@ -9,10 +9,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from alignment import tolerances as tol
-from alignment.icp import align, is_flat
 from alignment.cloud import Cloud
+from alignment.icp import align, is_flat
 
-from relief import misalignment, relief as _relief, rms_error_mm as _rms_error_mm
+from relief import misalignment
+from relief import relief as _relief
+from relief import rms_error_mm as _rms_error_mm
 
 
 def _moved(cloud: Cloud, T: np.ndarray) -> Cloud:
@@ -21,7 +23,9 @@ def _moved(cloud: Cloud, T: np.ndarray) -> Cloud:
 
 def _misalignment() -> np.ndarray:
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(np.radians(0.5) * np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])).as_matrix()
+    T[:3, :3] = Rotation.from_rotvec(
+        np.radians(0.5) * np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
+    ).as_matrix()
     T[:3, 3] = [0.8, -0.7, 0.5]  # 1.2 mm
     return T
 
@@ -40,7 +44,9 @@ def test_relief_registers_to_a_hundredth_of_a_millimetre(patches) -> None:
     after = _rms_error_mm(result.T_target_source, T_off, overlap)
     assert before > 1.0 and after <= 0.01, (before, after)
     assert result.converged and not result.flagged and result.stage == "detailed"
-    assert result.stages[0].name == "main" and result.stages[-1].rmse_mm < 0.03  # 1.2 mm off: the main stage reaches it
+    assert (
+        result.stages[0].name == "main" and result.stages[-1].rmse_mm < 0.03
+    )  # 1.2 mm off: the main stage reaches it
     assert 0.3 < result.fitness <= 1.0
 
 
@@ -59,8 +65,11 @@ def _with_a_second_sheet(target: Cloud, height_mm: float) -> Cloud:
     ``height_mm`` above its own (what a moulding's edge or an undercut gives one view only)."""
     corner = np.flatnonzero((target.points[:, 0] < 120.0) & (target.points[:, 1] < 60.0))
     sheet = corner[np.random.default_rng(5).random(len(corner)) < 0.5]
-    return Cloud(np.concatenate([target.points, target.points[sheet] + height_mm * target.normals[sheet]]),
-                 np.concatenate([target.normals, target.normals[sheet]]), spacing_mm=target.spacing_mm)
+    return Cloud(
+        np.concatenate([target.points, target.points[sheet] + height_mm * target.normals[sheet]]),
+        np.concatenate([target.normals, target.normals[sheet]]),
+        spacing_mm=target.spacing_mm,
+    )
 
 
 def test_matches_the_source_cannot_see_do_not_pull_it_off(patches, monkeypatch) -> None:

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+from test_plane_search import _off, _repeating
 
 from alignment.join import join_stations
 from alignment.sequence import moved
+
 from relief import relief, rms_error_mm
-from test_plane_search import _off, _repeating
 
 
 def test_a_station_centimetres_off_is_joined() -> None:
@@ -22,7 +23,10 @@ def test_a_station_centimetres_off_is_joined() -> None:
     anchor, joined = join_stations([first, moved(second, T_off)])
     overlap = second.points[second.points[:, 0] < 250.0]
     assert anchor is None and not joined.flagged
-    assert rms_error_mm(np.eye(4), T_off, overlap) > 15.0 and rms_error_mm(joined.T_target_source, T_off, overlap) <= 0.01
+    assert (
+        rms_error_mm(np.eye(4), T_off, overlap) > 15.0
+        and rms_error_mm(joined.T_target_source, T_off, overlap) <= 0.01
+    )
 
 
 def test_a_station_off_along_the_wall_and_turned_is_joined() -> None:

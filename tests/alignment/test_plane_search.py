@@ -14,13 +14,17 @@ from alignment.cloud import Cloud
 from alignment.correlation import masked_ncc
 from alignment.plane_search import search_in_plane
 from alignment.sequence import moved
+
 from relief import relief, rms_error_mm
 
 
 def test_the_masked_correlation_peaks_at_the_shift_between_two_partly_covered_images() -> None:
     rng = np.random.default_rng(5)
     scene = rng.normal(size=(90, 120))
-    source, target = scene[10:70, 10:100], scene[13:73, 5:95]  # the source's pixel (y, x) is the target's (y - 3, x + 5)
+    source, target = (
+        scene[10:70, 10:100],
+        scene[13:73, 5:95],
+    )  # the source's pixel (y, x) is the target's (y - 3, x + 5)
     source_mask, target_mask = rng.random(source.shape) > 0.3, rng.random(target.shape) > 0.3
     ncc, overlap = masked_ncc(source, source_mask, target, target_mask, 8)
     row, col = np.unravel_index(int(np.argmax(np.where(overlap > 1000, ncc, -1))), ncc.shape)

@@ -32,7 +32,9 @@ def test_a_highlight_and_a_shadow_do_not_reach_the_colour(ab_statistic: str) -> 
 def test_dropped_images_are_not_used_and_two_images_are_averaged() -> None:
     lab = _six_images(3, seed=2)
     usable = np.ones((3, 6), dtype=bool)
-    usable[0, 1] = False  # the highlight was dropped earlier (saturated): the shadow still goes as the minimum
+    usable[0, 1] = (
+        False  # the highlight was dropped earlier (saturated): the shadow still goes as the minimum
+    )
     usable[1] = [True, False, True, False, False, False]  # two images: nothing to reject
     usable[2] = False
     result = combine_lab(lab, usable, ab_statistic="mean")

@@ -8,13 +8,19 @@ import pytest
 from scancolour.display import DISPLAY_ONLY_NOTE, display_colour
 
 
-def _measurement(rng: np.random.Generator, offset_mm: float, n: int = 4000) -> tuple[np.ndarray, np.ndarray]:
-    points = np.column_stack([rng.uniform(0, 20, n) + offset_mm, rng.uniform(0, 20, n), np.zeros(n)])
+def _measurement(
+    rng: np.random.Generator, offset_mm: float, n: int = 4000
+) -> tuple[np.ndarray, np.ndarray]:
+    points = np.column_stack(
+        [rng.uniform(0, 20, n) + offset_mm, rng.uniform(0, 20, n), np.zeros(n)]
+    )
     lab = np.array([50.0, 20.0, -10.0]) + rng.normal(0.0, 1.0, (n, 3))
     return points, lab
 
 
-def test_overlapping_measurements_average_towards_the_common_colour_without_touching_the_data() -> None:
+def test_overlapping_measurements_average_towards_the_common_colour_without_touching_the_data() -> (
+    None
+):
     rng = np.random.default_rng(7)
     (p0, c0), (p1, c1) = _measurement(rng, 0.0), _measurement(rng, 10.0)
     c0[5] = np.nan
@@ -42,7 +48,15 @@ def test_lab_to_srgb8_on_known_colours() -> None:
     a colour out of gamut is clipped; no colour is shown grey; the input is untouched."""
     from scancolour.srgb import NO_COLOUR_RGB, lab_to_srgb8
 
-    lab = np.array([[100.0, 0.0, 0.0], [50.0, 0.0, 0.0], [53.24, 80.09, 67.20], [60.0, 150.0, 0.0], [np.nan, np.nan, np.nan]])
+    lab = np.array(
+        [
+            [100.0, 0.0, 0.0],
+            [50.0, 0.0, 0.0],
+            [53.24, 80.09, 67.20],
+            [60.0, 150.0, 0.0],
+            [np.nan, np.nan, np.nan],
+        ]
+    )
     copy = lab.copy()
     rgb = lab_to_srgb8(lab)
     assert rgb.dtype == np.uint8 and np.array_equal(lab, copy, equal_nan=True)
@@ -58,13 +72,16 @@ def test_lab_to_srgb_matches_colour_science(illuminant: str) -> None:
     to 1e-12 over the whole Lab range, for the sRGB white and another one; float32 Lab gives
     float32 sRGB within 1e-5 of it."""
     import colour
-
     from scancolour.srgb import lab_to_srgb
 
     xy = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"][illuminant]
     rng = np.random.default_rng(3)
-    lab = np.column_stack([rng.uniform(0, 100, 5000), rng.uniform(-120, 120, 5000), rng.uniform(-120, 120, 5000)])
-    expected = np.clip(colour.XYZ_to_sRGB(colour.Lab_to_XYZ(lab, illuminant=xy), illuminant=xy), 0.0, 1.0)
+    lab = np.column_stack(
+        [rng.uniform(0, 100, 5000), rng.uniform(-120, 120, 5000), rng.uniform(-120, 120, 5000)]
+    )
+    expected = np.clip(
+        colour.XYZ_to_sRGB(colour.Lab_to_XYZ(lab, illuminant=xy), illuminant=xy), 0.0, 1.0
+    )
     assert np.max(np.abs(lab_to_srgb(lab, illuminant_xy=xy) - expected)) < 1e-12
     single = lab_to_srgb(lab.astype(np.float32), illuminant_xy=xy)
     assert single.dtype == np.float32 and np.max(np.abs(single - expected)) < 1e-5

@@ -7,11 +7,11 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 
-import colour
 import numpy as np
 import pytest
 from colour.quality.cfi2017 import load_TCS_CIE2017
 
+import colour
 from scancolour.models import (
     DEFAULT_FORMS,
     ColourModel,
@@ -28,10 +28,14 @@ SHAPE = colour.SpectralShape(380, 780, 5)
 OBSERVER = "CIE 1931 2 Degree Standard Observer"
 LINEAR = ModelForm("linear", 1)
 CUBIC = ModelForm("polynomial", 3)
-SRGB_TO_XYZ = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]])
+SRGB_TO_XYZ = np.array(
+    [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+)
 
 
-def _aligned(spectrum: colour.SpectralDistribution | colour.MultiSpectralDistributions) -> np.ndarray:
+def _aligned(
+    spectrum: colour.SpectralDistribution | colour.MultiSpectralDistributions,
+) -> np.ndarray:
     return spectrum.copy().align(SHAPE).values
 
 
@@ -75,7 +79,9 @@ def scene() -> Scene:
 
 @pytest.fixture(scope="module")
 def selection(scene: Scene) -> tuple[ColourModel, tuple[FitReport, ...]]:
-    return select_colour_model(scene.rgb(scene.chart), scene.xyz(scene.chart), illuminant_xy=scene.white_xy)
+    return select_colour_model(
+        scene.rgb(scene.chart), scene.xyz(scene.chart), illuminant_xy=scene.white_xy
+    )
 
 
 def _report(reports: tuple[FitReport, ...], name: str) -> FitReport:
@@ -107,7 +113,9 @@ def test_linear_world_is_recovered_exactly() -> None:
     assert _report(reports, "polynomial-3").loo_mean_de2000 < 1e-4
 
 
-@pytest.mark.parametrize("form", [LINEAR, ModelForm("root-polynomial", 2), ModelForm("root-polynomial", 3)])
+@pytest.mark.parametrize(
+    "form", [LINEAR, ModelForm("root-polynomial", 2), ModelForm("root-polynomial", 3)]
+)
 def test_root_polynomials_are_exposure_invariant(scene: Scene, form: ModelForm) -> None:
     rgb = scene.rgb(scene.chart)
     model = fit_colour_model(rgb, scene.xyz(scene.chart), form, illuminant_xy=scene.white_xy)
@@ -122,7 +130,9 @@ def test_polynomials_are_not_exposure_invariant(scene: Scene, form: ModelForm) -
     assert np.abs(model.apply(0.5 * rgb) - 0.5 * model.apply(rgb)).max() > 1e-3
 
 
-def test_cubic_overfits_and_is_not_selected(selection: tuple[ColourModel, tuple[FitReport, ...]]) -> None:
+def test_cubic_overfits_and_is_not_selected(
+    selection: tuple[ColourModel, tuple[FitReport, ...]],
+) -> None:
     model, reports = selection
     linear, cubic = _report(reports, "linear"), _report(reports, "polynomial-3")
     assert cubic.train_mean_de2000 < 0.5 * linear.train_mean_de2000  # measured 0.35 vs 1.16
@@ -140,11 +150,16 @@ def test_selected_model_generalises_to_held_out_samples(
     rgb, xyz, xy = scene.rgb(scene.chart), scene.xyz(scene.chart), scene.white_xy
 
     def held_out(m: ColourModel) -> np.ndarray:
-        return delta_e2000(m.apply(scene.rgb(scene.held_out)), scene.xyz(scene.held_out), illuminant_xy=xy)
+        return delta_e2000(
+            m.apply(scene.rgb(scene.held_out)), scene.xyz(scene.held_out), illuminant_xy=xy
+        )
 
     chosen = held_out(model)
     assert chosen.mean() <= 1.6 and chosen.max() <= 6.0  # measured root-polynomial-2: 1.38 / 5.17
-    others = {f.name: held_out(fit_colour_model(rgb, xyz, f, illuminant_xy=xy)).mean() for f in DEFAULT_FORMS}
+    others = {
+        f.name: held_out(fit_colour_model(rgb, xyz, f, illuminant_xy=xy)).mean()
+        for f in DEFAULT_FORMS
+    }
     assert chosen.mean() <= min(others.values()) + 0.1
     assert others["polynomial-3"] > 3.0 * chosen.mean()  # measured 5.21
 
@@ -155,12 +170,16 @@ def test_leave_one_out_refits_without_the_patch(scene: Scene) -> None:
     loo = leave_one_out_de2000(rgb, xyz, form, illuminant_xy=xy)
     keep = np.arange(24) != 5
     model = fit_colour_model(rgb[keep], xyz[keep], form, illuminant_xy=xy)
-    assert loo[5] == pytest.approx(delta_e2000(model.apply(rgb[5:6]), xyz[5:6], illuminant_xy=xy)[0], rel=1e-9)
+    assert loo[5] == pytest.approx(
+        delta_e2000(model.apply(rgb[5:6]), xyz[5:6], illuminant_xy=xy)[0], rel=1e-9
+    )
 
 
 @pytest.mark.parametrize("form", DEFAULT_FORMS, ids=lambda f: f.name)
 def test_dict_round_trip_predicts_identically(scene: Scene, form: ModelForm) -> None:
-    model = fit_colour_model(scene.rgb(scene.chart), scene.xyz(scene.chart), form, illuminant_xy=scene.white_xy)
+    model = fit_colour_model(
+        scene.rgb(scene.chart), scene.xyz(scene.chart), form, illuminant_xy=scene.white_xy
+    )
     restored = ColourModel.from_dict(json.loads(json.dumps(model.to_dict())))
     assert restored.form == form and restored.observer == OBSERVER
     rgb = scene.rgb(scene.held_out)
@@ -213,7 +232,9 @@ def test_bad_forms_and_too_small_charts_are_refused() -> None:
     with pytest.raises(ValueError, match="too few"):
         fit_colour_model(rgb, xyz, CUBIC, illuminant_xy=[0.3127, 0.329])
     _, reports = select_colour_model(rgb, xyz, illuminant_xy=[0.3127, 0.329])
-    assert _report(reports, "polynomial-2").skipped and np.isnan(_report(reports, "polynomial-2").loo_mean_de2000)
+    assert _report(reports, "polynomial-2").skipped and np.isnan(
+        _report(reports, "polynomial-2").loo_mean_de2000
+    )
     assert not _report(reports, "root-polynomial-2").skipped  # 6 terms <= 9 - 3
 
 

@@ -36,4 +36,6 @@ def test_scaled_model_sees_the_same_rays() -> None:
     half = CAMERA.scaled(0.5)
     assert (half.width, half.height) == (1688, 1352)
     # the centre of half-resolution pixel (i, j) is the centre of full pixels 2i..2i+1
-    np.testing.assert_allclose(half.rays(np.array([[100.0, 80.0]])), CAMERA.rays(np.array([[200.5, 160.5]])), atol=1e-9)
+    np.testing.assert_allclose(
+        half.rays(np.array([[100.0, 80.0]])), CAMERA.rays(np.array([[200.5, 160.5]])), atol=1e-9
+    )

@@ -8,13 +8,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from headdriver.capture_io import CaptureFormatError, FrameRecord, RawCapture, read_capture, write_capture
+from headdriver.capture_io import (
+    CaptureFormatError,
+    FrameRecord,
+    RawCapture,
+    read_capture,
+    write_capture,
+)
 
 
 def _capture() -> RawCapture:
     rng = np.random.default_rng(5)
-    images = {f"cam0/fringe_e0_f{i:02d}.png": rng.integers(0, 4096, (30, 40), dtype=np.uint16) for i in range(3)}
-    records = [FrameRecord(f, "cam0", "fringe", 50.0, pattern_index=i) for i, f in enumerate(images)]
+    images = {
+        f"cam0/fringe_e0_f{i:02d}.png": rng.integers(0, 4096, (30, 40), dtype=np.uint16)
+        for i in range(3)
+    }
+    records = [
+        FrameRecord(f, "cam0", "fringe", 50.0, pattern_index=i) for i, f in enumerate(images)
+    ]
     return RawCapture({"cameras": [{"name": "cam0"}], "exposures_ms": [50.0]}, records, images)
 
 

@@ -16,7 +16,12 @@ INFO = SensorInfo(64, 48, 12, "RGGB", 64.0, 3.69, "test", "s1", 3.7, 2.4)
 EVERY_PIXEL = np.stack(np.meshgrid(np.arange(64), np.arange(48)), axis=-1).reshape(-1, 2)
 
 
-def _mosaic(rgb: tuple[float, float, float], black: float = 64.0, pattern: str = "RGGB", shape: tuple[int, int] = (48, 64)) -> np.ndarray:
+def _mosaic(
+    rgb: tuple[float, float, float],
+    black: float = 64.0,
+    pattern: str = "RGGB",
+    shape: tuple[int, int] = (48, 64),
+) -> np.ndarray:
     channel = channel_of_pixels(pattern, shape)
     return (np.asarray(rgb)[channel] + black).round().astype(np.uint16)
 
@@ -28,23 +33,41 @@ def _noisy_mosaic(rgb: tuple[float, float, float], seed: int) -> np.ndarray:
 
 @pytest.mark.parametrize("window", [0, 3])
 @pytest.mark.parametrize("shape", [(48, 64), (47, 63)], ids=["even", "odd"])
-def test_a_uniform_colour_comes_back_in_its_own_channels_less_the_ambient(window: int, shape: tuple[int, int]) -> None:
+def test_a_uniform_colour_comes_back_in_its_own_channels_less_the_ambient(
+    window: int, shape: tuple[int, int]
+) -> None:
     info = SensorInfo(shape[1], shape[0], 12, "RGGB", 64.0, 3.69, "test", "s1", 3.7, 2.4)
-    lit, ambient = _mosaic((1800.0, 1200.0, 400.0), shape=shape), _mosaic((30.0, 20.0, 10.0), shape=shape)
+    lit, ambient = (
+        _mosaic((1800.0, 1200.0, 400.0), shape=shape),
+        _mosaic((30.0, 20.0, 10.0), shape=shape),
+    )
     stack = exposure_stack([lit], [ambient], info, [150.0], window)
-    pixels = np.array([[10, 10], [33, 20], [50, 40], [0, 0], [shape[1] - 1, shape[0] - 1]])  # corners included
+    pixels = np.array(
+        [[10, 10], [33, 20], [50, 40], [0, 0], [shape[1] - 1, shape[0] - 1]]
+    )  # corners included
     rgb, saturated = stack.rgb_at(pixels)
-    np.testing.assert_array_equal(rgb, np.tile([1770.0, 1180.0, 390.0], (5, 1)))  # R, G, B in that order
+    np.testing.assert_array_equal(
+        rgb, np.tile([1770.0, 1180.0, 390.0], (5, 1))
+    )  # R, G, B in that order
     assert not saturated.any()
 
 
 @pytest.mark.parametrize("pattern", ["RGGB", "BGGR", "GRBG", "GBRG"])
 def test_bilinear_demosaicing_reproduces_a_linear_ramp_in_every_bayer_layout(pattern: str) -> None:
     y, x = np.mgrid[0:48, 0:64].astype(float)
-    truth = np.stack([100 + 20 * x + 3 * y, 500 + 7 * x + 11 * y, 900 + 2 * x + 13 * y], axis=-1)  # (h, w, 3)
+    truth = np.stack(
+        [100 + 20 * x + 3 * y, 500 + 7 * x + 11 * y, 900 + 2 * x + 13 * y], axis=-1
+    )  # (h, w, 3)
     channel = channel_of_pixels(pattern, (48, 64))
-    raw = np.take_along_axis(truth, channel[..., None].astype(np.intp), axis=2)[..., 0].astype(np.int16)
-    inside = EVERY_PIXEL[(EVERY_PIXEL[:, 0] > 0) & (EVERY_PIXEL[:, 0] < 63) & (EVERY_PIXEL[:, 1] > 0) & (EVERY_PIXEL[:, 1] < 47)]
+    raw = np.take_along_axis(truth, channel[..., None].astype(np.intp), axis=2)[..., 0].astype(
+        np.int16
+    )
+    inside = EVERY_PIXEL[
+        (EVERY_PIXEL[:, 0] > 0)
+        & (EVERY_PIXEL[:, 0] < 63)
+        & (EVERY_PIXEL[:, 1] > 0)
+        & (EVERY_PIXEL[:, 1] < 47)
+    ]
     rgb, saturated = pixel_rgb(raw, pattern, inside)
     np.testing.assert_array_equal(rgb, truth[inside[:, 1], inside[:, 0]])
     assert not saturated.any()
@@ -56,7 +79,9 @@ def test_pixels_next_to_a_saturated_value_are_flagged_in_the_image_or_the_ambien
     ambient[40, 10] = 4095
     _, saturated = exposure_stack([raw], [ambient], INFO, [150.0]).rgb_at(EVERY_PIXEL)
     flagged = {tuple(p) for p in EVERY_PIXEL[saturated]}
-    assert flagged == {(x, y) for x in range(29, 32) for y in range(19, 22)} | {(x, y) for x in range(9, 12) for y in range(39, 42)}
+    assert flagged == {(x, y) for x in range(29, 32) for y in range(19, 22)} | {
+        (x, y) for x in range(9, 12) for y in range(39, 42)
+    }
 
 
 def test_a_camera_without_a_colour_filter_is_refused() -> None:
@@ -69,7 +94,12 @@ def test_a_camera_without_a_colour_filter_is_refused() -> None:
 
 def test_pooled_chroma_keeps_green_and_cuts_the_noise_of_the_channel_ratios() -> None:
     raw, dark = _noisy_mosaic((900.0, 600.0, 300.0), seed=1), _mosaic((0.0, 0.0, 0.0))
-    pixels = EVERY_PIXEL[(EVERY_PIXEL[:, 0] >= 6) & (EVERY_PIXEL[:, 0] < 58) & (EVERY_PIXEL[:, 1] >= 6) & (EVERY_PIXEL[:, 1] < 42)]
+    pixels = EVERY_PIXEL[
+        (EVERY_PIXEL[:, 0] >= 6)
+        & (EVERY_PIXEL[:, 0] < 58)
+        & (EVERY_PIXEL[:, 1] >= 6)
+        & (EVERY_PIXEL[:, 1] < 42)
+    ]
     own, _ = exposure_stack([raw], [dark], INFO, [150.0], 0).rgb_at(pixels)
     pooled, _ = exposure_stack([raw], [dark], INFO, [150.0], 3).rgb_at(pixels)
     np.testing.assert_array_equal(pooled[:, 1], own[:, 1])  # lightness stays at the pixel
@@ -84,7 +114,9 @@ def test_where_the_window_held_a_saturated_value_the_pixel_keeps_its_own_chromat
     stack = exposure_stack([raw], [dark], INFO, [150.0], 3)
     touched = np.isnan(stack.chroma[0, :, :, 1])
     assert touched[11:14, 15:18].all() and touched.sum() == 9
-    pixels = np.array([[30, 22], [36, 24]])  # in cell (11, 15), touched; in cell (12, 18), just outside
+    pixels = np.array(
+        [[30, 22], [36, 24]]
+    )  # in cell (11, 15), touched; in cell (12, 18), just outside
     pooled, saturated = stack.rgb_at(pixels)
     own, _ = pixel_rgb(stack.raw[0], INFO.bayer_pattern, pixels)
     np.testing.assert_array_equal(pooled[0], own[0])  # touched: the pixel's own chromaticity
@@ -94,8 +126,12 @@ def test_where_the_window_held_a_saturated_value_the_pixel_keeps_its_own_chromat
 
 def test_a_window_without_green_gives_no_red_or_blue() -> None:
     raw, ambient = _mosaic((900.0, 0.0, 300.0)), _mosaic((0.0, 0.0, 0.0))
-    rgb, _ = rgb_at(exposure_stack([raw], [ambient], INFO, [150.0], 3).raw[0],
-                    exposure_stack([raw], [ambient], INFO, [150.0], 3).chroma[0], "RGGB", np.array([[10, 10]]))
+    rgb, _ = rgb_at(
+        exposure_stack([raw], [ambient], INFO, [150.0], 3).raw[0],
+        exposure_stack([raw], [ambient], INFO, [150.0], 3).chroma[0],
+        "RGGB",
+        np.array([[10, 10]]),
+    )
     assert rgb[0, 1] == 0.0 and np.isnan(rgb[0, 0]) and np.isnan(rgb[0, 2])
 
 
@@ -107,7 +143,9 @@ def test_an_exposure_stack_takes_the_longest_unsaturated_exposure_in_reference_u
     stack = exposure_stack([short, long_raw], [dark, dark], INFO, [150.0, 600.0])
     pixels = np.array([[10, 20], [50, 20]])
     rgb, saturated = stack.rgb_at(pixels)
-    np.testing.assert_array_equal(rgb, [[910.0, 810.0, 410.0], [900.0, 800.0, 400.0]])  # long (in DN at 150 ms), then short
+    np.testing.assert_array_equal(
+        rgb, [[910.0, 810.0, 410.0], [900.0, 800.0, 400.0]]
+    )  # long (in DN at 150 ms), then short
     assert not saturated.any()
     with pytest.raises(ValueError, match="shortest first"):
         exposure_stack([short, short], [dark, dark], INFO, [600.0, 150.0])
@@ -115,9 +153,13 @@ def test_an_exposure_stack_takes_the_longest_unsaturated_exposure_in_reference_u
 
 def test_sensors_past_15_bits_keep_their_range() -> None:
     deep = SensorInfo(64, 48, 16, "RGGB", 64.0, 3.69, "test", "s3", 3.7, 2.4)
-    stack = exposure_stack([_mosaic((60000.0, 40000.0, 20000.0))], [_mosaic((0.0, 0.0, 0.0))], deep, [150.0])
+    stack = exposure_stack(
+        [_mosaic((60000.0, 40000.0, 20000.0))], [_mosaic((0.0, 0.0, 0.0))], deep, [150.0]
+    )
     assert stack.raw.dtype == np.int32
-    np.testing.assert_array_equal(stack.rgb_at(np.array([[9, 9]]))[0], [[60000.0, 40000.0, 20000.0]])
+    np.testing.assert_array_equal(
+        stack.rgb_at(np.array([[9, 9]]))[0], [[60000.0, 40000.0, 20000.0]]
+    )
 
 
 @pytest.mark.parametrize("pattern", ["RGGB", "BGGR", "GRBG", "GBRG"])
@@ -127,9 +169,20 @@ def test_pooled_chroma_follows_a_colour_ramp_pixel_by_pixel_not_cell_by_cell(pat
     info = SensorInfo(64, 48, 12, pattern, 64.0, 3.69, "test", "s1", 3.7, 2.4)
     y, x = np.mgrid[0:48, 0:64]
     red, green, blue = 1000.0 + 20.0 * x, np.full(x.shape, 1000.0), 500.0 + 10.0 * y
-    raw = (np.choose(channel_of_pixels(pattern, (48, 64)), [red, green, blue]) + 64.0).astype(np.uint16)
+    raw = (np.choose(channel_of_pixels(pattern, (48, 64)), [red, green, blue]) + 64.0).astype(
+        np.uint16
+    )
     stack = exposure_stack([raw], [_mosaic((0.0, 0.0, 0.0), pattern=pattern)], info, [150.0], 3)
-    inside = EVERY_PIXEL[(EVERY_PIXEL[:, 0] >= 8) & (EVERY_PIXEL[:, 0] < 56) & (EVERY_PIXEL[:, 1] >= 8) & (EVERY_PIXEL[:, 1] < 40)]
+    inside = EVERY_PIXEL[
+        (EVERY_PIXEL[:, 0] >= 8)
+        & (EVERY_PIXEL[:, 0] < 56)
+        & (EVERY_PIXEL[:, 1] >= 8)
+        & (EVERY_PIXEL[:, 1] < 40)
+    ]
     rgb, _ = stack.rgb_at(inside)
-    np.testing.assert_allclose(rgb[:, 0] / rgb[:, 1], (1000.0 + 20.0 * inside[:, 0]) / 1000.0, rtol=1e-12)
-    np.testing.assert_allclose(rgb[:, 2] / rgb[:, 1], (500.0 + 10.0 * inside[:, 1]) / 1000.0, rtol=1e-12)
+    np.testing.assert_allclose(
+        rgb[:, 0] / rgb[:, 1], (1000.0 + 20.0 * inside[:, 0]) / 1000.0, rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        rgb[:, 2] / rgb[:, 1], (500.0 + 10.0 * inside[:, 1]) / 1000.0, rtol=1e-12
+    )

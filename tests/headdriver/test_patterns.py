@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from headdriver.patterns import PatternFrame, SequenceSpec, sequence_from_list, sequence_to_list, standard_sequence
+from headdriver.patterns import (
+    PatternFrame,
+    SequenceSpec,
+    sequence_from_list,
+    sequence_to_list,
+    standard_sequence,
+)
 
 
 def test_standard_sequence_is_the_designs() -> None:
@@ -19,7 +25,9 @@ def test_phase_frames_give_the_projector_coordinate() -> None:
     frames = [f for f in standard_sequence(SequenceSpec(), (1280, 800)) if f.kind == "phase"]
     stack = np.stack([f.render(1280, 800)[0].astype(float) for f in frames])
     shifts = 2 * np.pi * np.arange(6) / 6
-    phase = np.arctan2(np.tensordot(np.sin(shifts), stack, 1), np.tensordot(np.cos(shifts), stack, 1))
+    phase = np.arctan2(
+        np.tensordot(np.sin(shifts), stack, 1), np.tensordot(np.cos(shifts), stack, 1)
+    )
     expected = np.angle(np.exp(2j * np.pi * np.arange(1280) / 16))
     assert np.abs(np.angle(np.exp(1j * (phase - expected)))).max() < 0.01  # 8-bit quantisation only
 
@@ -47,9 +55,14 @@ def test_gray_code_numbers_every_period_and_the_complement_every_half() -> None:
 
 
 def test_sequence_round_trips_through_its_description() -> None:
-    frames = standard_sequence(SequenceSpec(steps=4, period_px=20, complementary=True, axis="y"), (1280, 800))
+    frames = standard_sequence(
+        SequenceSpec(steps=4, period_px=20, complementary=True, axis="y"), (1280, 800)
+    )
     assert sequence_from_list(sequence_to_list(frames)) == frames
-    assert frames[0].render(1280, 800).shape == (800, 1280) and (frames[0].render(1280, 800)[:, 0] != frames[0].render(1280, 800)[0, 0]).any()
+    assert (
+        frames[0].render(1280, 800).shape == (800, 1280)
+        and (frames[0].render(1280, 800)[:, 0] != frames[0].render(1280, 800)[0, 0]).any()
+    )
 
 
 def test_invalid_sequences_are_refused() -> None:

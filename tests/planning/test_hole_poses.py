@@ -19,7 +19,9 @@ from planning.view_plan import facing_pose
 def setting(demo_site):  # type: ignore[no-untyped-def]
     station = Station.first_of(demo_site, "north-panel-A")
     T_room_base = nominal_T_room_base(station)
-    return section_patch(station, T_room_base), station_context(station, T_room_base, ArmKinematics(UR10E_DH, UR10E_LIMITS), None)
+    return section_patch(station, T_room_base), station_context(
+        station, T_room_base, ArmKinematics(UR10E_DH, UR10E_LIMITS), None
+    )
 
 
 def _points(patch, u0, u1, v0, v1, spacing=1.0) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -31,8 +33,14 @@ def test_a_shadowed_hole_gets_a_tilted_pose_and_an_unseen_one_a_straight_pose(se
     patch, context = setting
     measured = facing_pose(patch.point(400.0, 400.0), patch.normal, patch.u_axis, distance_mm=500.0)
     cloud = _points(patch, 0, 1200, 0, 1000)
-    keep = ~((np.abs(((cloud - patch.point(400, 400)) @ patch.u_axis)) < 10) & (np.abs((cloud - patch.point(400, 400)) @ patch.v_axis) < 10))
-    keep &= ~(((cloud - patch.point(0, 0)) @ patch.u_axis > 900) & ((cloud - patch.point(0, 0)) @ patch.v_axis > 800))
+    keep = ~(
+        (np.abs(((cloud - patch.point(400, 400)) @ patch.u_axis)) < 10)
+        & (np.abs((cloud - patch.point(400, 400)) @ patch.v_axis) < 10)
+    )
+    keep &= ~(
+        ((cloud - patch.point(0, 0)) @ patch.u_axis > 900)
+        & ((cloud - patch.point(0, 0)) @ patch.v_axis > 800)
+    )
     coverage = measured_coverage(patch, [cloud[keep]], window_mm=(0.0, 1000.0, 0.0, 900.0))
     proposals = propose_hole_poses(coverage, patch, [measured], context, head_field())
     assert len(proposals) == 2
@@ -47,7 +55,9 @@ def test_a_shadowed_hole_gets_a_tilted_pose_and_an_unseen_one_a_straight_pose(se
 def test_small_holes_get_no_pose(setting) -> None:
     patch, context = setting
     cloud = _points(patch, 0, 1200, 0, 1000)
-    pin = (np.abs((cloud - patch.point(600, 500)) @ patch.u_axis) < 2) & (np.abs((cloud - patch.point(600, 500)) @ patch.v_axis) < 2)
+    pin = (np.abs((cloud - patch.point(600, 500)) @ patch.u_axis) < 2) & (
+        np.abs((cloud - patch.point(600, 500)) @ patch.v_axis) < 2
+    )
     coverage = measured_coverage(patch, [cloud[~pin]])
     assert coverage.holes and propose_hole_poses(coverage, patch, [], context, head_field()) == []
 

@@ -90,8 +90,10 @@ def test_inverse_returns_up_to_eight_principal_solutions(ur10e: ArmKinematics) -
 
 
 def test_solutions_respect_joint_limits() -> None:
-    limits = JointLimits(lower_rad=(-np.pi, -np.pi, -np.pi, -np.pi, -np.pi, 0.0),
-                         upper_rad=(np.pi, 0.0, np.pi, np.pi, np.pi, np.pi))
+    limits = JointLimits(
+        lower_rad=(-np.pi, -np.pi, -np.pi, -np.pi, -np.pi, 0.0),
+        upper_rad=(np.pi, 0.0, np.pi, np.pi, np.pi, np.pi),
+    )
     kin = ArmKinematics(UR10E_DH, limits)
     full = ArmKinematics(UR10E_DH, UR10E_LIMITS)
     rng = np.random.default_rng(11)

@@ -8,13 +8,26 @@ import numpy as np
 import pytest
 
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics, JointLimits
-from planning.safety import CheckedPose, HeadEnvelope, PoseRejected, WallPlane, _elbow_up, _wrist_away, check_pose, preferred_solution
+from planning.safety import (
+    CheckedPose,
+    HeadEnvelope,
+    PoseRejected,
+    WallPlane,
+    _elbow_up,
+    _wrist_away,
+    check_pose,
+    preferred_solution,
+)
 
 KIN = ArmKinematics(UR10E_DH, UR10E_LIMITS)
 ENVELOPE = HeadEnvelope.box(length_mm=260.0, width_mm=520.0, height_mm=200.0, behind_mm=150.0)
 # Wall 1100 mm in front of the base along +x, facing the arm; carvings stand out 20 mm.
-WALL = WallPlane("north", point_mm=np.array([1100.0, 0.0, 0.0]), normal=np.array([-2.0, 0, 0]),
-                 relief_envelope_mm=20.0)
+WALL = WallPlane(
+    "north",
+    point_mm=np.array([1100.0, 0.0, 0.0]),
+    normal=np.array([-2.0, 0, 0]),
+    relief_envelope_mm=20.0,
+)
 FACING_X = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool axis +x
 FACING_DOWN = np.diag([1.0, -1.0, -1.0])
 
@@ -64,8 +77,9 @@ def test_relief_envelope_counts() -> None:
 
 
 def test_arm_links_are_checked_not_only_the_head() -> None:
-    ceiling = WallPlane("ceiling", point_mm=np.array([0.0, 0.0, 600.0]),
-                        normal=np.array([0.0, 0.0, -1.0]))
+    ceiling = WallPlane(
+        "ceiling", point_mm=np.array([0.0, 0.0, 600.0]), normal=np.array([0.0, 0.0, -1.0])
+    )
     T = pose((700.0, 0.0, 300.0), FACING_DOWN)
     assert ENVELOPE.points_base_mm(T)[:, 2].max() == pytest.approx(450.0)  # head is clear
     with pytest.raises(PoseRejected) as info:
@@ -81,8 +95,10 @@ def test_out_of_reach() -> None:
 
 
 def test_joint_limits() -> None:
-    narrow = JointLimits(lower_rad=(-0.1,) + UR10E_LIMITS.lower_rad[1:],
-                         upper_rad=(0.1,) + UR10E_LIMITS.upper_rad[1:])
+    narrow = JointLimits(
+        lower_rad=(-0.1,) + UR10E_LIMITS.lower_rad[1:],
+        upper_rad=(0.1,) + UR10E_LIMITS.upper_rad[1:],
+    )
     kin = ArmKinematics(UR10E_DH, narrow)
     side = pose((0.0, 800.0, 400.0), np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0, 0]]))
     assert len(KIN.inverse(side)) > 0  # reachable with the full ranges
@@ -101,8 +117,11 @@ def test_reference_joints_pick_the_nearest_solution() -> None:
     T = pose((600.0, 200.0, 500.0))
     candidates = KIN.principal_inverse(T)
     for reference in candidates:
-        checked = check(T, reference_joints_rad=reference + 0.01,
-                        walls=[dataclasses.replace(WALL, point_mm=(5000, 0, 0))])
+        checked = check(
+            T,
+            reference_joints_rad=reference + 0.01,
+            walls=[dataclasses.replace(WALL, point_mm=(5000, 0, 0))],
+        )
         np.testing.assert_allclose(checked.joints_rad, reference, atol=1e-9)
 
 
@@ -147,7 +166,9 @@ def test_default_choice_ranks_every_wrapped_solution() -> None:
         def rank(q: np.ndarray) -> tuple[bool, bool, float]:
             origins = kinematics.link_origins(q)
             return (not _elbow_up(origins), not _wrist_away(origins), float(np.sum(q**2)))
+
         return min(solutions, key=rank)
+
     rng = np.random.default_rng(11)
     for _ in range(40):
         solutions = kinematics.inverse(kinematics.forward(rng.uniform(-3.0, 3.0, 6)))

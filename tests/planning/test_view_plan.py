@@ -50,11 +50,18 @@ def test_neighbours_overlap_by_at_least_a_quarter(plan, station) -> None:
 def test_serpentine_order_moves_less_than_row_by_row(plan) -> None:
     settings = PlanSettings()
     joints = [p.joints_rad for p in plan.poses]
-    serpentine = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:]))
-    rows = [joints[j * 5:(j + 1) * 5] if j % 2 == 0 else joints[j * 5:(j + 1) * 5][::-1] for j in range(5)]
+    serpentine = sum(move_s(a, b, settings) for a, b in zip(joints[:-1], joints[1:], strict=True))
+    rows = [
+        joints[j * 5 : (j + 1) * 5] if j % 2 == 0 else joints[j * 5 : (j + 1) * 5][::-1]
+        for j in range(5)
+    ]
     row_by_row = [q for row in rows for q in row]
-    assert serpentine < sum(move_s(a, b, settings) for a, b in zip(row_by_row[:-1], row_by_row[1:]))
-    assert plan.duration_s == pytest.approx(25 * settings.measurement_s + serpentine + move_s(HOME, joints[0], settings))
+    assert serpentine < sum(
+        move_s(a, b, settings) for a, b in zip(row_by_row[:-1], row_by_row[1:], strict=True)
+    )
+    assert plan.duration_s == pytest.approx(
+        25 * settings.measurement_s + serpentine + move_s(HOME, joints[0], settings)
+    )
 
 
 def test_window_follows_the_part_in_reach(station) -> None:
@@ -76,19 +83,36 @@ def test_out_of_reach_everywhere_is_refused(station) -> None:
 
 
 def test_facing_pose_looks_along_the_normal() -> None:
-    T = facing_pose(np.array([100.0, 200.0, 300.0]), np.array([0.0, -2.0, 0.0]), np.array([1.0, 0.5, 0.3]), distance_mm=500.0)
+    T = facing_pose(
+        np.array([100.0, 200.0, 300.0]),
+        np.array([0.0, -2.0, 0.0]),
+        np.array([1.0, 0.5, 0.3]),
+        distance_mm=500.0,
+    )
     assert np.allclose(T[:3, 2], [0, 1, 0]) and np.allclose(T[:3, 3], [100, -300, 300])
-    assert np.allclose(T[:3, 0], np.array([1.0, 0, 0.3]) / np.hypot(1.0, 0.3))  # along, in the view plane
+    assert np.allclose(
+        T[:3, 0], np.array([1.0, 0, 0.3]) / np.hypot(1.0, 0.3)
+    )  # along, in the view plane
     assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
 
 
 def test_footprint_of_a_head_square_to_a_plane() -> None:
     """The field's rectangle at the working distance, twice as large at twice the distance."""
-    patch = SurfacePatch(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), np.array([0, -1.0, 0]), (1000.0, 800.0))
+    patch = SurfacePatch(
+        np.zeros(3),
+        np.array([1.0, 0, 0]),
+        np.array([0, 0, 1.0]),
+        np.array([0, -1.0, 0]),
+        (1000.0, 800.0),
+    )
     field = HeadField(300.0, 200.0, 500.0)
     uv, points = patch.grid(2.0)
     for distance, scale in ((500.0, 1.0), (1000.0, 2.0)):
-        inside = footprint(points, facing_pose(patch.point(500, 400), patch.normal, patch.u_axis, distance_mm=distance), field)
+        inside = footprint(
+            points,
+            facing_pose(patch.point(500, 400), patch.normal, patch.u_axis, distance_mm=distance),
+            field,
+        )
         assert inside.sum() * 4.0 == pytest.approx(300 * 200 * scale**2, rel=0.02)
         assert np.allclose(uv[inside].mean(axis=0), (500, 400), atol=1.0)
 
@@ -97,17 +121,28 @@ def test_footprints_near_the_aim_equal_the_whole_raster() -> None:
     """Testing only the cells near where a pose aims loses nothing, for tilts up to 35 deg."""
     from scipy.spatial.transform import Rotation
 
-    patch = SurfacePatch(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), np.array([0, -1.0, 0]), (1200.0, 1000.0))
+    patch = SurfacePatch(
+        np.zeros(3),
+        np.array([1.0, 0, 0]),
+        np.array([0, 0, 1.0]),
+        np.array([0, -1.0, 0]),
+        (1200.0, 1000.0),
+    )
     field = HeadField(294.0, 184.0, 500.0)
     poses = []
-    for tilt_x, tilt_y, (u, v) in ((0, 0, (600, 500)), (35, 0, (300, 200)), (0, -35, (900, 800)), (25, 25, (400, 300))):
+    for tilt_x, tilt_y, (u, v) in (
+        (0, 0, (600, 500)),
+        (35, 0, (300, 200)),
+        (0, -35, (900, 800)),
+        (25, 25, (400, 300)),
+    ):
         T = facing_pose(patch.point(u, v), patch.normal, patch.u_axis, distance_mm=500.0)
         R = Rotation.from_euler("xy", [tilt_x, tilt_y], degrees=True).as_matrix()
         T[:3, :3] = T[:3, :3] @ R  # tilted about the head's own axes, through its origin
         poses.append(T)
     uv, prints = footprints(patch, poses, field, step_mm=4.0)
     _, points = patch.grid(4.0)
-    for T, found in zip(poses, prints):
+    for T, found in zip(poses, prints, strict=True):
         assert found.any() and np.array_equal(found, footprint(points, T, field))
 
 
@@ -138,6 +173,8 @@ def test_a_top_up_that_would_thin_the_overlap_keeps_the_regular_grid(station) ->
     only about 20 %: the plan keeps its 6 x 4 grid."""
     site = station.site
     wall, section = site.section("ceiling-rosette")
-    ceiling = Station(site, wall, section, section.platform_positions[0], section.lift_heights_mm[0])
+    ceiling = Station(
+        site, wall, section, section.platform_positions[0], section.lift_heights_mm[0]
+    )
     plan = plan_for(ceiling, KINEMATICS, share_mm=(0.0, 1200.0, 620.0, 1200.0))
     assert plan.row_counts == (6, 6, 6, 6) and plan.neighbour_overlap >= 0.25

@@ -7,13 +7,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cell.sim.stagehand import VirtualStagehand
 import cell.calibrate.colour as job
 from cell.cli.main import main
+from cell.sim.stagehand import VirtualStagehand
 from headdriver.calibration.file import HeadCalibration
 from scancolour.calibration_file import ColourCalibration
 
-CHART_MOUNTING_MM = np.array([3.5, -2.5])  # where VirtualStagehand(truth).place_colour_chart puts it in the chart plane
+CHART_MOUNTING_MM = np.array(
+    [3.5, -2.5]
+)  # where VirtualStagehand(truth).place_colour_chart puts it in the chart plane
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +31,13 @@ def calibrated(cell_facing, demo_site):
 
     job.locate = recording_locate
     try:
-        calibration = job.calibrate_colour_job(devices, demo_site, HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector),
-                                               section="north-panel-A", place_chart=VirtualStagehand(truth).place_colour_chart)
+        calibration = job.calibrate_colour_job(
+            devices,
+            demo_site,
+            HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector),
+            section="north-panel-A",
+            place_chart=VirtualStagehand(truth).place_colour_chart,
+        )
     finally:
         job.locate = locate
     return calibration, seen["located"]
@@ -44,11 +51,18 @@ def test_the_chart_is_found_where_it_was_mounted(calibrated) -> None:
 
 def test_corrected_patch_colours_agree_between_the_two_head_lights(calibrated) -> None:
     calibration, _ = calibrated
-    left, right = calibration.pair("cam0", "head-left").patch_rgb, calibration.pair("cam0", "head-right").patch_rgb
+    left, right = (
+        calibration.pair("cam0", "head-left").patch_rgb,
+        calibration.pair("cam0", "head-right").patch_rgb,
+    )
     bright = left[:, 1] > 0.2 * left[:, 1].max()  # the dark patches are noisier
-    ratio = left[bright] / right[bright]  # the lights differ in strength and spectrum, not in where they reach
+    ratio = (
+        left[bright] / right[bright]
+    )  # the lights differ in strength and spectrum, not in where they reach
     spread = ratio.std(axis=0) / ratio.mean(axis=0)
-    assert spread.max() < 0.02, f"corrected colours differ between the lights by up to {spread.max():.1%} from patch to patch"
+    assert spread.max() < 0.02, (
+        f"corrected colours differ between the lights by up to {spread.max():.1%} from patch to patch"
+    )
 
 
 def test_twelve_models_chosen_by_leave_one_out(calibrated, tmp_path) -> None:
@@ -61,9 +75,24 @@ def test_twelve_models_chosen_by_leave_one_out(calibrated, tmp_path) -> None:
     calibration.save(tmp_path / "colour.json")
     loaded = ColourCalibration.load(tmp_path / "colour.json")
     rgb = calibration.pairs[3].patch_rgb
-    np.testing.assert_array_equal(loaded.pairs[3].model.apply(rgb), calibration.pairs[3].model.apply(rgb))
+    np.testing.assert_array_equal(
+        loaded.pairs[3].model.apply(rgb), calibration.pairs[3].model.apply(rgb)
+    )
 
 
 def test_colour_calibration_needs_a_head_calibration(tmp_path, capsys) -> None:
-    assert main(["calibrate", "colour", "--sim", "--scale", "0.05", "--calibration", str(tmp_path / "none.json")]) == 2
+    assert (
+        main(
+            [
+                "calibrate",
+                "colour",
+                "--sim",
+                "--scale",
+                "0.05",
+                "--calibration",
+                str(tmp_path / "none.json"),
+            ]
+        )
+        == 2
+    )
     assert "cell calibrate head" in capsys.readouterr().err

@@ -39,22 +39,28 @@ def test_calibrated_head_is_close_to_the_head_as_built(calibrated) -> None:
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=SCALE, seed=SEED)  # the same virtual head
     head = truth.head
-    for estimated, true in zip(calibration.cameras, head.cameras):
+    for estimated, true in zip(calibration.cameras, head.cameras, strict=True):
         true = true.resampled(estimated.width, estimated.height)
         assert abs(estimated.fx / true.fx - 1) < 1e-3 and abs(estimated.cx - true.cx) < 3.0
-    for estimated, true in zip(calibration.T_head_cams, head.T_head_cams):
+    for estimated, true in zip(calibration.T_head_cams, head.T_head_cams, strict=True):
         delta = np.linalg.inv(true) @ estimated
-        assert np.linalg.norm(delta[:3, 3]) < 0.5 and np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude()) < 0.1
+        assert (
+            np.linalg.norm(delta[:3, 3]) < 0.5
+            and np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude()) < 0.1
+        )
     # decoding with it: the wall comes out close to its true relief (the limit at this scale is
     # the calibration's noise; tests/virtual_cell/test_decode.py checks the decoder itself)
     devices.connect()
     station = Station.first_of(site, "north-panel-A")
     from cell.pose.positioning import set_up
+
     set_up(devices, station)
     face_spot(devices, station, 600.0, 500.0)
     scan, _ = decode_capture(acquire(devices, MeasurementSettings(colour_lights=())), calibration)
     T = truth.rig_pose().T_room_head
-    distance = truth.room.sections["north-panel-A"].surface_distance(scan.points.astype(float) @ T[:3, :3].T + T[:3, 3])
+    distance = truth.room.sections["north-panel-A"].surface_distance(
+        scan.points.astype(float) @ T[:3, :3].T + T[:3, 3]
+    )
     rms = np.sqrt(np.mean(distance**2))
     assert rms < 0.1 and np.mean(np.abs(distance) > 0.5) < 1e-3, rms
 
@@ -64,10 +70,36 @@ def test_verify_with_the_estimated_calibration(calibrated, capsys) -> None:
     with every figure, the lengths on the certified artefacts within the targets."""
     out, _ = calibrated
     capsys.readouterr()
-    assert main(["verify", "--sim", "--json", "--scale", str(SCALE), "--seed", str(SEED), "--calibration", str(out)]) == 0
+    assert (
+        main(
+            [
+                "verify",
+                "--sim",
+                "--json",
+                "--scale",
+                str(SCALE),
+                "--seed",
+                str(SEED),
+                "--calibration",
+                str(out),
+            ]
+        )
+        == 0
+    )
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    keys = {"scale", "probing_form_mm", "probing_size_mm", "sphere_spacing_mm", "flatness_mm", "relief_rms_mm",
-            "outlier_fraction", "point_spacing_mm", "noise_floor_ratio", "valid_fraction_hdr", "valid_fraction_best_single"}
+    keys = {
+        "scale",
+        "probing_form_mm",
+        "probing_size_mm",
+        "sphere_spacing_mm",
+        "flatness_mm",
+        "relief_rms_mm",
+        "outlier_fraction",
+        "point_spacing_mm",
+        "noise_floor_ratio",
+        "valid_fraction_hdr",
+        "valid_fraction_best_single",
+    }
     assert keys <= set(figures) and figures["scale"] == SCALE
     assert figures["probing_size_mm"] <= 0.05 and figures["sphere_spacing_mm"] <= 0.05
     assert figures["valid_fraction_hdr"] > figures["valid_fraction_best_single"]
@@ -75,5 +107,20 @@ def test_verify_with_the_estimated_calibration(calibrated, capsys) -> None:
 
 def test_verify_refuses_another_heads_calibration(calibrated, capsys) -> None:
     out, _ = calibrated
-    assert main(["verify", "--sim", "--json", "--scale", "0.1", "--seed", "10", "--calibration", str(out)]) == 2
+    assert (
+        main(
+            [
+                "verify",
+                "--sim",
+                "--json",
+                "--scale",
+                "0.1",
+                "--seed",
+                "10",
+                "--calibration",
+                str(out),
+            ]
+        )
+        == 2
+    )
     assert "VCAM-2026-0" in capsys.readouterr().err

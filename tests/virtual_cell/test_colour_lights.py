@@ -19,13 +19,29 @@ def test_lights_are_where_the_virtual_cell_has_them(cell_facing, mounting: str) 
     true_lights = truth.lights_in_head()
     assert set(lights) == set(true_lights) and len(lights) == 6
     u, v = np.meshgrid(np.linspace(-150, 150, 7), np.linspace(-100, 100, 5))
-    points = np.stack([u.ravel(), v.ravel(), np.full(u.size, 500.0)], axis=1)  # the measured field, facing the head
+    points = np.stack(
+        [u.ravel(), v.ravel(), np.full(u.size, 500.0)], axis=1
+    )  # the measured field, facing the head
     normals = np.tile([0.0, 0.0, -1.0], (len(points), 1))
     for name, light in lights.items():
         position, axis = true_lights[name]
         # mm at most from the arm's absolute error; the design mounting is ~0.8 deg off
-        assert np.linalg.norm(np.asarray(light.position_mm) - position) < (8.0 if mounting == "true" else 30.0), name
-        true_light = LightGeometry(name, tuple(position), tuple(axis / np.linalg.norm(axis)), 1.0, light.reference_distance_mm)
-        ratio = relative_irradiance(points, normals, light) / relative_irradiance(points, normals, true_light)
-        assert np.abs(ratio - 1).max() < 0.01, f"{name}: irradiance off by up to {np.abs(ratio - 1).max():.2%}"
-    assert np.linalg.norm(lights["column-upper-left"].position_mm) > 1500, "the column stands behind the arm"
+        assert np.linalg.norm(np.asarray(light.position_mm) - position) < (
+            8.0 if mounting == "true" else 30.0
+        ), name
+        true_light = LightGeometry(
+            name,
+            tuple(position),
+            tuple(axis / np.linalg.norm(axis)),
+            1.0,
+            light.reference_distance_mm,
+        )
+        ratio = relative_irradiance(points, normals, light) / relative_irradiance(
+            points, normals, true_light
+        )
+        assert np.abs(ratio - 1).max() < 0.01, (
+            f"{name}: irradiance off by up to {np.abs(ratio - 1).max():.2%}"
+        )
+    assert np.linalg.norm(lights["column-upper-left"].position_mm) > 1500, (
+        "the column stands behind the arm"
+    )

@@ -47,7 +47,10 @@ def test_both_cameras_contribute_and_hdr_adds_pixels(section_scan) -> None:
 def test_scatter_on_a_matte_plane_matches_the_predicted_phase_noise(cell_facing) -> None:
     devices, truth, _ = cell_facing(0.2, 22, distance_mm=600.0)
     T_plate = truth.rig_pose().T_room_head @ np.diag([1.0, 1.0, 1.0, 1.0])
-    T_plate[:3, 3] = truth.rig_pose().T_room_head[:3, :3] @ np.array([-200.0, -150.0, 500.0]) + truth.rig_pose().T_room_head[:3, 3]
+    T_plate[:3, 3] = (
+        truth.rig_pose().T_room_head[:3, :3] @ np.array([-200.0, -150.0, 500.0])
+        + truth.rig_pose().T_room_head[:3, 3]
+    )
     plate = Plate("grey plate", T_plate, (0.0, 0.0), (400.0, 300.0), 10.0)
     plate.pigments = (flat_pigment("grey", 0.18),)
     truth.room.place(plate)
@@ -59,6 +62,8 @@ def test_scatter_on_a_matte_plane_matches_the_predicted_phase_noise(cell_facing)
     assert on_plate.mean() > 0.99
     cos_view = np.abs(scan.normals[on_plate, 2])  # the plate faces the head: along-ray ~ normal
     measured = np.sqrt(np.mean(distance[on_plate] ** 2))
-    predicted = np.sqrt(np.nanmean((scan.sigma_mm[on_plate] * np.nan_to_num(cos_view, nan=1.0)) ** 2))
+    predicted = np.sqrt(
+        np.nanmean((scan.sigma_mm[on_plate] * np.nan_to_num(cos_view, nan=1.0)) ** 2)
+    )
     assert abs(np.mean(distance[on_plate])) < 0.005  # no bias with the true calibration
     assert 0.8 < measured / predicted < 1.3, (measured, predicted)

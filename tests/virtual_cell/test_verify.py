@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cell.checks.verify import PLACEMENTS, run_verify
 from cell.sim.scoring.referee import VirtualReferee
 from cell.sim.stagehand import VirtualStagehand
 from cell.sim.virtual_cell import build_virtual_cell
-from cell.checks.verify import PLACEMENTS, run_verify
 from headdriver.calibration.file import HeadCalibration
 
 
@@ -21,7 +21,15 @@ def figures(demo_site) -> dict:
     head = truth.head
     calibration = HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector)
     try:
-        return run_verify(devices, VirtualStagehand(truth), VirtualReferee(truth), demo_site, calibration, section="north-panel-A", scale=0.2)
+        return run_verify(
+            devices,
+            VirtualStagehand(truth),
+            VirtualReferee(truth),
+            demo_site,
+            calibration,
+            section="north-panel-A",
+            scale=0.2,
+        )
     finally:
         devices.close()
 
@@ -51,4 +59,6 @@ def test_demo_section_relief_and_hdr(figures) -> None:
     assert figures["relief_rms_mm"] <= 0.02
     assert figures["outlier_fraction"] <= 1e-4
     assert figures["valid_fraction_hdr"] > figures["valid_fraction_best_single"]
-    assert np.isclose(figures["point_spacing_mm"], 0.09 / 0.2, rtol=0.25), "spacing follows the camera pixel on the wall"
+    assert np.isclose(figures["point_spacing_mm"], 0.09 / 0.2, rtol=0.25), (
+        "spacing follows the camera pixel on the wall"
+    )

@@ -50,10 +50,14 @@ def perturbed(T: np.ndarray, step: np.ndarray) -> np.ndarray:
     return T @ transform(step[:3], step[3:])
 
 
-def reprojection(T_cam_board: np.ndarray, camera: CameraModel, board_points: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+def reprojection(
+    T_cam_board: np.ndarray, camera: CameraModel, board_points: np.ndarray, pixels: np.ndarray
+) -> np.ndarray:
     """(k, 2) projected minus found pixels of board corners ``board_points`` (k, 3) mm."""
     rvec = cv2.Rodrigues(T_cam_board[:3, :3])[0]
-    projected, _ = cv2.projectPoints(board_points, rvec, T_cam_board[:3, 3], camera.matrix, np.asarray(camera.distortion))
+    projected, _ = cv2.projectPoints(
+        board_points, rvec, T_cam_board[:3, 3], camera.matrix, np.asarray(camera.distortion)
+    )
     return projected.reshape(-1, 2) - pixels
 
 
@@ -62,16 +66,30 @@ def board_corners_mm(board: cv2.aruco.CharucoBoard) -> np.ndarray:
     return np.asarray(board.getChessboardCorners(), dtype=np.float64)
 
 
-def view_residuals(T_head_board: np.ndarray, view: HandEyeView, optics: HeadOptics, corner_points: np.ndarray,
-                   min_corners: int) -> np.ndarray:
+def view_residuals(
+    T_head_board: np.ndarray,
+    view: HandEyeView,
+    optics: HeadOptics,
+    corner_points: np.ndarray,
+    min_corners: int,
+) -> np.ndarray:
     """(2m,) reprojection residuals px of ``view``'s corners in every camera that saw at least
     ``min_corners``, the board (corners ``corner_points`` (k, 3) mm) at ``T_head_board``."""
-    parts = [reprojection(np.linalg.inv(T_head_cam) @ T_head_board, camera, corner_points[found.ids], found.points).ravel()
-             for found, camera, T_head_cam in zip(view.corners, optics.cameras, optics.T_head_cams) if len(found) >= min_corners]
+    parts = [
+        reprojection(
+            np.linalg.inv(T_head_cam) @ T_head_board, camera, corner_points[found.ids], found.points
+        ).ravel()
+        for found, camera, T_head_cam in zip(
+            view.corners, optics.cameras, optics.T_head_cams, strict=True
+        )
+        if len(found) >= min_corners
+    ]
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def board_in_head(view: HandEyeView, optics: HeadOptics, board: cv2.aruco.CharucoBoard, *, min_corners: int) -> np.ndarray | None:
+def board_in_head(
+    view: HandEyeView, optics: HeadOptics, board: cv2.aruco.CharucoBoard, *, min_corners: int
+) -> np.ndarray | None:
     """``T_head_board`` (4, 4) of one view from both cameras, or None where no camera saw
     ``min_corners`` corners."""
     counts = [len(found) for found in view.corners]
@@ -81,17 +99,34 @@ def board_in_head(view: HandEyeView, optics: HeadOptics, board: cv2.aruco.Charuc
     found, camera = view.corners[best], optics.cameras[best]
     corner_points = board_corners_mm(board)
     object_points = corner_points[found.ids]
-    ok, rvec, tvec = cv2.solvePnP(object_points, found.points, camera.matrix, np.asarray(camera.distortion), flags=cv2.SOLVEPNP_IPPE)
+    ok, rvec, tvec = cv2.solvePnP(
+        object_points,
+        found.points,
+        camera.matrix,
+        np.asarray(camera.distortion),
+        flags=cv2.SOLVEPNP_IPPE,
+    )
     if not ok:
         return None
     start = optics.T_head_cams[best] @ transform(rvec.ravel(), tvec.ravel())
-    fit = least_squares(lambda step: view_residuals(perturbed(start, step), view, optics, corner_points, min_corners), np.zeros(6),
-                        x_scale=np.array([1e-3] * 3 + [0.1] * 3), method="lm")
+    fit = least_squares(
+        lambda step: view_residuals(
+            perturbed(start, step), view, optics, corner_points, min_corners
+        ),
+        np.zeros(6),
+        x_scale=np.array([1e-3] * 3 + [0.1] * 3),
+        method="lm",
+    )
     return perturbed(start, fit.x)
 
 
-def board_poses(views: Sequence[HandEyeView], optics: HeadOptics, board: cv2.aruco.CharucoBoard, *,
-                min_corners: int) -> tuple[list[HandEyeView], list[np.ndarray]]:
+def board_poses(
+    views: Sequence[HandEyeView],
+    optics: HeadOptics,
+    board: cv2.aruco.CharucoBoard,
+    *,
+    min_corners: int,
+) -> tuple[list[HandEyeView], list[np.ndarray]]:
     """The views where the board was seen, and ``T_head_board`` of each."""
     kept, poses = [], []
     for view in views:

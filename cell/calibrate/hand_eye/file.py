@@ -32,36 +32,75 @@ class HandEyeCalibration:
     report: dict = field(default_factory=dict)
 
     @classmethod
-    def new(cls, T_flange_head: np.ndarray, head_calibration_id: str, T_base_board: np.ndarray, report: dict) -> HandEyeCalibration:
-        return cls(new_calibration_id("hand-eye"), np.array(T_flange_head, dtype=np.float64), head_calibration_id,
-                   np.array(T_base_board, dtype=np.float64), dict(report))
+    def new(
+        cls,
+        T_flange_head: np.ndarray,
+        head_calibration_id: str,
+        T_base_board: np.ndarray,
+        report: dict,
+    ) -> HandEyeCalibration:
+        return cls(
+            new_calibration_id("hand-eye"),
+            np.array(T_flange_head, dtype=np.float64),
+            head_calibration_id,
+            np.array(T_base_board, dtype=np.float64),
+            dict(report),
+        )
 
     def save(self, path: Path | str) -> Path:
         """Written atomically (a partial file, then renamed); returns the path."""
         path = Path(path)
-        document = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "id": self.id, "head_calibration_id": self.head_calibration_id,
-                    "T_flange_head": self.T_flange_head.tolist(), "T_base_board": self.T_base_board.tolist(), "report": self.report}
+        document = {
+            "format": FORMAT_NAME,
+            "version": FORMAT_VERSION,
+            "id": self.id,
+            "head_calibration_id": self.head_calibration_id,
+            "T_flange_head": self.T_flange_head.tolist(),
+            "T_base_board": self.T_base_board.tolist(),
+            "report": self.report,
+        }
         return write_json_atomic(path, document)
 
     @classmethod
     def load(cls, path: Path | str) -> HandEyeCalibration:
         path = Path(path)
-        document = read_json(path, CalibrationFileError, missing="no hand-eye calibration there; run `cell calibrate hand-eye` first",
-                             damaged="restore the file from a copy or calibrate again")
+        document = read_json(
+            path,
+            CalibrationFileError,
+            missing="no hand-eye calibration there; run `cell calibrate hand-eye` first",
+            damaged="restore the file from a copy or calibrate again",
+        )
         if document.get("format") != FORMAT_NAME or document.get("version") != FORMAT_VERSION:
-            raise CalibrationFileError(f"{path}: not a scancell hand-eye calibration version {FORMAT_VERSION} (format "
-                                       f"{document.get('format')!r}, version {document.get('version')!r})")
+            raise CalibrationFileError(
+                f"{path}: not a scancell hand-eye calibration version {FORMAT_VERSION} (format "
+                f"{document.get('format')!r}, version {document.get('version')!r})"
+            )
         try:
-            T_flange_head, T_base_board = (np.array(document[k], dtype=np.float64) for k in ("T_flange_head", "T_base_board"))
-            calibration = cls(str(document["id"]), T_flange_head, str(document["head_calibration_id"]), T_base_board,
-                              dict(document.get("report", {})))
+            T_flange_head, T_base_board = (
+                np.array(document[k], dtype=np.float64) for k in ("T_flange_head", "T_base_board")
+            )
+            calibration = cls(
+                str(document["id"]),
+                T_flange_head,
+                str(document["head_calibration_id"]),
+                T_base_board,
+                dict(document.get("report", {})),
+            )
         except (KeyError, TypeError, ValueError) as exc:
-            raise CalibrationFileError(f"{path}: damaged hand-eye calibration ({exc!r}); restore it from a copy or calibrate again") from None
+            raise CalibrationFileError(
+                f"{path}: damaged hand-eye calibration ({exc!r}); restore it from a copy or calibrate again"
+            ) from None
         _check_rigid(path, calibration.T_flange_head)
         return calibration
 
 
 def _check_rigid(path: Path, T: np.ndarray) -> None:
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6) \
-            or not np.allclose(T[3], [0, 0, 0, 1]):
-        raise CalibrationFileError(f"{path}: T_flange_head is not a rigid 4 x 4 transform; restore the file or calibrate again")
+    if (
+        T.shape != (4, 4)
+        or not np.all(np.isfinite(T))
+        or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6)
+        or not np.allclose(T[3], [0, 0, 0, 1])
+    ):
+        raise CalibrationFileError(
+            f"{path}: T_flange_head is not a rigid 4 x 4 transform; restore the file or calibrate again"
+        )

@@ -17,13 +17,13 @@ from collections.abc import Callable
 import numpy as np
 
 from cell.calibrate.artefacts import CharucoSpec
-from cell.calibrate.head import white_image
-from cell.calibrate.views import head_looking_at, target_frame
-from cell.devices.bundle import CellDevices
 from cell.calibrate.hand_eye.board import HandEyeView, HeadOptics
 from cell.calibrate.hand_eye.file import HandEyeCalibration
 from cell.calibrate.hand_eye.poses import DEFAULT_POSES, hand_eye_plan
 from cell.calibrate.hand_eye.solve import solve_hand_eye
+from cell.calibrate.head import white_image
+from cell.calibrate.views import head_looking_at, target_frame
+from cell.devices.bundle import CellDevices
 from cell.measure.acquire import MeasurementSettings, acquire
 from cell.pose.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
@@ -46,20 +46,39 @@ def board_corners(capture: RawCapture, board) -> tuple[CornerSet, ...]:  # type:
     found = []
     for record in capture.metadata["cameras"]:
         info = _camera_info(capture, record["name"])
-        found.append(detect_corners(grey_image(white_image(capture, record["name"]), bayer_pattern=info.bayer_pattern,
-                                               black_level=info.black_level_dn), board))
+        found.append(
+            detect_corners(
+                grey_image(
+                    white_image(capture, record["name"]),
+                    bayer_pattern=info.bayer_pattern,
+                    black_level=info.black_level_dn,
+                ),
+                board,
+            )
+        )
     return tuple(found)
 
 
 def head_optics(head: HeadCalibration, devices: CellDevices) -> HeadOptics:
     """The head calibration's cameras at the resolution of ``devices``' cameras."""
     head.check_cameras(tuple(camera.info.serial for camera in devices.cameras))
-    return HeadOptics(tuple(head.for_sensor(c, camera.info.width, camera.info.height) for c, camera in enumerate(devices.cameras)),
-                      tuple(head.T_head_cams))
+    return HeadOptics(
+        tuple(
+            head.for_sensor(c, camera.info.width, camera.info.height)
+            for c, camera in enumerate(devices.cameras)
+        ),
+        tuple(head.T_head_cams),
+    )
 
 
-def _move_to_view(devices: CellDevices, station: Station, T_room_board: np.ndarray, centre: np.ndarray,
-                  view: tuple[float, float, float, float], label: str) -> float:
+def _move_to_view(
+    devices: CellDevices,
+    station: Station,
+    T_room_board: np.ndarray,
+    centre: np.ndarray,
+    view: tuple[float, float, float, float],
+    label: str,
+) -> float:
     """Move to ``view`` or, where its pose is refused, to the same direction less tilted;
     the tilt factor used (PoseRejected if even the least tilted is refused)."""
     for factor in TILT_FALLBACK:
@@ -74,8 +93,9 @@ def _move_to_view(devices: CellDevices, station: Station, T_room_board: np.ndarr
     raise AssertionError("TILT_FALLBACK is empty")
 
 
-def take_board_views(devices: CellDevices, station: Station, T_room_board: np.ndarray, spec: CharucoSpec,
-                     poses: int) -> tuple[list[HandEyeView], list[str]]:
+def take_board_views(
+    devices: CellDevices, station: Station, T_room_board: np.ndarray, spec: CharucoSpec, poses: int
+) -> tuple[list[HandEyeView], list[str]]:
     """The views of the plan the arm could take, and a line for each pose taken less tilted
     or refused."""
     centre = np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0])
@@ -83,21 +103,40 @@ def take_board_views(devices: CellDevices, station: Station, T_room_board: np.nd
     progress = ProgressLine("calibrate hand-eye")
     for k, view in enumerate(hand_eye_plan(poses)):
         try:
-            factor = _move_to_view(devices, station, T_room_board, centre, view, f"hand-eye pose {k + 1}")
+            factor = _move_to_view(
+                devices, station, T_room_board, centre, view, f"hand-eye pose {k + 1}"
+            )
         except PoseRejected as refusal:
             logger.warning("hand-eye pose %d skipped: %s", k + 1, refusal)
             notes.append(f"pose {k + 1} refused: {refusal}")
             continue
         if factor != 1.0:
-            notes.append(f"pose {k + 1} taken at {100 * factor:.0f}% of its tilt (the planned one was refused)")
-        views.append(HandEyeView(devices.arm.reported_pose(), board_corners(acquire(devices, BOARD_SETTINGS), board)))
-        progress(k + 1, poses, f"pose {k + 1}, {' + '.join(str(len(c)) for c in views[-1].corners)} corners")
+            notes.append(
+                f"pose {k + 1} taken at {100 * factor:.0f}% of its tilt (the planned one was refused)"
+            )
+        views.append(
+            HandEyeView(
+                devices.arm.reported_pose(), board_corners(acquire(devices, BOARD_SETTINGS), board)
+            )
+        )
+        progress(
+            k + 1,
+            poses,
+            f"pose {k + 1}, {' + '.join(str(len(c)) for c in views[-1].corners)} corners",
+        )
     return views, notes
 
 
-def calibrate_hand_eye_job(devices: CellDevices, site: Site, head: HeadCalibration, *, section: str, poses: int = DEFAULT_POSES,
-                           place_board: Callable[[np.ndarray], None] | None = None,
-                           spec: CharucoSpec = CharucoSpec()) -> HandEyeCalibration:
+def calibrate_hand_eye_job(
+    devices: CellDevices,
+    site: Site,
+    head: HeadCalibration,
+    *,
+    section: str,
+    poses: int = DEFAULT_POSES,
+    place_board: Callable[[np.ndarray], None] | None = None,
+    spec: CharucoSpec = CharucoSpec(),
+) -> HandEyeCalibration:
     """Take the views and solve. ``place_board(T_room_board)`` puts the board up (the virtual
     cell places it; on hardware the operator mounts it there and it must not move until the
     last pose)."""

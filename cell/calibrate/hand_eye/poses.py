@@ -26,5 +26,7 @@ def hand_eye_plan(count: int = DEFAULT_POSES) -> list[tuple[float, float, float,
     for k in range(1, count):
         tilt, azimuth = TILT_DEG[k % 2], k * GOLDEN_ANGLE
         roll = ROLL_DEG * (-1) ** k * (1.0 if k % 4 < 2 else 0.5)
-        views.append((tilt * math.cos(azimuth), tilt * math.sin(azimuth), roll, 0.95 + 0.025 * (k * 3 % 5)))
+        views.append(
+            (tilt * math.cos(azimuth), tilt * math.sin(azimuth), roll, 0.95 + 0.025 * (k * 3 % 5))
+        )
     return views

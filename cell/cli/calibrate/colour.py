@@ -7,7 +7,13 @@ import json
 from pathlib import Path
 
 from cell.calibrate.files import COLOUR_NAME
-from cell.cli.options import add_cell_options, add_head_calibration_option, add_section_option, scale_of, site_of
+from cell.cli.options import (
+    add_cell_options,
+    add_head_calibration_option,
+    add_section_option,
+    scale_of,
+    site_of,
+)
 
 DESCRIPTION = f"""Colour calibration. The head faces the spot in front of the section and a
 ColorChecker is put up before it (on the virtual cell automatically; on hardware the operator
@@ -26,14 +32,20 @@ message says what)."""
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
     parser = kinds.add_parser(
-        "colour", help="the colour models from a ColorChecker",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "colour",
+        help="the colour models from a ColorChecker",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the chart up itself)")
     add_section_option(parser, "section in front of which the chart stands")
     add_head_calibration_option(parser, "the head calibration to measure through")
-    parser.add_argument("--out", type=Path, default=None,
-                        help=f"calibration file to write (default {COLOUR_NAME} beside the head calibration)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"calibration file to write (default {COLOUR_NAME} beside the head calibration)",
+    )
     parser.set_defaults(run=run)
 
 
@@ -48,11 +60,21 @@ def run(args: argparse.Namespace) -> int:
     cell = open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed)
     with cell.devices as devices:
         place = cell.stagehand.place_colour_chart if cell.stagehand is not None else None
-        calibration = calibrate_colour_job(devices, site, head, section=args.section, place_chart=place,
-                                           hand_eye=hand_eye_beside(args.calibration))
+        calibration = calibrate_colour_job(
+            devices,
+            site,
+            head,
+            section=args.section,
+            place_chart=place,
+            hand_eye=hand_eye_beside(args.calibration),
+        )
     out = args.out or colour_beside(args.calibration)
     calibration.save(out)
-    summary = {"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id,
-               "pairs": pair_summary(calibration)}
+    summary = {
+        "calibration": str(out),
+        "id": calibration.id,
+        "head_calibration_id": head.id,
+        "pairs": pair_summary(calibration),
+    }
     print(json.dumps(summary, indent=1))
     return 0

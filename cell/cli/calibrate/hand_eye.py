@@ -33,15 +33,21 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
     parser = kinds.add_parser(
-        "hand-eye", help="the head on the arm's flange, from board views",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "hand-eye",
+        help="the head on the arm's flange, from board views",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the board up itself)")
     add_section_option(parser, "section in front of which the board stands")
     add_head_calibration_option(parser, "the head calibration to measure the board through")
     parser.add_argument("--poses", type=int, default=20, help="arm poses to take (default 20)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help=f"calibration file to write (default {DEFAULT_NAME} beside the head calibration)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"calibration file to write (default {DEFAULT_NAME} beside the head calibration)",
+    )
     add_json_option(parser)
     parser.set_defaults(run=run)
 

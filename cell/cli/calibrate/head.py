@@ -20,13 +20,22 @@ says what)."""
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
     parser = kinds.add_parser(
-        "head", help="the head from ChArUco board views",
-        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "head",
+        help="the head from ChArUco board views",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the board up itself)")
     add_section_option(parser, "section in front of which the board stands")
-    parser.add_argument("--views", type=int, default=16, help="board views to take (default 16; at least 6 usable)")
-    parser.add_argument("--out", type=Path, default=Path(HEAD_NAME), help=f"calibration file to write (default {HEAD_NAME})")
+    parser.add_argument(
+        "--views", type=int, default=16, help="board views to take (default 16; at least 6 usable)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path(HEAD_NAME),
+        help=f"calibration file to write (default {HEAD_NAME})",
+    )
     parser.set_defaults(run=run)
 
 
@@ -38,7 +47,9 @@ def run(args: argparse.Namespace) -> int:
     cell = open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed)
     place = cell.stagehand.place_charuco if cell.stagehand is not None else None
     with cell.devices as devices:
-        calibration = calibrate_head_job(devices, site, section=args.section, views=args.views, place_board=place)
+        calibration = calibrate_head_job(
+            devices, site, section=args.section, views=args.views, place_board=place
+        )
     calibration.save(args.out)
     print(json.dumps({"calibration": str(args.out), "id": calibration.id, **calibration.report}))
     return 0

@@ -23,8 +23,17 @@ grooves; there it is 7e-7 mm for 0.05 mm deep ones)."""
 class Craquelure:
     """Crack network on ``panels`` (boxes); zero outside them, faded in over ``fade_mm``."""
 
-    def __init__(self, panels: tuple[Box, ...], section: Box, seed: int, *, cell_mm: float = 5.0,
-                 depth_mm: float = 0.05, width_mm: float = 0.1, fade_mm: float = 2.0) -> None:
+    def __init__(
+        self,
+        panels: tuple[Box, ...],
+        section: Box,
+        seed: int,
+        *,
+        cell_mm: float = 5.0,
+        depth_mm: float = 0.05,
+        width_mm: float = 0.1,
+        fade_mm: float = 2.0,
+    ) -> None:
         self.panels, self.cell, self.depth, self.fade = panels, cell_mm, depth_mm, fade_mm
         self.sigma = width_mm / (2.0 * np.sqrt(np.log(2.0)))
         self.cutoff = CUTOFF_SIGMAS * self.sigma
@@ -41,9 +50,23 @@ class Craquelure:
         u = np.ascontiguousarray(u, dtype=np.float64).ravel()
         v = np.ascontiguousarray(v, dtype=np.float64).ravel()
         out = (np.zeros(u.size), np.zeros(u.size), np.zeros(u.size))
-        panels = np.array([[p.u0, p.u1, p.v0, p.v1] for p in self.panels], dtype=np.float64).reshape(-1, 4)
-        _grooves(u, v, self.site_u, self.site_v, self.nx, self.cell, panels, self.depth, self.sigma,
-                 self.cutoff, self.fade, *out)
+        panels = np.array(
+            [[p.u0, p.u1, p.v0, p.v1] for p in self.panels], dtype=np.float64
+        ).reshape(-1, 4)
+        _grooves(
+            u,
+            v,
+            self.site_u,
+            self.site_v,
+            self.nx,
+            self.cell,
+            panels,
+            self.depth,
+            self.sigma,
+            self.cutoff,
+            self.fade,
+            *out,
+        )
         return out
 
 
@@ -64,7 +87,9 @@ def _window(x: float, lo: float, hi: float, fade: float) -> tuple[float, float]:
 
 
 @numba.njit(parallel=True, fastmath=False, cache=True)
-def _grooves(u, v, site_u, site_v, nx, cell, panels, depth, sigma, cutoff, fade, h, hu, hv):  # pragma: no cover
+def _grooves(
+    u, v, site_u, site_v, nx, cell, panels, depth, sigma, cutoff, fade, h, hu, hv
+):  # pragma: no cover
     """Groove height and gradient of every point (see the module docstring)."""
     for i in numba.prange(u.size):
         p = -1
@@ -102,5 +127,3 @@ def _grooves(u, v, site_u, site_v, nx, cell, panels, depth, sigma, cutoff, fade,
         h[i] = g * wu * wv
         hu[i] = gu * wu * wv + g * dwu * wv
         hv[i] = gv * wu * wv + g * wu * dwv
-
-

@@ -66,5 +66,6 @@ def cabinet_layout(width_mm: float = 1200.0, height_mm: float = 1000.0) -> Cabin
     panels = (Box(80.0, uc - 50.0, 225.0, h - 85.0), Box(uc + 50.0, w - 80.0, 225.0, h - 85.0))
     n_ros = max(1, int(round((h - 300.0) / ROSETTE_SPACING_MM)) + 1)
     ros = tuple(float(x) for x in np.linspace(150.0, h - 150.0, n_ros))
-    return CabinetLayout(w, h, Box(0.0, w, 0.0, h), Box(f, w - f, f, h - f), pilaster,
-                         bands, panels, ros)
+    return CabinetLayout(
+        w, h, Box(0.0, w, 0.0, h), Box(f, w - f, f, h - f), pilaster, bands, panels, ros
+    )

@@ -40,10 +40,14 @@ class Painter:
     def __init__(self, layout: CabinetLayout, seeds: list[int]) -> None:
         p, self.layout, self.k = PIGMENT_INDEX, layout, len(PIGMENT_INDEX)
         red, black, ochre = p["vermilion"], p["black_lacquer"], p["gold_ochre"]
-        self.panels = (LacquerPanelMotifs(layout.panels[0], red, black, ochre, black, seeds[0]),
-                       LacquerPanelMotifs(layout.panels[1], black, red, ochre, red, seeds[1]))
-        self.bands = tuple(BandMotifs(b, p["lead_white"], p["malachite"], p["azurite"], seeds[2] + i)
-                           for i, b in enumerate(layout.bands))
+        self.panels = (
+            LacquerPanelMotifs(layout.panels[0], red, black, ochre, black, seeds[0]),
+            LacquerPanelMotifs(layout.panels[1], black, red, ochre, red, seeds[1]),
+        )
+        self.bands = tuple(
+            BandMotifs(b, p["lead_white"], p["malachite"], p["azurite"], seeds[2] + i)
+            for i, b in enumerate(layout.bands)
+        )
         self.wear = ValueNoise(layout.section, (40.0, 9.0), (1.0, 0.5), seeds[3])
         self.bole = np.zeros(self.k)
         self.bole[[red, ochre]] = 0.55, 0.45
@@ -73,8 +77,16 @@ class Painter:
         w /= w.sum(axis=1, keepdims=True)
         return w, fin
 
-    def _paint(self, u: np.ndarray, v: np.ndarray, box: Box, fn, finish: int,
-               w: np.ndarray, fin: np.ndarray) -> None:
+    def _paint(
+        self,
+        u: np.ndarray,
+        v: np.ndarray,
+        box: Box,
+        fn,
+        finish: int,
+        w: np.ndarray,
+        fin: np.ndarray,
+    ) -> None:
         """In place: weights ``fn(u, v, k)`` and ``finish`` on the points inside ``box``."""
         idx = np.flatnonzero(box.contains(u, v))
         if idx.size:

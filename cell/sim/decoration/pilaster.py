@@ -30,16 +30,26 @@ class Pilaster:
         self.v0, self.v1 = p.v0 + 2.0, p.v1 - 2.0
         self.rosette_v = layout.rosette_v
         m = TAIL_MARGIN_MM
-        self.boxes = (Box(self.uc - SHAFT_HALF_WIDTH_MM - m, self.uc + SHAFT_HALF_WIDTH_MM + m,
-                          self.v0 - m, self.v1 + m),)
-        self.rosettes = tuple(Rosette(self.uc, vr, turn=i % 2)
-                              for i, vr in enumerate(layout.rosette_v))
+        self.boxes = (
+            Box(
+                self.uc - SHAFT_HALF_WIDTH_MM - m,
+                self.uc + SHAFT_HALF_WIDTH_MM + m,
+                self.v0 - m,
+                self.v1 + m,
+            ),
+        )
+        self.rosettes = tuple(
+            Rosette(self.uc, vr, turn=i % 2) for i, vr in enumerate(layout.rosette_v)
+        )
 
     def height(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Pilaster height at points, (n,) float64."""
         s = u - self.uc
-        shaft = (SHAFT_HEIGHT_MM * smooth_band(s, -SHAFT_HALF_WIDTH_MM, SHAFT_HALF_WIDTH_MM, 0.8)
-                 * smooth_band(v, self.v0, self.v1, 0.8))
+        shaft = (
+            SHAFT_HEIGHT_MM
+            * smooth_band(s, -SHAFT_HALF_WIDTH_MM, SHAFT_HALF_WIDTH_MM, 0.8)
+            * smooth_band(v, self.v0, self.v1, 0.8)
+        )
         h = shaft + self._flutes(s, v)
         for ros in self.rosettes:
             idx = np.flatnonzero(ros.box.contains(u, v))

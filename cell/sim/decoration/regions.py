@@ -15,7 +15,9 @@ from cell.sim.decoration.shapes import Box
 class RegionIndex:
     """Bit masks (up to 32 elements) over a grid covering ``section`` plus a margin."""
 
-    def __init__(self, supports: list[tuple[Box, ...]], section: Box, cell_mm: float = 10.0) -> None:
+    def __init__(
+        self, supports: list[tuple[Box, ...]], section: Box, cell_mm: float = 10.0
+    ) -> None:
         if len(supports) > 32:
             raise ValueError(f"at most 32 elements, got {len(supports)}")
         self.cell = cell_mm
@@ -32,7 +34,7 @@ class RegionIndex:
         """Set ``bit`` in every grid cell touching ``box``."""
         i0, j0 = self._cell_of(box.u0, box.v0)
         i1, j1 = self._cell_of(box.u1, box.v1)
-        self.grid[j0:j1 + 1, i0:i1 + 1] |= bit
+        self.grid[j0 : j1 + 1, i0 : i1 + 1] |= bit
 
     def _cell_of(self, u: float, v: float) -> tuple[int, int]:
         """Clamped grid (column, row) of one point."""

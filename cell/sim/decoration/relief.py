@@ -13,8 +13,15 @@ from typing import Protocol
 import numpy as np
 
 from cell.sim.decoration.layout import MOULDING_WIDTH_MM, CabinetLayout
-from cell.sim.decoration.shapes import (Box, ValueNoise, fast_sin_turns, inset_distance, quintic_ramp,
-                                        smooth_band, smooth_step)
+from cell.sim.decoration.shapes import (
+    Box,
+    ValueNoise,
+    fast_sin_turns,
+    inset_distance,
+    quintic_ramp,
+    smooth_band,
+    smooth_step,
+)
 
 PEARL_REACH_MM = 9.5
 """Distance from a pearl's centre beyond which it is below 1e-6 mm."""
@@ -35,8 +42,12 @@ class ReliefElement(Protocol):
 
 def border_strips(box: Box, width: float) -> tuple[Box, ...]:
     """Four strips ``width`` wide along the inside of ``box``'s border."""
-    return (Box(box.u0, box.u1, box.v0, box.v0 + width), Box(box.u0, box.u1, box.v1 - width, box.v1),
-            Box(box.u0, box.u0 + width, box.v0, box.v1), Box(box.u1 - width, box.u1, box.v0, box.v1))
+    return (
+        Box(box.u0, box.u1, box.v0, box.v0 + width),
+        Box(box.u0, box.u1, box.v1 - width, box.v1),
+        Box(box.u0, box.u0 + width, box.v0, box.v1),
+        Box(box.u1 - width, box.u1, box.v0, box.v1),
+    )
 
 
 class GiltFrame:
@@ -62,8 +73,12 @@ def frame_profile(d: np.ndarray) -> np.ndarray:
     """Height of the frame profile at inset distance ``d`` (n,) -> (n,) float64, mm."""
     inner = 1.0 - smooth_step(d, 57.0, 0.8)
     plateau = (10.0 * smooth_step(d, 3.0, 0.8) - smooth_step(d, 52.0, 0.8)) * inner
-    return plateau + 3.5 * _super_gauss(d, 10.0, 3.2) - 4.0 * _gauss(d, 28.0, 8.0) \
+    return (
+        plateau
+        + 3.5 * _super_gauss(d, 10.0, 3.2)
+        - 4.0 * _gauss(d, 28.0, 8.0)
         + 2.5 * _super_gauss(d, 47.0, 2.5)
+    )
 
 
 def _gauss(x: np.ndarray, centre: float, width: float) -> np.ndarray:
@@ -149,8 +164,12 @@ class BandRelief:
     def height(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Band relief at points, (n,) float64; exactly 0 on the band's border."""
         b, e = self.band, self.EDGE_MM
-        win = (quintic_ramp(u, b.u0, b.u0 + e) * quintic_ramp(-u, -b.u1, -b.u1 + e)
-               * quintic_ramp(v, b.v0, b.v0 + e) * quintic_ramp(-v, -b.v1, -b.v1 + e))
+        win = (
+            quintic_ramp(u, b.u0, b.u0 + e)
+            * quintic_ramp(-u, -b.u1, -b.u1 + e)
+            * quintic_ramp(v, b.v0, b.v0 + e)
+            * quintic_ramp(-v, -b.v1, -b.v1 + e)
+        )
         return self.max_height_mm * win * (0.5 + 0.5 * np.tanh(1.5 * self.noise.value(u, v)))
 
 

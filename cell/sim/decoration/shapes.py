@@ -52,7 +52,7 @@ def smooth_min(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
     return m
 
 
-def inset_distance(u: np.ndarray, v: np.ndarray, box: "Box", k: float = 1.0) -> np.ndarray:
+def inset_distance(u: np.ndarray, v: np.ndarray, box: Box, k: float = 1.0) -> np.ndarray:
     """Smooth distance inwards from the border of ``box`` (negative outside), mitred corners.
 
     The mitre crease along the diagonals is rounded by :func:`smooth_min` with scale ``k`` mm.
@@ -75,7 +75,7 @@ class Box:
         """Boolean mask (n,) of points inside (closed) the box."""
         return (u >= self.u0) & (u <= self.u1) & (v >= self.v0) & (v <= self.v1)
 
-    def expanded(self, margin: float) -> "Box":
+    def expanded(self, margin: float) -> Box:
         """The box grown by ``margin`` mm on every side (shrunk if negative)."""
         m = margin
         return Box(self.u0 - m, self.u1 + m, self.v0 - m, self.v1 + m)
@@ -98,18 +98,18 @@ class ValueNoise:
     ``box`` (grown by one cell); points outside it are clamped to its border values.
     """
 
-    def __init__(self, box: Box, cells_mm: tuple[float, ...], amplitudes: tuple[float, ...],
-                 seed: int) -> None:
+    def __init__(
+        self, box: Box, cells_mm: tuple[float, ...], amplitudes: tuple[float, ...], seed: int
+    ) -> None:
         rng = np.random.default_rng(seed)
-        self._octaves = [_Octave(box, c, a, rng) for c, a in zip(cells_mm, amplitudes)]
+        self._octaves = [_Octave(box, c, a, rng) for c, a in zip(cells_mm, amplitudes, strict=True)]
         self._norm = 1.0 / np.sqrt(np.sum(np.square(amplitudes)) / 3.0)
 
     def value(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Noise at points, (n,) float64."""
         return self._norm * sum(o.value_grad(u, v, grad=False)[0] for o in self._octaves)
 
-    def value_grad(self, u: np.ndarray,
-                   v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def value_grad(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(value, d/du, d/dv), each (n,) float64."""
         parts = [o.value_grad(u, v, grad=True) for o in self._octaves]
         return tuple(self._norm * sum(p[i] for p in parts) for i in range(3))  # type: ignore[return-value]

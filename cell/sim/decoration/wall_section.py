@@ -18,7 +18,13 @@ from cell.sim.decoration.layout import FRAME_WIDTH_MM, CabinetLayout, cabinet_la
 from cell.sim.decoration.materials import MaterialSample, Painter
 from cell.sim.decoration.pilaster import Pilaster
 from cell.sim.decoration.regions import RegionIndex
-from cell.sim.decoration.relief import BandRelief, BeadedMoulding, GiltFrame, ReliefElement, Waviness
+from cell.sim.decoration.relief import (
+    BandRelief,
+    BeadedMoulding,
+    GiltFrame,
+    ReliefElement,
+    Waviness,
+)
 from cell.sim.room.pigments import Finish, Pigment, historic_finishes, historic_pigments
 
 __all__ = ["Decoration", "MaterialSample"]
@@ -53,15 +59,19 @@ class Decoration:
         self.waviness = Waviness(_sub_seed(seed, 0))
         bands = [BandRelief(b, _sub_seed(seed, 10 + i)) for i, b in enumerate(layout.bands)]
         self.elements: tuple[ReliefElement, ...] = (
-            GiltFrame(layout, FRAME_WIDTH_MM), Pilaster(layout),
-            *[BeadedMoulding(p) for p in layout.panels], *bands)
+            GiltFrame(layout, FRAME_WIDTH_MM),
+            Pilaster(layout),
+            *[BeadedMoulding(p) for p in layout.panels],
+            *bands,
+        )
         self._index = RegionIndex([e.boxes for e in self.elements], layout.section)
         self.craquelure = Craquelure(layout.panels, layout.section, _sub_seed(seed, 1))
         self._painter = Painter(layout, [_sub_seed(seed, 20 + i) for i in range(4)])
 
     @classmethod
-    def demo_cabinet(cls, seed: int, *, width_mm: float = 1200.0,
-                     height_mm: float = 1000.0) -> "Decoration":
+    def demo_cabinet(
+        cls, seed: int, *, width_mm: float = 1200.0, height_mm: float = 1000.0
+    ) -> Decoration:
         """The demo cabinet section (default 1200 x 1000 mm) for ``seed``."""
         return cls(cabinet_layout(width_mm, height_mm), seed)
 
@@ -85,7 +95,7 @@ class Decoration:
         u, v = _points(u, v)
         h = np.empty(u.size)
         for lo in range(0, u.size, CHUNK):
-            h[lo:lo + CHUNK] = self._macro_chunk(u[lo:lo + CHUNK], v[lo:lo + CHUNK])
+            h[lo : lo + CHUNK] = self._macro_chunk(u[lo : lo + CHUNK], v[lo : lo + CHUNK])
         return h
 
     def _macro_chunk(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -102,11 +112,14 @@ class Decoration:
         """(dh/du, dh/dv) of :meth:`macro_height`, (n,) float64 each (central differences)."""
         u, v = _points(u, v)
         e = GRADIENT_STEP_MM
-        hs = self.macro_height(np.concatenate([u + e, u - e, u, u]),
-                               np.concatenate([v, v, v + e, v - e])).reshape(4, -1)
+        hs = self.macro_height(
+            np.concatenate([u + e, u - e, u, u]), np.concatenate([v, v, v + e, v - e])
+        ).reshape(4, -1)
         return (hs[0] - hs[1]) / (2 * e), (hs[2] - hs[3]) / (2 * e)
 
-    def crack_height(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def crack_height(
+        self, u: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Craquelure (h, dh/du, dh/dv), each (n,) float64; zero outside the lacquer panels."""
         return self.craquelure.evaluate(*_points(u, v))
 

@@ -24,9 +24,28 @@ FACING_SAFE = 2
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def shade_source(points, normals, to_view, channel, weights, finish, diffuse_table, f0_table, white,
-                 diffuse_scale, glossy, roughness, safe, plane_normal,
-                 position, axis, emission_exponent, scale, out, state):  # pragma: no cover - compiled
+def shade_source(
+    points,
+    normals,
+    to_view,
+    channel,
+    weights,
+    finish,
+    diffuse_table,
+    f0_table,
+    white,
+    diffuse_scale,
+    glossy,
+    roughness,
+    safe,
+    plane_normal,
+    position,
+    axis,
+    emission_exponent,
+    scale,
+    out,
+    state,
+):  # pragma: no cover - compiled
     """Electrons per ms ``out`` (n,) from a point source at ``position``, before shadows.
 
     points, normals, to_view (n, 3) float32; channel (n,) int8 Bayer channel; weights (n, k)
@@ -59,8 +78,21 @@ def shade_source(points, normals, to_view, channel, weights, finish, diffuse_tab
             diffuse += weights[i, k] * diffuse_table[c, k]
         reflected = diffuse_scale[i] * diffuse
         if glossy[i]:
-            reflected += _specular(lx, ly, lz, nx, ny, nz, to_view[i, 0], to_view[i, 1], to_view[i, 2],
-                                   cos_i, roughness[i], f0_table[c, finish[i]], white[c])
+            reflected += _specular(
+                lx,
+                ly,
+                lz,
+                nx,
+                ny,
+                nz,
+                to_view[i, 0],
+                to_view[i, 1],
+                to_view[i, 2],
+                cos_i,
+                roughness[i],
+                f0_table[c, finish[i]],
+                white[c],
+            )
         out[i] = scale * inv * inv * cos_i * emission * reflected
 
 
@@ -108,17 +140,61 @@ def _inverse_normal_cdf(p):  # pragma: no cover - compiled
     (relative error < 1.2e-9); no transcendental function in the central 95 %."""
     if p < 0.02425 or p > 0.97575:
         q = np.sqrt(-2.0 * np.log(min(p, 1.0 - p)))
-        x = (((((-7.784894002430293e-03 * q - 3.223964580411365e-01) * q - 2.400758277161838e00) * q
-               - 2.549732539343734e00) * q + 4.374664141464968e00) * q + 2.938163982698783e00) / (
-            (((7.784695709041462e-03 * q + 3.224671290700398e-01) * q + 2.445134137142996e00) * q
-             + 3.754408661907416e00) * q + 1.0)
+        x = (
+            (
+                (
+                    (
+                        (-7.784894002430293e-03 * q - 3.223964580411365e-01) * q
+                        - 2.400758277161838e00
+                    )
+                    * q
+                    - 2.549732539343734e00
+                )
+                * q
+                + 4.374664141464968e00
+            )
+            * q
+            + 2.938163982698783e00
+        ) / (
+            (
+                ((7.784695709041462e-03 * q + 3.224671290700398e-01) * q + 2.445134137142996e00) * q
+                + 3.754408661907416e00
+            )
+            * q
+            + 1.0
+        )
         return x if p < 0.5 else -x
     q = p - 0.5
     r = q * q
-    return (((((-3.969683028665376e01 * r + 2.209460984245205e02) * r - 2.759285104469687e02) * r
-              + 1.383577518672690e02) * r - 3.066479806614716e01) * r + 2.506628277459239e00) * q / (
-        ((((-5.447609879822406e01 * r + 1.615858368580409e02) * r - 1.556989798598866e02) * r
-          + 6.680131188771972e01) * r - 1.328068155288572e01) * r + 1.0)
+    return (
+        (
+            (
+                (
+                    ((-3.969683028665376e01 * r + 2.209460984245205e02) * r - 2.759285104469687e02)
+                    * r
+                    + 1.383577518672690e02
+                )
+                * r
+                - 3.066479806614716e01
+            )
+            * r
+            + 2.506628277459239e00
+        )
+        * q
+        / (
+            (
+                (
+                    ((-5.447609879822406e01 * r + 1.615858368580409e02) * r - 1.556989798598866e02)
+                    * r
+                    + 6.680131188771972e01
+                )
+                * r
+                - 1.328068155288572e01
+            )
+            * r
+            + 1.0
+        )
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -145,7 +221,9 @@ def _stripe_radiance(table, fine, level):  # pragma: no cover - compiled
 
 
 @numba.njit(fastmath=True, cache=True, inline="always")
-def _digitise(signal_e, gain, offset_e, dark_e, read_noise_e, full_well_e, dn_per_e, black_dn, max_dn, normal):  # pragma: no cover
+def _digitise(
+    signal_e, gain, offset_e, dark_e, read_noise_e, full_well_e, dn_per_e, black_dn, max_dn, normal
+):  # pragma: no cover
     """One pixel through the sensor: PRNU, DSNU, dark signal, noise, clipping, ADC."""
     e = signal_e * gain + offset_e + dark_e
     if e < 0.0:
@@ -158,8 +236,28 @@ def _digitise(signal_e, gain, offset_e, dark_e, read_noise_e, full_well_e, dn_pe
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def expose_view(mode, table, fine, level, radiance, projector_e, ambient_e, light_e, light_on, exposure_ms,
-                gain, offset_e, dark_e, read_noise_e, full_well_e, dn_per_e, black_dn, max_dn, key, out):  # pragma: no cover
+def expose_view(
+    mode,
+    table,
+    fine,
+    level,
+    radiance,
+    projector_e,
+    ambient_e,
+    light_e,
+    light_on,
+    exposure_ms,
+    gain,
+    offset_e,
+    dark_e,
+    read_noise_e,
+    full_well_e,
+    dn_per_e,
+    black_dn,
+    max_dn,
+    key,
+    out,
+):  # pragma: no cover
     """One raw frame ``out`` (h, w) uint16 of one camera view, in a single pass.
 
     Mean electrons: ``exposure_ms * (projector_e * R + ambient_e + light_on * light_e)`` where
@@ -182,8 +280,18 @@ def expose_view(mode, table, fine, level, radiance, projector_e, ambient_e, ligh
             signal = projector_e[y, x] * r + ambient_e[y, x]
             if light_on:
                 signal += light_e[y, x]
-            out[y, x] = _digitise(exposure_ms * signal, gain[y, x], offset_e[y, x], dark_e, read_noise_e,
-                                  full_well_e, dn_per_e, black_dn, max_dn, normals[x])
+            out[y, x] = _digitise(
+                exposure_ms * signal,
+                gain[y, x],
+                offset_e[y, x],
+                dark_e,
+                read_noise_e,
+                full_well_e,
+                dn_per_e,
+                black_dn,
+                max_dn,
+                normals[x],
+            )
 
 
 @numba.njit(fastmath=True, cache=True, inline="always")
@@ -217,7 +325,9 @@ def bicubic(raster, x, y):  # pragma: no cover - compiled
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def relief_newton(origin, directions, t, raster, u0, v0, step, tolerance, iterations, gradient):  # pragma: no cover
+def relief_newton(
+    origin, directions, t, raster, u0, v0, step, tolerance, iterations, gradient
+):  # pragma: no cover
     """Move ray parameters ``t`` (n,) onto the bicubic relief ``raster`` by Newton's method.
 
     ``origin`` (3,) and ``directions`` (n, 3) are in the section frame (u, v, w), float64.
@@ -248,7 +358,9 @@ def relief_newton(origin, directions, t, raster, u0, v0, step, tolerance, iterat
 
 
 @numba.njit(parallel=True, fastmath=False, cache=True)
-def project_points(points, R, t, fx, fy, cx, cy, k1, k2, p1, p2, k3, pixels, depth):  # pragma: no cover
+def project_points(
+    points, R, t, fx, fy, cx, cy, k1, k2, p1, p2, k3, pixels, depth
+):  # pragma: no cover
     """Pixels (n, 2) and depth (n,) of room points (n, 3) float64 in a camera ``x = R p + t``
     with OpenCV's Brown-Conrady distortion (the same model as CameraModel.project)."""
     for i in numba.prange(points.shape[0]):

@@ -78,7 +78,9 @@ class PixelProjection:
     sigma_px: np.ndarray
 
 
-def camera_psf_in_projector_px(u_px: np.ndarray, v_px: np.ndarray, lit: np.ndarray, nominal: float) -> tuple[np.ndarray, np.ndarray]:
+def camera_psf_in_projector_px(
+    u_px: np.ndarray, v_px: np.ndarray, lit: np.ndarray, nominal: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The camera PSF's sigma along projector x and y (h, w), projector px: CAMERA_PSF_PX times
     the gradient of the projector coordinate over camera pixels. Where a neighbour is unlit or
     the gradient jumps (a depth edge), ``nominal`` projector px per camera pixel stands in."""
@@ -93,10 +95,14 @@ def camera_psf_in_projector_px(u_px: np.ndarray, v_px: np.ndarray, lit: np.ndarr
 
 def _level(sigma_px: np.ndarray) -> np.ndarray:
     step = SIGMA_LEVELS_PX[1] - SIGMA_LEVELS_PX[0]
-    return np.clip((sigma_px - SIGMA_LEVELS_PX[0]) / step, 0, len(SIGMA_LEVELS_PX) - 1).astype(np.float32)
+    return np.clip((sigma_px - SIGMA_LEVELS_PX[0]) / step, 0, len(SIGMA_LEVELS_PX) - 1).astype(
+        np.float32
+    )
 
 
-def pixel_projection(u_px: np.ndarray, v_px: np.ndarray, sigma_px: np.ndarray, lit: np.ndarray, nominal: float) -> PixelProjection:
+def pixel_projection(
+    u_px: np.ndarray, v_px: np.ndarray, sigma_px: np.ndarray, lit: np.ndarray, nominal: float
+) -> PixelProjection:
     """Lookup coordinates from projector coordinates (h, w), defocus sigma (h, w) and the
     nominal projector px per camera pixel; ``lit`` False: no light."""
     psf_x, psf_y = camera_psf_in_projector_px(u_px, v_px, lit, nominal)
@@ -108,8 +114,15 @@ def pixel_projection(u_px: np.ndarray, v_px: np.ndarray, sigma_px: np.ndarray, l
         return index
 
     off = np.where(lit, 0, np.float32(-1e5))
-    return PixelProjection(fine(u_px), fine(v_px), _level(sigma_x), _level(sigma_y), u_px + off, v_px + off,
-                           np.sqrt(sigma_x * sigma_y).astype(np.float32))
+    return PixelProjection(
+        fine(u_px),
+        fine(v_px),
+        _level(sigma_x),
+        _level(sigma_y),
+        u_px + off,
+        v_px + off,
+        np.sqrt(sigma_x * sigma_y).astype(np.float32),
+    )
 
 
 class FrameRadiance:
@@ -151,10 +164,19 @@ class FrameRadiance:
     def sample_general(self, projection: PixelProjection) -> np.ndarray:
         """Radiance (h, w) float32 for a frame that is not a stripe pattern."""
         samples = [
-            cv2.remap(level, projection.u_px, projection.v_px, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+            cv2.remap(
+                level,
+                projection.u_px,
+                projection.v_px,
+                cv2.INTER_LINEAR,
+                borderMode=cv2.BORDER_CONSTANT,
+                borderValue=0.0,
+            )
             for level in self._levels
         ]
-        position = np.interp(projection.sigma_px, _GENERAL_LEVELS_PX, np.arange(4.0)).astype(np.float32)
+        position = np.interp(projection.sigma_px, _GENERAL_LEVELS_PX, np.arange(4.0)).astype(
+            np.float32
+        )
         low = np.clip(np.floor(position), 0, 2).astype(np.intp)
         frac = position - low
         stack = np.stack(samples)

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import colour
 import numpy as np
 
+import colour
 from cell.sim.room.spectral import SPECTRAL_SHAPE, resampled
 
 REFERENCE_GREY = 0.18
@@ -46,10 +46,14 @@ def named_spectrum(name: str) -> np.ndarray:
 
 def correlated_colour_temperature(spd: np.ndarray) -> float:
     """CCT (K) of a spectrum (81,) on SPECTRAL_SHAPE (CIE 1931 2 deg observer)."""
-    sd = colour.SpectralDistribution(dict(zip(SPECTRAL_SHAPE.wavelengths, spd)))
-    with colour.utilities.suppress_warnings(colour_runtime_warnings=True):  # 1 nm -> 5 nm is intended
+    sd = colour.SpectralDistribution(dict(zip(SPECTRAL_SHAPE.wavelengths, spd, strict=True)))
+    with colour.utilities.suppress_warnings(
+        colour_runtime_warnings=True
+    ):  # 1 nm -> 5 nm is intended
         cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(SPECTRAL_SHAPE)
-    xy = colour.XYZ_to_xy(colour.sd_to_XYZ(sd, cmfs=cmfs, illuminant=colour.sd_ones(SPECTRAL_SHAPE)))
+    xy = colour.XYZ_to_xy(
+        colour.sd_to_XYZ(sd, cmfs=cmfs, illuminant=colour.sd_ones(SPECTRAL_SHAPE))
+    )
     return float(colour.xy_to_CCT(xy, method="Hernandez 1999"))
 
 
@@ -69,7 +73,9 @@ class SourceSpec:
     emission_exponent: float = 1.0
 
 
-def response_table(spectrum: np.ndarray, reflectances: np.ndarray, sensitivities: np.ndarray) -> np.ndarray:
+def response_table(
+    spectrum: np.ndarray, reflectances: np.ndarray, sensitivities: np.ndarray
+) -> np.ndarray:
     """(3, k) responses of k reflectances (k, 81) under ``spectrum``, relative to 18 % grey in G."""
     reference = REFERENCE_GREY * float(np.sum(spectrum * sensitivities[1]))
     return (sensitivities * spectrum) @ np.asarray(reflectances).T / reference

@@ -22,5 +22,7 @@ def sample(raster: np.ndarray, x: np.ndarray, y: np.ndarray, *, cubic: bool = Tr
     map_x[:n], map_y[:n] = x, y
     shape = (rows, _ROW)
     flag = cv2.INTER_CUBIC if cubic else cv2.INTER_LINEAR
-    out = cv2.remap(raster, map_x.reshape(shape), map_y.reshape(shape), flag, borderMode=cv2.BORDER_REPLICATE)
+    out = cv2.remap(
+        raster, map_x.reshape(shape), map_y.reshape(shape), flag, borderMode=cv2.BORDER_REPLICATE
+    )
     return out.reshape(-1)[:n]

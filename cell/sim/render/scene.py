@@ -38,7 +38,9 @@ def _rays_digest(view_rays: ViewRays) -> bytes:
     return h.digest()
 
 
-def _prepare(surface: Surface, view_rays: ViewRays, digest: bytes, detail_mm: float) -> Prepared | None:
+def _prepare(
+    surface: Surface, view_rays: ViewRays, digest: bytes, detail_mm: float
+) -> Prepared | None:
     key = (id(surface), digest, detail_mm)
     cached = _prepared_cache.get(key)
     if cached is not None and cached[0] is surface:
@@ -65,7 +67,9 @@ class Hits:
 class SceneSnapshot:
     """The room's surfaces prepared for one view."""
 
-    def __init__(self, surfaces: Sequence[Surface], view_rays: ViewRays, *, detail_mm: float) -> None:
+    def __init__(
+        self, surfaces: Sequence[Surface], view_rays: ViewRays, *, detail_mm: float
+    ) -> None:
         digest = _rays_digest(view_rays)
         prepared = [_prepare(s, view_rays, digest, detail_mm) for s in surfaces]
         self.prepared: list[Prepared] = [p for p in prepared if p is not None]
@@ -73,7 +77,9 @@ class SceneSnapshot:
         self._scene = o3d.t.geometry.RaycastingScene()
         self._geometry_to_index: dict[int, int] = {}
         for index, item in enumerate(self.prepared):
-            geometry = self._scene.add_triangles(o3d.core.Tensor(item.vertices), o3d.core.Tensor(item.faces))
+            geometry = self._scene.add_triangles(
+                o3d.core.Tensor(item.vertices), o3d.core.Tensor(item.faces)
+            )
             self._geometry_to_index[int(geometry)] = index
 
     @property
@@ -99,9 +105,15 @@ class SceneSnapshot:
                 chosen = (geometry == geometry_id) & np.isfinite(t_mesh)
                 rows = pending[chosen]
                 if rows.size:
-                    t_rows, n_rows = self.prepared[index].refine(origin, directions[rows], t_mesh[chosen])
+                    t_rows, n_rows = self.prepared[index].refine(
+                        origin, directions[rows], t_mesh[chosen]
+                    )
                     ok = np.isfinite(t_rows)
-                    t[rows[ok]], normals[rows[ok]], surface[rows[ok]] = t_rows[ok], n_rows[ok], index
+                    t[rows[ok]], normals[rows[ok]], surface[rows[ok]] = (
+                        t_rows[ok],
+                        n_rows[ok],
+                        index,
+                    )
                     start[rows[~ok]] = t_mesh[chosen][~ok] + RECAST_STEP_MM
                     missed.append(rows[~ok])
             pending = np.concatenate(missed) if missed else np.zeros(0, dtype=np.intp)
@@ -110,7 +122,9 @@ class SceneSnapshot:
         points = origin + np.nan_to_num(t)[:, None] * directions
         return Hits(surface, points, normals, t)
 
-    def _mesh_hits(self, origin: np.ndarray, directions: np.ndarray, rows: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _mesh_hits(
+        self, origin: np.ndarray, directions: np.ndarray, rows: np.ndarray, start: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Mesh ray parameters from ``origin`` and geometry ids of rays ``rows`` starting at ``start``."""
         rays = np.empty((len(rows), 6), dtype=np.float32)
         rays[:, :3] = origin + start[:, None] * directions[rows]
@@ -123,11 +137,15 @@ class SceneSnapshot:
         """True when every surface can rule out shadows near itself (no free objects)."""
         return all(p.shadow_safe is not None for p in self.prepared)
 
-    def occluded(self, points: np.ndarray, normals: np.ndarray, rows: np.ndarray, target: np.ndarray) -> np.ndarray:
+    def occluded(
+        self, points: np.ndarray, normals: np.ndarray, rows: np.ndarray, target: np.ndarray
+    ) -> np.ndarray:
         """(len(rows),) bool: is the segment from each point ``rows`` to ``target`` (3,) blocked?
 
         points, normals (n, 3) float32, room frame."""
         rays = np.empty((len(rows), 6), dtype=np.float32)
-        shadow_rays(points, normals, rows, target.astype(np.float32), np.float32(SHADOW_OFFSET_MM), rays)
+        shadow_rays(
+            points, normals, rows, target.astype(np.float32), np.float32(SHADOW_OFFSET_MM), rays
+        )
         blocked = self._scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999)
         return blocked.numpy().astype(bool)

@@ -40,7 +40,9 @@ class SensorModel:
     def gain_dn_per_e(self) -> float:
         """DN per electron: the ADC's largest code is reached at 95 % of the full well, so a
         saturated pixel reads exactly ``max_dn`` as on real cameras."""
-        return (self.max_dn - self.black_level_dn) / (self.adc_full_scale_fraction * self.full_well_e)
+        return (self.max_dn - self.black_level_dn) / (
+            self.adc_full_scale_fraction * self.full_well_e
+        )
 
 
 @dataclass(frozen=True)
@@ -57,5 +59,3 @@ def fixed_pattern(sensor: SensorModel, shape: tuple[int, int], serial: str) -> F
     gain = 1.0 + sensor.prnu_fraction * rng.standard_normal(shape, dtype=np.float32)
     offset = sensor.dsnu_e * rng.standard_normal(shape, dtype=np.float32)
     return FixedPattern(gain.astype(np.float32), offset.astype(np.float32))
-
-

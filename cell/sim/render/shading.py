@@ -48,7 +48,14 @@ class SurfaceGroup:
     finish_reflectance: np.ndarray
 
 
-def _group(snapshot: SceneSnapshot, hits: Hits, index: int, channel: np.ndarray, camera_centre: np.ndarray, pixel_angle: float) -> SurfaceGroup:
+def _group(
+    snapshot: SceneSnapshot,
+    hits: Hits,
+    index: int,
+    channel: np.ndarray,
+    camera_centre: np.ndarray,
+    pixel_angle: float,
+) -> SurfaceGroup:
     rows = np.flatnonzero(hits.surface == index)
     prepared = snapshot.prepared[index]
     surface = prepared.surface
@@ -64,11 +71,18 @@ def _group(snapshot: SceneSnapshot, hits: Hits, index: int, channel: np.ndarray,
     safe = prepared.shadow_safe(points) if use_safe else np.zeros(len(rows), dtype=bool)
     plane_normal = prepared.plane_normal if prepared.plane_normal is not None else np.zeros(3)
     return SurfaceGroup(
-        rows, points.astype(np.float32), hits.normals[rows].astype(np.float32), to_view, channel[rows],
-        material.weights.astype(np.float32), material.finish, shiny[material.finish],
+        rows,
+        points.astype(np.float32),
+        hits.normals[rows].astype(np.float32),
+        to_view,
+        channel[rows],
+        material.weights.astype(np.float32),
+        material.finish,
+        shiny[material.finish],
         np.array([f.diffuse_scale for f in finishes], dtype=np.float32)[material.finish],
         np.array([f.roughness for f in finishes], dtype=np.float32)[material.finish],
-        safe, plane_normal.astype(np.float32),
+        safe,
+        plane_normal.astype(np.float32),
         np.stack([p.reflectance for p in surface.pigments]),
         np.stack([f.specular_reflectance for f in finishes]),
     )
@@ -78,11 +92,20 @@ class ViewShader:
     """Shades the pixels of one camera view; ``channel`` (n,) int8 is each pixel's Bayer
     channel, ``pixel_angle`` the angle (rad) one pixel subtends."""
 
-    def __init__(self, snapshot: SceneSnapshot, hits: Hits, channel: np.ndarray, camera_centre: np.ndarray,
-                 sensitivities: np.ndarray, pixel_angle: float) -> None:
+    def __init__(
+        self,
+        snapshot: SceneSnapshot,
+        hits: Hits,
+        channel: np.ndarray,
+        camera_centre: np.ndarray,
+        sensitivities: np.ndarray,
+        pixel_angle: float,
+    ) -> None:
         self.snapshot, self.n, self.sensitivities = snapshot, len(hits.surface), sensitivities
         present = np.unique(hits.surface[hits.surface >= 0])
-        self.groups = [_group(snapshot, hits, int(i), channel, camera_centre, pixel_angle) for i in present]
+        self.groups = [
+            _group(snapshot, hits, int(i), channel, camera_centre, pixel_angle) for i in present
+        ]
 
     def _table(self, spectrum: np.ndarray, reflectances: np.ndarray) -> np.ndarray:
         return response_table(spectrum, reflectances, self.sensitivities).astype(np.float32)
@@ -109,12 +132,26 @@ class ViewShader:
         out = np.empty(len(g.rows), dtype=np.float32)
         state = np.empty(len(g.rows), dtype=np.uint8)
         shade_source(
-            g.points, g.normals, g.to_view, g.channel, g.weights, g.finish,
-            self._table(spectrum, g.pigments), self._table(spectrum, g.finish_reflectance), white,
-            g.diffuse_scale, g.glossy, g.roughness, g.safe, g.plane_normal,
-            source.position.astype(np.float32), source.axis.astype(np.float32),
+            g.points,
+            g.normals,
+            g.to_view,
+            g.channel,
+            g.weights,
+            g.finish,
+            self._table(spectrum, g.pigments),
+            self._table(spectrum, g.finish_reflectance),
+            white,
+            g.diffuse_scale,
+            g.glossy,
+            g.roughness,
+            g.safe,
+            g.plane_normal,
+            source.position.astype(np.float32),
+            source.axis.astype(np.float32),
             np.float32(source.spec.emission_exponent),
-            np.float32(source.spec.reference_e_per_ms * source.spec.reference_distance_mm**2), out, state,
+            np.float32(source.spec.reference_e_per_ms * source.spec.reference_distance_mm**2),
+            out,
+            state,
         )
         rows = np.flatnonzero(state == FACING_NEEDS_RAY)
         lit = state != FACING_UNSEEN
@@ -125,7 +162,13 @@ class ViewShader:
         return out, lit
 
 
-def beckmann_specular(normals: np.ndarray, to_light: np.ndarray, to_view: np.ndarray, cos_i: np.ndarray, roughness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def beckmann_specular(
+    normals: np.ndarray,
+    to_light: np.ndarray,
+    to_view: np.ndarray,
+    cos_i: np.ndarray,
+    roughness: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """The kernel's lobe in numpy, for tests: ``pi * D / (4 cos_i cos_o)`` (n,) (relative to a
     Lambertian's 1/pi) and Schlick's ``(1 - cos_d)^5`` (n,), without the cut-off."""
     half = to_light + to_view

@@ -23,15 +23,20 @@ AMBIENT_E_PER_MS = 0.2
 HEAD_LIGHT_DISTANCE_MM = 520.0
 COLUMN_LIGHT_DISTANCE_MM = 2100.0
 LIGHT_MIX_B5 = {  # each panel's own blend of LED-B4 and LED-B5 (about 5500-5900 K)
-    "head-left": 0.36, "head-right": 0.42,
-    "column-upper-left": 0.33, "column-upper-right": 0.40,
-    "column-lower-left": 0.45, "column-lower-right": 0.50,
+    "head-left": 0.36,
+    "head-right": 0.42,
+    "column-upper-left": 0.33,
+    "column-upper-right": 0.40,
+    "column-lower-left": 0.45,
+    "column-lower-right": 0.50,
 }
 
 
 def projector_source() -> SourceSpec:
     """The projector: a white-LED DLP engine; vignetting roughly cos^4 off its axis."""
-    return SourceSpec("projector", led_spectrum(0.0), PROJECTOR_E_PER_MS, 500.0, emission_exponent=4.0)
+    return SourceSpec(
+        "projector", led_spectrum(0.0), PROJECTOR_E_PER_MS, 500.0, emission_exponent=4.0
+    )
 
 
 def light_sources() -> dict[str, SourceSpec]:
@@ -39,7 +44,9 @@ def light_sources() -> dict[str, SourceSpec]:
     out = {}
     for name in HEAD_LIGHTS + COLUMN_LIGHTS:
         distance = HEAD_LIGHT_DISTANCE_MM if name in HEAD_LIGHTS else COLUMN_LIGHT_DISTANCE_MM
-        out[name] = SourceSpec(name, led_spectrum(LIGHT_MIX_B5[name]), LIGHT_E_PER_MS, distance, emission_exponent=1.0)
+        out[name] = SourceSpec(
+            name, led_spectrum(LIGHT_MIX_B5[name]), LIGHT_E_PER_MS, distance, emission_exponent=1.0
+        )
     return out
 
 

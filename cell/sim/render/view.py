@@ -92,7 +92,7 @@ def bayer_channels(camera: CameraModel, pattern: str) -> np.ndarray:
 def view_rays(cameras: Sequence[CameraModel], T_room_cams: Sequence[np.ndarray]) -> ViewRays:
     """A sparse grid of rays (corners and edges included) of every camera, room frame."""
     origins, directions = [], []
-    for camera, T in zip(cameras, T_room_cams):
+    for camera, T in zip(cameras, T_room_cams, strict=True):
         u = np.linspace(0, camera.width - 1, FOOTPRINT_GRID)
         v = np.linspace(0, camera.height - 1, FOOTPRINT_GRID)
         pixels = np.stack(np.meshgrid(u, v), axis=-1).reshape(-1, 2)
@@ -101,10 +101,16 @@ def view_rays(cameras: Sequence[CameraModel], T_room_cams: Sequence[np.ndarray])
     return ViewRays(np.concatenate(origins), np.concatenate(directions))
 
 
-def place_sources(illumination: Illumination, pose: RigPose, head: VirtualHead) -> dict[str, PlacedSource]:
+def place_sources(
+    illumination: Illumination, pose: RigPose, head: VirtualHead
+) -> dict[str, PlacedSource]:
     """Sources in the room for ``pose``: the projector is the head frame's origin and axis."""
     T_head, T_base = pose.T_room_head, pose.T_room_base
-    placed = {"projector": PlacedSource(illumination.projector, T_head[:3, 3].copy(), T_head[:3, 2].copy())}
+    placed = {
+        "projector": PlacedSource(
+            illumination.projector, T_head[:3, 3].copy(), T_head[:3, 2].copy()
+        )
+    }
     for p in illumination.placements:
         T = T_head if p.frame == "head" else T_base
         position = T[:3, :3] @ np.asarray(p.position_mm) + T[:3, 3]
@@ -114,49 +120,98 @@ def place_sources(illumination: Illumination, pose: RigPose, head: VirtualHead) 
 
 
 def render_views(
-    surfaces: Sequence[Surface], head: VirtualHead, cameras: Sequence[CameraModel], pose: RigPose,
-    illumination: Illumination, bayer: str,
+    surfaces: Sequence[Surface],
+    head: VirtualHead,
+    cameras: Sequence[CameraModel],
+    pose: RigPose,
+    illumination: Illumination,
+    bayer: str,
 ) -> tuple[CameraView, ...]:
     """The views from ``pose`` of ``cameras`` (the head's, at the rendering scale)."""
     T_room_cams = [pose.T_room_head @ T for T in head.T_head_cams]
     detail_mm = 540.0 / cameras[0].fx
     snapshot = SceneSnapshot(surfaces, view_rays(cameras, T_room_cams), detail_mm=detail_mm)
-    snapshot.cast(pose.T_room_head[:3, 3], np.array([[0.0, 0.0, 1.0]]))  # build the BVH once, before threads
+    snapshot.cast(
+        pose.T_room_head[:3, 3], np.array([[0.0, 0.0, 1.0]])
+    )  # build the BVH once, before threads
     sources = place_sources(illumination, pose, head)
-    jobs = [(cam, T) for cam, T in zip(cameras, T_room_cams)]
+    jobs = [(cam, T) for cam, T in zip(cameras, T_room_cams, strict=True)]
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
-        views = pool.map(lambda job: _camera_view(snapshot, job[0], job[1], head, pose, sources, illumination, bayer), jobs)
+        views = pool.map(
+            lambda job: _camera_view(
+                snapshot, job[0], job[1], head, pose, sources, illumination, bayer
+            ),
+            jobs,
+        )
         return tuple(views)
 
 
 def _camera_view(
-    snapshot: SceneSnapshot, camera: CameraModel, T_room_cam: np.ndarray, head: VirtualHead, pose: RigPose,
-    sources: dict[str, PlacedSource], illumination: Illumination, bayer: str,
+    snapshot: SceneSnapshot,
+    camera: CameraModel,
+    T_room_cam: np.ndarray,
+    head: VirtualHead,
+    pose: RigPose,
+    sources: dict[str, PlacedSource],
+    illumination: Illumination,
+    bayer: str,
 ) -> CameraView:
     directions = camera.pixel_grid_rays().astype(np.float64) @ T_room_cam[:3, :3].T
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     hits = snapshot.cast(T_room_cam[:3, 3], directions)
-    shader = ViewShader(snapshot, hits, bayer_channels(camera, bayer), T_room_cam[:3, 3], camera_sensitivities(), 1.0 / camera.fx)
+    shader = ViewShader(
+        snapshot,
+        hits,
+        bayer_channels(camera, bayer),
+        T_room_cam[:3, 3],
+        camera_sensitivities(),
+        1.0 / camera.fx,
+    )
     shape = (camera.height, camera.width)
     projector_e, lit = shader.source(sources["projector"])
     projection = _projector_coordinates(hits, lit, head, pose, shape, camera.fx)
-    lights = LightMaps(lambda name: shader.source(sources[name])[0].reshape(shape), illumination.lights)
+    lights = LightMaps(
+        lambda name: shader.source(sources[name])[0].reshape(shape), illumination.lights
+    )
     ambient = shader.ambient(illumination.ambient).reshape(shape)
-    return CameraView(camera, T_room_cam, hits, projector_e.reshape(shape), projection, lights, ambient)
+    return CameraView(
+        camera, T_room_cam, hits, projector_e.reshape(shape), projection, lights, ambient
+    )
 
 
-def _projector_coordinates(hits: Hits, lit: np.ndarray, head: VirtualHead, pose: RigPose, shape: tuple[int, int],
-                           camera_fx: float) -> PixelProjection:
+def _projector_coordinates(
+    hits: Hits,
+    lit: np.ndarray,
+    head: VirtualHead,
+    pose: RigPose,
+    shape: tuple[int, int],
+    camera_fx: float,
+) -> PixelProjection:
     T_head_room = np.linalg.inv(pose.T_room_head)
     projector = head.projector
     pixels, depth = np.empty((len(lit), 2)), np.empty(len(lit))
-    project_points(hits.points, np.ascontiguousarray(T_head_room[:3, :3]), T_head_room[:3, 3].copy(),
-                   projector.fx, projector.fy, projector.cx, projector.cy, *projector.distortion, pixels, depth)
+    project_points(
+        hits.points,
+        np.ascontiguousarray(T_head_room[:3, :3]),
+        T_head_room[:3, 3].copy(),
+        projector.fx,
+        projector.fy,
+        projector.cx,
+        projector.cy,
+        *projector.distortion,
+        pixels,
+        depth,
+    )
     width, height = projector.width, projector.height
     inside = lit & (depth > 0) & (pixels[:, 0] >= -0.5) & (pixels[:, 0] <= width - 0.5)
     inside &= (pixels[:, 1] >= -0.5) & (pixels[:, 1] <= height - 0.5)
-    sigma = head.projector_optics.blur_sigma_px(np.where(inside, depth, head.projector_optics.focus_mm))
+    sigma = head.projector_optics.blur_sigma_px(
+        np.where(inside, depth, head.projector_optics.focus_mm)
+    )
     return pixel_projection(
-        pixels[:, 0].reshape(shape).astype(np.float32), pixels[:, 1].reshape(shape).astype(np.float32),
-        sigma.reshape(shape).astype(np.float32), inside.reshape(shape), projector.fx / camera_fx,
+        pixels[:, 0].reshape(shape).astype(np.float32),
+        pixels[:, 1].reshape(shape).astype(np.float32),
+        sigma.reshape(shape).astype(np.float32),
+        inside.reshape(shape),
+        projector.fx / camera_fx,
     )

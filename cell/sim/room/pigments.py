@@ -15,10 +15,10 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 
-import colour
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+import colour
 from cell.sim.room.spectral import SPECTRAL_SHAPE, WAVELENGTHS_NM, resampled
 
 _CMFS = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(SPECTRAL_SHAPE)
@@ -157,12 +157,27 @@ def historic_finishes() -> tuple[Finish, ...]:
     """Finishes ``(matte, lacquer, gilt)``; indices 0, 1, 2 (see :data:`FINISH_INDEX`)."""
     n = WAVELENGTHS_NM.size
     return (
-        Finish("matte", np.zeros(n), roughness=0.5, diffuse_scale=1.0,
-               notes="distemper/gouache paint: no specular layer"),
-        Finish("lacquer", np.full(n, 0.04), roughness=0.08, diffuse_scale=1.0,
-               notes="dielectric lacquer/varnish, n about 1.5"),
-        Finish("gilt", gold_reflectance(), roughness=0.2, diffuse_scale=0.15,
-               notes="water gilding over bole: colour is mostly the metal's specular"),
+        Finish(
+            "matte",
+            np.zeros(n),
+            roughness=0.5,
+            diffuse_scale=1.0,
+            notes="distemper/gouache paint: no specular layer",
+        ),
+        Finish(
+            "lacquer",
+            np.full(n, 0.04),
+            roughness=0.08,
+            diffuse_scale=1.0,
+            notes="dielectric lacquer/varnish, n about 1.5",
+        ),
+        Finish(
+            "gilt",
+            gold_reflectance(),
+            roughness=0.2,
+            diffuse_scale=0.15,
+            notes="water gilding over bole: colour is mostly the metal's specular",
+        ),
     )
 
 

@@ -35,8 +35,11 @@ def block_strides(height: np.ndarray, tolerance_mm: float) -> np.ndarray:
     chosen = np.ones((rows, cols), dtype=int)
     for stride in STRIDES[1:]:
         error = _linear_error(height, stride)[: rows * BLOCK + 1, : cols * BLOCK + 1]
-        worst = np.maximum.reduceat(np.maximum.reduceat(error, np.arange(0, rows * BLOCK, BLOCK), axis=0),
-                                    np.arange(0, cols * BLOCK, BLOCK), axis=1)[:rows, :cols]
+        worst = np.maximum.reduceat(
+            np.maximum.reduceat(error, np.arange(0, rows * BLOCK, BLOCK), axis=0),
+            np.arange(0, cols * BLOCK, BLOCK),
+            axis=1,
+        )[:rows, :cols]
         chosen = np.where(worst <= tolerance_mm, stride, chosen)
     return chosen
 
@@ -54,7 +57,12 @@ def _edge_lines(strides: np.ndarray, stride: int, width: int) -> np.ndarray:
     by, bx = np.nonzero(strides == stride)
     steps = np.arange(BLOCK + 1)
     base = (by * BLOCK * width + bx * BLOCK)[:, None]
-    lines = [base + steps, base + BLOCK * width + steps, base + steps * width, base + BLOCK + steps * width]
+    lines = [
+        base + steps,
+        base + BLOCK * width + steps,
+        base + steps * width,
+        base + BLOCK + steps * width,
+    ]
     return np.concatenate(lines)
 
 
@@ -73,7 +81,9 @@ def _snap_edges(height: np.ndarray, strides: np.ndarray) -> np.ndarray:
     return snapped.reshape(height.shape)
 
 
-def adaptive_mesh(u: np.ndarray, v: np.ndarray, height: np.ndarray, *, tolerance_mm: float) -> tuple[np.ndarray, np.ndarray]:
+def adaptive_mesh(
+    u: np.ndarray, v: np.ndarray, height: np.ndarray, *, tolerance_mm: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (m, 3) (u, v, h) and faces (k, 3) uint32 for ``height`` (len(v), len(u)).
 
     The raster is cropped to whole blocks (the caller pads it to cover what it needs).

@@ -47,13 +47,17 @@ class DecoratedSection(PlanarPatch):
         relief = ReliefRaster(self.decoration, region, float(np.clip(detail_mm, 0.2, 0.4)))
         local, faces = relief.mesh()
         return Prepared(
-            self, self.to_room(local).astype(np.float32), faces,
+            self,
+            self.to_room(local).astype(np.float32),
+            faces,
             lambda o, d, t: self._refine(relief, o, d, t),
             lambda p: relief.locally_highest(self.to_plane(p)),
             self.normal,
         )
 
-    def _refine(self, relief: ReliefRaster, origin: np.ndarray, directions: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _refine(
+        self, relief: ReliefRaster, origin: np.ndarray, directions: np.ndarray, t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         local_origin = (np.asarray(origin, dtype=np.float64) - self.origin) @ self.R
         local_d = directions @ self.R
         t, gradient = relief.raster_newton(local_origin, local_d, t)
@@ -63,7 +67,9 @@ class DecoratedSection(PlanarPatch):
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         return t, normals @ self.R.T
 
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         """The decoration's paint edges are soft (0.2-0.5 mm): sampled at the point."""
         local = self.to_plane(points)
         return self.decoration.materials(local[:, 0], local[:, 1])
@@ -100,22 +106,38 @@ class ReliefRaster:
         uu, vv = np.meshgrid(self.u, self.v)
         self.height64 = decoration.macro_height(uu.ravel(), vv.ravel()).reshape(uu.shape)
         reach = 2 * int(np.ceil(SHADOW_REACH_MM / step_mm)) + 1
-        self.local_max = cv2.dilate(self.height64.astype(np.float32), np.ones((reach, reach), np.uint8))
+        self.local_max = cv2.dilate(
+            self.height64.astype(np.float32), np.ones((reach, reach), np.uint8)
+        )
 
     def mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """Local vertices and faces within MESH_TOLERANCE_MM of the relief (adaptive)."""
         return adaptive_mesh(self.u, self.v, self.height64, tolerance_mm=MESH_TOLERANCE_MM)
 
-    def raster_newton(self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def raster_newton(
+        self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Ray parameters (n,) on the bicubic relief (NaN where Newton does not converge) and
         the relief gradient there (n, 2)."""
         t = np.array(t, dtype=np.float64)
         gradient = np.zeros((len(t), 2))
-        relief_newton(origin, np.ascontiguousarray(directions), t, self.height64,
-                      self.u0, self.v0, self.step, TOLERANCE_MM, RASTER_ITERATIONS, gradient)
+        relief_newton(
+            origin,
+            np.ascontiguousarray(directions),
+            t,
+            self.height64,
+            self.u0,
+            self.v0,
+            self.step,
+            TOLERANCE_MM,
+            RASTER_ITERATIONS,
+            gradient,
+        )
         return t, gradient
 
-    def polish(self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray, gradient: np.ndarray) -> None:
+    def polish(
+        self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray, gradient: np.ndarray
+    ) -> None:
         """In place: Newton steps on the exact macro relief where the surface is not flat."""
         rows = np.flatnonzero(np.isfinite(t))
         for slope in POLISH_SLOPES:
@@ -126,7 +148,9 @@ class ReliefRaster:
             gap = points[:, 2] - self.decoration.macro_height(points[:, 0], points[:, 1])
             t[rows] -= _newton_step(directions[rows], gap, gradient[rows])
 
-    def add_cracks(self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray, gradient: np.ndarray) -> None:
+    def add_cracks(
+        self, origin: np.ndarray, directions: np.ndarray, t: np.ndarray, gradient: np.ndarray
+    ) -> None:
         """In place: two Newton steps from the macro relief onto relief plus craquelure (the
         macro relief taken as locally flat: cracks lie on the flat panels); adds its gradient."""
         rows = np.flatnonzero(np.isfinite(t))
@@ -138,12 +162,16 @@ class ReliefRaster:
             return
         d = directions[rows]
         macro_slope = d[:, 2] - gradient[rows, 0] * d[:, 0] - gradient[rows, 1] * d[:, 1]
-        first = np.clip(depth / np.minimum(macro_slope - du * d[:, 0] - dv * d[:, 1], -1e-6), -1.0, 1.0)
+        first = np.clip(
+            depth / np.minimum(macro_slope - du * d[:, 0] - dv * d[:, 1], -1e-6), -1.0, 1.0
+        )
         t[rows] += first
         points = origin + t[rows, None] * d
         depth, du, dv = self.decoration.crack_height(points[:, 0], points[:, 1])
         gap = first * macro_slope - depth
-        t[rows] -= np.clip(gap / np.minimum(macro_slope - du * d[:, 0] - dv * d[:, 1], -1e-6), -1.0, 1.0)
+        t[rows] -= np.clip(
+            gap / np.minimum(macro_slope - du * d[:, 0] - dv * d[:, 1], -1e-6), -1.0, 1.0
+        )
         gradient[rows, 0] += du
         gradient[rows, 1] += dv
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import colour
 import numpy as np
+
+import colour
 
 SPECTRAL_SHAPE = colour.SpectralShape(380, 780, 5)
 """380-780 nm in 5 nm steps: the native range of colour-science's camera sensitivities,
@@ -15,5 +16,7 @@ WAVELENGTHS_NM = np.asarray(SPECTRAL_SHAPE.wavelengths, dtype=np.float64)
 
 def resampled(sd: colour.SpectralDistribution) -> np.ndarray:
     """Values of ``sd`` on :data:`SPECTRAL_SHAPE`, (81,) float64 (zero outside its range)."""
-    aligned = sd.copy().align(SPECTRAL_SHAPE, extrapolator_kwargs={"method": "Constant", "left": 0, "right": 0})
+    aligned = sd.copy().align(
+        SPECTRAL_SHAPE, extrapolator_kwargs={"method": "Constant", "left": 0, "right": 0}
+    )
     return np.asarray(aligned.values, dtype=np.float64)

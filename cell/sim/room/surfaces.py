@@ -69,7 +69,9 @@ class Surface(abc.ABC):
         rays) can see, with features down to ``detail_mm``; None if out of view."""
 
     @abc.abstractmethod
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         """Pigment weights and finishes at surface points (n, 3).
 
         ``footprint_mm`` (n,): the camera pixel's size on the surface there; surfaces with
@@ -118,11 +120,18 @@ class PlanarPatch(Surface):
         local = self.to_plane(view_rays.origins[ok] + t[ok, None] * view_rays.directions[ok])
         u0, v0 = local[:, :2].min(axis=0) - margin_mm
         u1, v1 = local[:, :2].max(axis=0) + margin_mm
-        u0, v0, u1, v1 = max(u0, 0.0), max(v0, 0.0), min(u1, self.size_mm[0]), min(v1, self.size_mm[1])
+        u0, v0, u1, v1 = (
+            max(u0, 0.0),
+            max(v0, 0.0),
+            min(u1, self.size_mm[0]),
+            min(v1, self.size_mm[1]),
+        )
         return (u0, u1, v0, v1) if u1 > u0 and v1 > v0 else None
 
 
-def grid_triangles(u: np.ndarray, v: np.ndarray, w: np.ndarray, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def grid_triangles(
+    u: np.ndarray, v: np.ndarray, w: np.ndarray, keep: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Local vertices (nu*nv, 3) and faces of the grid w[v_index, u_index]; ``keep`` (nv-1, nu-1)
     selects cells."""
     uu, vv = np.meshgrid(u, v)
@@ -132,14 +141,21 @@ def grid_triangles(u: np.ndarray, v: np.ndarray, w: np.ndarray, keep: np.ndarray
     c, d = index[1:, :-1], index[1:, 1:]
     if keep is not None:
         a, b, c, d = a[keep], b[keep], c[keep], d[keep]
-    faces = np.concatenate([np.stack([a.ravel(), b.ravel(), d.ravel()], 1), np.stack([a.ravel(), d.ravel(), c.ravel()], 1)])
+    faces = np.concatenate(
+        [
+            np.stack([a.ravel(), b.ravel(), d.ravel()], 1),
+            np.stack([a.ravel(), d.ravel(), c.ravel()], 1),
+        ]
+    )
     return vertices, faces
 
 
 class PlainWall(PlanarPatch):
     """An undecorated wall (lead-white ground, matte) with holes where its sections are."""
 
-    def __init__(self, name: str, T_room_wall: np.ndarray, size_mm: tuple[float, float], holes: list[Region]) -> None:
+    def __init__(
+        self, name: str, T_room_wall: np.ndarray, size_mm: tuple[float, float], holes: list[Region]
+    ) -> None:
         super().__init__(name, T_room_wall, size_mm)
         self.holes = holes
         self.pigments = (historic_pigments()[-1],)
@@ -153,7 +169,14 @@ class PlainWall(PlanarPatch):
         for u0, u1, v0, v1 in self.holes:
             keep &= ~((mid_u > u0) & (mid_u < u1) & (mid_v > v0) & (mid_v < v1))
         local, faces = grid_triangles(us, vs, np.zeros((len(vs), len(us))), keep)
-        return Prepared(self, self.to_room(local).astype(np.float32), faces, self._refine, self._shadow_safe, self.normal)
+        return Prepared(
+            self,
+            self.to_room(local).astype(np.float32),
+            faces,
+            self._refine,
+            self._shadow_safe,
+            self.normal,
+        )
 
     def _shadow_safe(self, points: np.ndarray) -> np.ndarray:
         """Far enough from every section's relief."""
@@ -165,10 +188,16 @@ class PlainWall(PlanarPatch):
             free &= np.hypot(du, dv) > SHADOW_REACH_MM
         return free
 
-    def _refine(self, origins: np.ndarray, directions: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self.plane_hits(origins, directions), np.broadcast_to(self.normal, (len(t), 3)).copy()
+    def _refine(
+        self, origins: np.ndarray, directions: np.ndarray, t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        return self.plane_hits(origins, directions), np.broadcast_to(
+            self.normal, (len(t), 3)
+        ).copy()
 
-    def materials(self, points: np.ndarray, footprint_mm: np.ndarray | None = None) -> MaterialSample:
+    def materials(
+        self, points: np.ndarray, footprint_mm: np.ndarray | None = None
+    ) -> MaterialSample:
         n = len(points)
         return MaterialSample(np.ones((n, 1), dtype=np.float32), np.zeros(n, dtype=np.uint8))
 

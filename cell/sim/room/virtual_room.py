@@ -42,7 +42,9 @@ def _decoration(site: Site, wall: Wall, section: Section) -> Decoration | None:
         return None
     if section.decoration not in DECORATIONS:
         known = ", ".join(sorted(DECORATIONS))
-        raise ValueError(f"{site.path}: section {section.name!r}: decoration {section.decoration!r} is unknown (known: {known})")
+        raise ValueError(
+            f"{site.path}: section {section.name!r}: decoration {section.decoration!r} is unknown (known: {known})"
+        )
     width, height = section.size_mm
     decoration = DECORATIONS[section.decoration](section.seed, width_mm=width, height_mm=height)
     if decoration.relief_envelope_mm > section.relief_mm:
@@ -61,7 +63,9 @@ def build_room(site: Site) -> VirtualRoom:
         for section in wall.sections:
             decoration = _decoration(site, wall, section)
             if decoration is not None:
-                sections[section.name] = DecoratedSection(section.name, wall.T_room_section(section), decoration)
+                sections[section.name] = DecoratedSection(
+                    section.name, wall.T_room_section(section), decoration
+                )
                 holes.append((section.u_mm[0], section.u_mm[1], section.v_mm[0], section.v_mm[1]))
         walls.append(PlainWall(wall.name, wall.T_room_wall, (wall.width_mm, wall.height_mm), holes))
     return VirtualRoom(site, walls, sections)

@@ -6,7 +6,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from alignment.constraint import motion_about
-
 from cell.sim.truth import SimTruth
 
 
@@ -14,22 +13,36 @@ def transform_error(T_estimate: np.ndarray, T_true: np.ndarray) -> tuple[float, 
     """(translation mm, rotation deg) between two (4, 4) transforms."""
     delta = np.linalg.inv(T_true) @ np.asarray(T_estimate)
     return float(np.linalg.norm(T_true[:3, 3] - np.asarray(T_estimate)[:3, 3])), float(
-        np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude()))
+        np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude())
+    )
 
 
 def pose_chain_report(truth: SimTruth, pose_record: dict) -> dict[str, float]:
     """How far each link of a capture's believed pose chain is from the truth, now."""
-    arm_mm, arm_deg = transform_error(np.array(pose_record["T_base_flange_reported"]), truth.T_base_flange())
-    platform_mm, platform_deg = transform_error(np.array(pose_record["platform"]["T_room_platform"]), truth.T_room_platform())
-    head_mm, head_deg = transform_error(np.array(pose_record["T_room_head"]), truth.rig_pose().T_room_head)
+    arm_mm, arm_deg = transform_error(
+        np.array(pose_record["T_base_flange_reported"]), truth.T_base_flange()
+    )
+    platform_mm, platform_deg = transform_error(
+        np.array(pose_record["platform"]["T_room_platform"]), truth.T_room_platform()
+    )
+    head_mm, head_deg = transform_error(
+        np.array(pose_record["T_room_head"]), truth.rig_pose().T_room_head
+    )
     lift_true = truth.T_platform_base()[2, 3]
     return {
-        "arm_flange_error_mm": round(arm_mm, 4), "arm_flange_error_deg": round(arm_deg, 5),
-        "platform_error_mm": round(platform_mm, 2), "platform_error_deg": round(platform_deg, 3),
+        "arm_flange_error_mm": round(arm_mm, 4),
+        "arm_flange_error_deg": round(arm_deg, 5),
+        "platform_error_mm": round(platform_mm, 2),
+        "platform_error_deg": round(platform_deg, 3),
         "lift_height_error_mm": round(abs(lift_true - pose_record["lift_height_mm"]), 3),
-        "hand_eye_error_mm": round(transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[0], 3),
-        "hand_eye_error_deg": round(transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[1], 4),
-        "head_in_room_error_mm": round(head_mm, 2), "head_in_room_error_deg": round(head_deg, 3),
+        "hand_eye_error_mm": round(
+            transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[0], 3
+        ),
+        "hand_eye_error_deg": round(
+            transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[1], 4
+        ),
+        "head_in_room_error_mm": round(head_mm, 2),
+        "head_in_room_error_deg": round(head_deg, 3),
     }
 
 
@@ -37,14 +50,21 @@ FIT_SAMPLE = 200_000
 FIT_INLIER_MM = 0.2
 
 
-def surface_rows(surface, points: np.ndarray, T_room_frame: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+def surface_rows(
+    surface, points: np.ndarray, T_room_frame: np.ndarray, centre: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
     """Gauss-Newton rows (m, 6) and misfits (m,) of ``points`` (n, 3), in a frame that
     ``T_room_frame`` (4, 4) puts in the room, against ``surface``: how their distance to it
     changes with a small motion of that frame (rotation vector, then translation, mm) about
     ``centre`` (3,, that frame), for the points within FIT_INLIER_MM of it."""
     room = points @ T_room_frame[:3, :3].T + T_room_frame[:3, 3]
     d = surface.surface_distance(room)
-    grad = np.stack([(surface.surface_distance(room + 0.01 * e) - d) / 0.01 for e in np.eye(3)], axis=1) @ T_room_frame[:3, :3]
+    grad = (
+        np.stack(
+            [(surface.surface_distance(room + 0.01 * e) - d) / 0.01 for e in np.eye(3)], axis=1
+        )
+        @ T_room_frame[:3, :3]
+    )
     near = np.abs(d) < FIT_INLIER_MM
     return np.concatenate([np.cross(points - centre, grad), grad], axis=1)[near], -d[near]
 
@@ -55,7 +75,9 @@ def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) 
     takes out the head-frame datum of an estimated calibration (which hand-eye calibration
     absorbs), never noise or shape errors."""
     rng = np.random.default_rng(0)
-    q = points_room[rng.choice(len(points_room), min(len(points_room), FIT_SAMPLE), replace=False)].astype(np.float64)
+    q = points_room[
+        rng.choice(len(points_room), min(len(points_room), FIT_SAMPLE), replace=False)
+    ].astype(np.float64)
     centre, T = q.mean(axis=0), np.eye(4)
     for _ in range(iterations):
         rows, misfit = surface_rows(surface, q @ T[:3, :3].T + T[:3, 3], np.eye(4), centre)
@@ -81,8 +103,14 @@ def relief_report(truth: SimTruth, scan, section: str) -> dict[str, float]:  # t
     fit = rigid_fit_to_surface(surface, room)
     fitted = room @ fit[:3, :3].T + fit[:3, 3]
     shift_mm = float(np.linalg.norm(fitted.mean(axis=0) - room.mean(axis=0)))
-    return {**_distance_figures(surface.surface_distance(room)), **_distance_figures(surface.surface_distance(fitted), "_fitted"),
-            "fit_shift_mm": round(shift_mm, 4), "fit_rotation_deg": round(float(np.degrees(Rotation.from_matrix(fit[:3, :3]).magnitude())), 5)}
+    return {
+        **_distance_figures(surface.surface_distance(room)),
+        **_distance_figures(surface.surface_distance(fitted), "_fitted"),
+        "fit_shift_mm": round(shift_mm, 4),
+        "fit_rotation_deg": round(
+            float(np.degrees(Rotation.from_matrix(fit[:3, :3]).magnitude())), 5
+        ),
+    }
 
 
 def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-untyped-def]
@@ -94,4 +122,7 @@ def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-u
 
     T_room_flange = truth.rig_pose().T_room_base @ truth.T_base_flange()
     corners = HeadEnvelope.box().points_flange_mm @ T_room_flange[:3, :3].T + T_room_flange[:3, 3]
-    return min(float(w.distance_mm(corners).min() - w.relief_envelope_mm) for w in walls_in_base(site, np.eye(4)))
+    return min(
+        float(w.distance_mm(corners).min() - w.relief_envelope_mm)
+        for w in walls_in_base(site, np.eye(4))
+    )

@@ -6,7 +6,12 @@ from __future__ import annotations
 import numpy as np
 
 from cell.sim.scoring.alignment import score_alignment
-from cell.sim.scoring.measurement import pose_chain_report, relief_report, transform_error, true_head_clearance_mm
+from cell.sim.scoring.measurement import (
+    pose_chain_report,
+    relief_report,
+    transform_error,
+    true_head_clearance_mm,
+)
 from cell.sim.truth import SimTruth
 from cell.site.model import Site
 from headdriver.scan import Scan
@@ -38,7 +43,9 @@ class VirtualReferee:
     def relief_report(self, scan: Scan, section: str) -> dict[str, float]:
         return relief_report(self._truth, scan, section)
 
-    def alignment_scores(self, aligned: dict, true_T_room_head: dict[str, list], section: str) -> dict:
+    def alignment_scores(
+        self, aligned: dict, true_T_room_head: dict[str, list], section: str
+    ) -> dict:
         """An alignment report scored against the heads' true poses, carried to the head
         frame of the measurements' calibration over ``section``'s true surface."""
         return score_alignment(aligned, true_T_room_head, self._truth.room.sections[section])

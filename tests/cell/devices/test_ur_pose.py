@@ -27,7 +27,7 @@ def test_known_rotation_vectors_and_units() -> None:
 def test_round_trip_random_poses() -> None:
     rng = np.random.default_rng(5)
     rotations = Rotation.random(100, random_state=rng)
-    for rotation, position in zip(rotations, rng.uniform(-1200, 1200, size=(100, 3))):
+    for rotation, position in zip(rotations, rng.uniform(-1200, 1200, size=(100, 3)), strict=True):
         T = np.eye(4)
         T[:3, :3] = rotation.as_matrix()
         T[:3, 3] = position

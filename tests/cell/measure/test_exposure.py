@@ -44,8 +44,11 @@ class Projector:
 
 
 def _devices(rates: list[np.ndarray]) -> SimpleNamespace:
-    return SimpleNamespace(projector=Projector(), cameras=tuple(LinearCamera(r) for r in rates),
-                           lights=SimpleNamespace(all_off=lambda: None))
+    return SimpleNamespace(
+        projector=Projector(),
+        cameras=tuple(LinearCamera(r) for r in rates),
+        lights=SimpleNamespace(all_off=lambda: None),
+    )
 
 
 def test_shortest_exposure_brings_the_bright_pixels_to_the_target() -> None:
@@ -55,7 +58,9 @@ def test_shortest_exposure_brings_the_bright_pixels_to_the_target() -> None:
     bright = np.percentile(rate, BRIGHT_PERCENTILE)
     expected = TARGET_FRACTION * (4095 - 64) / bright  # the brighter camera decides
     assert exposures[0] == pytest.approx(expected, abs=0.1)
-    assert exposures[1:] == pytest.approx((2 * exposures[0], 4 * exposures[0]), abs=0.2)  # each rounded to 0.1 ms
+    assert exposures[1:] == pytest.approx(
+        (2 * exposures[0], 4 * exposures[0]), abs=0.2
+    )  # each rounded to 0.1 ms
     assert devices.projector.shown is None, "the projector is off afterwards"
 
 

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from cell.run.campaign import CampaignAssumptions, plan_campaign
 from cell.cli.main import main
-from cell.site.parse import load_site
 from cell.pose.stations import head_field
+from cell.run.campaign import CampaignAssumptions, plan_campaign
+from cell.site.parse import load_site
 from planning.kinematics import UR10E_DH, UR10E_LIMITS, ArmKinematics
 from planning.view_plan import PlanSettings
 
@@ -29,7 +29,11 @@ def test_the_demo_section_is_covered_by_its_two_lift_heights(campaign) -> None:
     assert section["lift_heights_mm"] == [700.0, 1300.0] and len(section["stations"]) == 2
     assert section["planned_coverage"] > 0.999
     for station in section["stations"]:
-        assert station["poses"] <= 25 and not station["refused"] and station["neighbour_overlap"] >= 0.25
+        assert (
+            station["poses"] <= 25
+            and not station["refused"]
+            and station["neighbour_overlap"] >= 0.25
+        )
 
 
 def test_the_ceiling_section_is_planned_from_its_two_floor_positions(campaign) -> None:
@@ -46,26 +50,43 @@ def test_the_ceiling_section_is_planned_from_its_two_floor_positions(campaign) -
 def test_neighbouring_stations_overlap(campaign) -> None:
     low, high = (s["share_mm"] for s in campaign["sections"][0]["stations"])
     shared = low[3] - high[2]
-    assert shared == pytest.approx(PlanSettings().min_overlap * head_field().height_mm, abs=0.1)  # the record rounds to 0.1 mm
+    assert shared == pytest.approx(
+        PlanSettings().min_overlap * head_field().height_mm, abs=0.1
+    )  # the record rounds to 0.1 mm
 
 
 def test_the_quote_adds_up(campaign) -> None:
     assumptions = CampaignAssumptions()
     stations = campaign["sections"][0]["stations"]
-    assert campaign["measurements"] == sum(s["poses"] for section in campaign["sections"] for s in section["stations"])
+    assert campaign["measurements"] == sum(
+        s["poses"] for section in campaign["sections"] for s in section["stations"]
+    )
     assert len(stations) == 2
     all_stations = [s for section in campaign["sections"] for s in section["stations"]]
-    seconds = sum(s["duration_s"] for s in all_stations) + assumptions.lift_move_s * len(all_stations) + assumptions.platform_move_s * 3
+    seconds = (
+        sum(s["duration_s"] for s in all_stations)
+        + assumptions.lift_move_s * len(all_stations)
+        + assumptions.platform_move_s * 3
+    )
     assert campaign["scanning_hours"] == pytest.approx(seconds / 3600, abs=0.006)
     assert campaign["days"] == pytest.approx(campaign["scanning_hours"] / 8, abs=0.006)
-    assert campaign["data_gb"] == pytest.approx(campaign["measurements"] * 12e6 * 40 / 1e9, abs=0.06)
+    assert campaign["data_gb"] == pytest.approx(
+        campaign["measurements"] * 12e6 * 40 / 1e9, abs=0.06
+    )
 
 
 def test_a_gap_no_station_covers_is_reported(tmp_path, capsys) -> None:
     site = tmp_path / "one-height.toml"
-    site.write_text((REPO / "sites" / "demo-cabinet.toml").read_text().replace("lift_heights_mm = [700, 1300]", "lift_heights_mm = [700]"))
+    site.write_text(
+        (REPO / "sites" / "demo-cabinet.toml")
+        .read_text()
+        .replace("lift_heights_mm = [700, 1300]", "lift_heights_mm = [700]")
+    )
     campaign = plan_campaign(load_site(site), KINEMATICS)
-    assert 0.6 < campaign["sections"][0]["planned_coverage"] < 0.75 and len(campaign["sections"][0]["stations"]) == 1
+    assert (
+        0.6 < campaign["sections"][0]["planned_coverage"] < 0.75
+        and len(campaign["sections"][0]["stations"]) == 1
+    )
     assert main(["plan", str(site), "--dry-run"]) == 0
     assert "is in no station's window: add a lift height" in capsys.readouterr().out
 
@@ -83,7 +104,17 @@ def test_a_platform_position_out_of_reach_is_reported_and_the_rest_planned(tmp_p
     far = 'distance_mm = 1050             # wall plane to the arm base axis\n\n[[walls.sections.platform_positions]]\nname = "P9"\nalong_mm = 3900\ndistance_mm = 2900'
     text = (REPO / "sites" / "demo-cabinet.toml").read_text()
     assert "distance_mm = 1050" in text
-    site.write_text(text.replace(text[text.index("distance_mm = 1050"):text.index("\n", text.index("distance_mm = 1050"))], far, 1))
+    site.write_text(
+        text.replace(
+            text[
+                text.index("distance_mm = 1050") : text.index(
+                    "\n", text.index("distance_mm = 1050")
+                )
+            ],
+            far,
+            1,
+        )
+    )
     campaign = plan_campaign(load_site(site), KINEMATICS)
     stations = campaign["sections"][0]["stations"]
     unreachable = [s for s in stations if "unreachable" in s]

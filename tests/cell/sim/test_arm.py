@@ -30,8 +30,14 @@ class FakeClock:
 
 def checked(joints: np.ndarray, kinematics: ArmKinematics = KIN) -> CheckedPose:
     """A CheckedPose for exactly these joints (they are the nearest solution to themselves)."""
-    return check_pose(kinematics.forward(joints), kinematics=kinematics, walls=[FAR_FLOOR],
-                      envelope=ENVELOPE, clearance_mm=0.0, reference_joints_rad=joints)
+    return check_pose(
+        kinematics.forward(joints),
+        kinematics=kinematics,
+        walls=[FAR_FLOOR],
+        envelope=ENVELOPE,
+        clearance_mm=0.0,
+        reference_joints_rad=joints,
+    )
 
 
 def connected_arm(seed: int = 1, **kwargs: object) -> VirtualArm:
@@ -107,8 +113,12 @@ def test_same_seed_same_arm_different_seed_different_model() -> None:
 
 def test_commands_before_connect_are_refused() -> None:
     arm = VirtualArm(kinematics=KIN, seed=0)
-    for command in (lambda: arm.move_to(checked(REACHING_JOINTS)), arm.reported_pose,
-                    arm.joint_positions, arm.state):
+    for command in (
+        lambda: arm.move_to(checked(REACHING_JOINTS)),
+        arm.reported_pose,
+        arm.joint_positions,
+        arm.state,
+    ):
         with pytest.raises(DeviceNotConnectedError, match="connect"):
             command()
     arm.stop()  # always safe

@@ -84,11 +84,23 @@ def test_colour_chart_patches_are_their_reference_colours(cell_at_centre) -> Non
     T_chart_room = np.linalg.inv(T_room_chart)
     local = view.hits.points @ T_chart_room[:3, :3].T + T_chart_room[:3, 3]
     means = []
-    for name in ("white 9.5 (.05 D)", "neutral 6.5 (.44 D)", "neutral 5 (.70 D)", "black 2 (1.5 D)"):
+    for name in (
+        "white 9.5 (.05 D)",
+        "neutral 6.5 (.44 D)",
+        "neutral 5 (.70 D)",
+        "black 2 (1.5 D)",
+    ):
         cx, cy = spec.patch_centre_mm(spec.names.index(name))
-        inside = (np.abs(local[:, 0] - cx) < 6) & (np.abs(local[:, 1] - cy) < 6) & (np.abs(local[:, 2]) < 0.01)
+        inside = (
+            (np.abs(local[:, 0] - cx) < 6)
+            & (np.abs(local[:, 1] - cy) < 6)
+            & (np.abs(local[:, 2]) < 0.01)
+        )
         means.append(raw.ravel()[inside].mean())
     assert means[0] > means[1] > means[2] > means[3] > 0
     # the neutral patches' reflectances are close to 0.90, 0.59, 0.36, 0.03: check the ratios
-    reference = [np.mean(spec.spectra[spec.names.index(n)][20:60]) for n in ("white 9.5 (.05 D)", "neutral 5 (.70 D)")]
+    reference = [
+        np.mean(spec.spectra[spec.names.index(n)][20:60])
+        for n in ("white 9.5 (.05 D)", "neutral 5 (.70 D)")
+    ]
     assert means[0] / means[2] == pytest.approx(reference[0] / reference[1], rel=0.08)

@@ -42,24 +42,66 @@ def _demo_with(old: str, new: str) -> str:
 @pytest.mark.parametrize(
     ("old", "new", "field", "words"),
     [
-        ("width_mm = 4000", "width_mm = \"wide\"", "walls[0].width_mm", "must be a number"),
+        ("width_mm = 4000", 'width_mm = "wide"', "walls[0].width_mm", "must be a number"),
         ("u_mm = [1000, 2200]", "u_mm = [2200, 1000]", "walls[0].sections[0].u_mm", "start < stop"),
         ("u_axis = [1, 0, 0]", "u_axis = [1, 1, 0]", "walls[0].u_axis", "unit vector"),
         ("schema = 1", "schema = 2", "schema", "must be 1"),
         ("clearance_mm = 150", "clearance_mm = 10", "safety.clearance_mm", "between"),
-        ("seed = 7", "seed = 7\ncolour = \"red\"", "walls[0].sections[0].colour", "unknown field"),
-        ("distance_mm = 1050", "distance_mm = 1050\n[[walls.sections.platform_positions]]\nname = \"P1\"\nalong_mm = 100\ndistance_mm = 1000",
-         "walls[0].sections[0].platform_positions", "repeated: P1"),
-        ("colour_exposures_ms = [150, 600]", "colour_exposure_ms = 150", "head.colour_exposure_ms", "replaced by colour_exposures_ms"),
-        ("colour_exposures_ms = [150, 600]", "colour_exposures_ms = [600, 150]", "head.colour_exposures_ms", "shortest first"),
-        ('colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
-         'colour = ["head-left", "head-middle", "column-upper-left"]', "lights.colour", "at least three distinct lights of the cell"),
-        ('colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
-         'colour = ["head-left", "head-right"]', "lights.colour", "at least three"),
-        ("v_axis = [0, -1, 0]          # south", "v_axis = [0, 1, 0]           # north", "ceilings[0].v_axis", "pointing down"),
-        ("lift_heights_mm = [1900]", "seed = 3", "ceilings[0].sections[0].lift_heights_mm", "required for a ceiling"),
-        ("lift_heights_mm = [1900]", "lift_heights_mm = [6000]", "ceilings[0].sections[0].lift_heights_mm", "at most 5500"),
-        ("floor_mm = [2000, 1000]", "along_mm = 100", "ceilings[0].sections[0].platform_positions[0].floor_mm", "missing"),
+        ("seed = 7", 'seed = 7\ncolour = "red"', "walls[0].sections[0].colour", "unknown field"),
+        (
+            "distance_mm = 1050",
+            'distance_mm = 1050\n[[walls.sections.platform_positions]]\nname = "P1"\nalong_mm = 100\ndistance_mm = 1000',
+            "walls[0].sections[0].platform_positions",
+            "repeated: P1",
+        ),
+        (
+            "colour_exposures_ms = [150, 600]",
+            "colour_exposure_ms = 150",
+            "head.colour_exposure_ms",
+            "replaced by colour_exposures_ms",
+        ),
+        (
+            "colour_exposures_ms = [150, 600]",
+            "colour_exposures_ms = [600, 150]",
+            "head.colour_exposures_ms",
+            "shortest first",
+        ),
+        (
+            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+            'colour = ["head-left", "head-middle", "column-upper-left"]',
+            "lights.colour",
+            "at least three distinct lights of the cell",
+        ),
+        (
+            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+            'colour = ["head-left", "head-right"]',
+            "lights.colour",
+            "at least three",
+        ),
+        (
+            "v_axis = [0, -1, 0]          # south",
+            "v_axis = [0, 1, 0]           # north",
+            "ceilings[0].v_axis",
+            "pointing down",
+        ),
+        (
+            "lift_heights_mm = [1900]",
+            "seed = 3",
+            "ceilings[0].sections[0].lift_heights_mm",
+            "required for a ceiling",
+        ),
+        (
+            "lift_heights_mm = [1900]",
+            "lift_heights_mm = [6000]",
+            "ceilings[0].sections[0].lift_heights_mm",
+            "at most 5500",
+        ),
+        (
+            "floor_mm = [2000, 1000]",
+            "along_mm = 100",
+            "ceilings[0].sections[0].platform_positions[0].floor_mm",
+            "missing",
+        ),
     ],
 )
 def test_bad_field_is_named(tmp_path: Path, old: str, new: str, field: str, words: str) -> None:
@@ -87,11 +129,26 @@ def test_unknown_section_lists_the_known_ones() -> None:
 def test_the_sites_colour_lights_reach_every_measurement(tmp_path: Path) -> None:
     """A site that leaves two lights out: its lights in the design's order, and the
     measurement settings of runs and captures take colour under those only."""
-    from cell.measure.capture import settings_for
     from cell.calibrate.colour import colour_settings
+    from cell.measure.capture import settings_for
 
-    site = load_site(_write(tmp_path, _demo_with(
-        'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
-        'colour = ["column-lower-right", "head-left", "head-right", "column-upper-left"]')))
-    assert site.lights.colour == ("head-left", "head-right", "column-upper-left", "column-lower-right")
-    assert settings_for(site).colour_lights == colour_settings(site).colour_lights == site.lights.colour
+    site = load_site(
+        _write(
+            tmp_path,
+            _demo_with(
+                'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+                'colour = ["column-lower-right", "head-left", "head-right", "column-upper-left"]',
+            ),
+        )
+    )
+    assert site.lights.colour == (
+        "head-left",
+        "head-right",
+        "column-upper-left",
+        "column-lower-right",
+    )
+    assert (
+        settings_for(site).colour_lights
+        == colour_settings(site).colour_lights
+        == site.lights.colour
+    )

@@ -26,7 +26,9 @@ def test_sphere_fit_recovers_centre_and_radius() -> None:
 def test_two_spheres_are_found_among_background_points() -> None:
     rng = np.random.default_rng(2)
     a, b = np.array([-100.0, 0.0, 500.0]), np.array([100.0, 5.0, 495.0])
-    wall = np.column_stack([rng.uniform(-150, 150, 30000), rng.uniform(-100, 100, 30000), np.full(30000, 520.0)])
+    wall = np.column_stack(
+        [rng.uniform(-150, 150, 30000), rng.uniform(-100, 100, 30000), np.full(30000, 520.0)]
+    )
     points = np.concatenate([_cap(a, 12.7, 5000, 0.01, rng), _cap(b, 12.7, 5000, 0.01, rng), wall])
     spheres = find_spheres(points, 12.7, count=2)
     centres = sorted((s.centre for s in spheres), key=lambda c: c[0])
@@ -37,7 +39,9 @@ def test_two_spheres_are_found_among_background_points() -> None:
 def test_plane_and_trimmed_range() -> None:
     rng = np.random.default_rng(3)
     n = 50000
-    points = np.column_stack([rng.uniform(-140, 140, n), rng.uniform(-30, 30, n), 0.01 * rng.standard_normal(n)])
+    points = np.column_stack(
+        [rng.uniform(-140, 140, n), rng.uniform(-30, 30, n), 0.01 * rng.standard_normal(n)]
+    )
     points[:100, 2] += 5.0  # 0.2 % wild points: left out by the 0.3 % rule
     fit = find_plane(points)
     assert abs(abs(fit.normal[2]) - 1) < 1e-6

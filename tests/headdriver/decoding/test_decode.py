@@ -15,8 +15,15 @@ from headdriver.sequence_layout import SequenceError, layout_of
 WIDTH = 1280
 
 
-def _images(frames: tuple[PatternFrame, ...], x_true: np.ndarray, *, white: float, black: float, noise: float,
-            seed: int = 0) -> np.ndarray:
+def _images(
+    frames: tuple[PatternFrame, ...],
+    x_true: np.ndarray,
+    *,
+    white: float,
+    black: float,
+    noise: float,
+    seed: int = 0,
+) -> np.ndarray:
     """Ideal camera images (frames, h, w) uint16 of a scene seeing projector column x_true."""
     rng = np.random.default_rng(seed)
     out = np.empty((len(frames),) + x_true.shape, dtype=np.uint16)
@@ -24,7 +31,9 @@ def _images(frames: tuple[PatternFrame, ...], x_true: np.ndarray, *, white: floa
     for i, frame in enumerate(frames):
         profile = frame.profile(WIDTH) if frame.axis == "x" else np.zeros(WIDTH)
         if frame.kind == "phase":
-            value = 0.5 + 0.5 * np.cos(2 * np.pi * x_true / frame.period_px - 2 * np.pi * frame.step / frame.steps)
+            value = 0.5 + 0.5 * np.cos(
+                2 * np.pi * x_true / frame.period_px - 2 * np.pi * frame.step / frame.steps
+            )
         else:
             value = np.interp(x_true, columns, profile)
         image = black + (white - black) * value + noise * rng.standard_normal(x_true.shape)
@@ -37,16 +46,45 @@ def _decode(frames, images, *, min_ratio: float = 5.0, edge_margin: float = 0.0)
     stack = images[None] if images.ndim == 3 else images
     shape = stack.shape[2:]
     position, modulation, mean = (np.empty(shape, np.float32) for _ in range(3))
-    exposure, usable, sigma_px = np.empty(shape, np.int8), np.empty(shape, np.uint8), np.empty(shape, np.float32)
-    decode_hdr(stack, layout.phase, np.cos(layout.shifts), np.sin(layout.shifts), layout.gray, layout.gray_inverse,
-               layout.complement, layout.complement_inverse, layout.white, layout.black, float(layout.period_px),
-               float(WIDTH), edge_margin, 64.0, 4095, 0.27, 2.7, min_ratio, position, modulation, mean, exposure, usable, sigma_px)
+    exposure, usable, sigma_px = (
+        np.empty(shape, np.int8),
+        np.empty(shape, np.uint8),
+        np.empty(shape, np.float32),
+    )
+    decode_hdr(
+        stack,
+        layout.phase,
+        np.cos(layout.shifts),
+        np.sin(layout.shifts),
+        layout.gray,
+        layout.gray_inverse,
+        layout.complement,
+        layout.complement_inverse,
+        layout.white,
+        layout.black,
+        float(layout.period_px),
+        float(WIDTH),
+        edge_margin,
+        64.0,
+        4095,
+        0.27,
+        2.7,
+        min_ratio,
+        position,
+        modulation,
+        mean,
+        exposure,
+        usable,
+        sigma_px,
+    )
     return position, modulation, exposure
 
 
 def test_every_projector_column_is_recovered_without_period_jumps() -> None:
     frames = standard_sequence(SequenceSpec(), (WIDTH, 800))
-    x_true = np.linspace(2.0, 1277.0, 60000).reshape(200, 300)  # crosses every period edge many times
+    x_true = np.linspace(2.0, 1277.0, 60000).reshape(
+        200, 300
+    )  # crosses every period edge many times
     images = _images(frames, x_true, white=3000, black=100, noise=8.0)
     position, _, _ = _decode(frames, images)
     error = position - x_true
@@ -55,12 +93,21 @@ def test_every_projector_column_is_recovered_without_period_jumps() -> None:
     assert np.sqrt(np.mean(error**2)) < 0.05
 
 
-@pytest.mark.parametrize("steps, complementary, inverse", [(3, True, False), (4, False, True), (8, True, True)])
+@pytest.mark.parametrize(
+    "steps, complementary, inverse", [(3, True, False), (4, False, True), (8, True, True)]
+)
 def test_other_sequences_in_any_order(steps: int, complementary: bool, inverse: bool) -> None:
-    frames = list(standard_sequence(SequenceSpec(steps=steps, complementary=complementary), (WIDTH, 800)))
+    frames = list(
+        standard_sequence(SequenceSpec(steps=steps, complementary=complementary), (WIDTH, 800))
+    )
     if inverse:
-        frames += [PatternFrame("gray", f.axis, code_width_px=f.code_width_px, bit=f.bit, bits=f.bits, inverse=True)
-                   for f in frames if f.kind == "gray"]
+        frames += [
+            PatternFrame(
+                "gray", f.axis, code_width_px=f.code_width_px, bit=f.bit, bits=f.bits, inverse=True
+            )
+            for f in frames
+            if f.kind == "gray"
+        ]
     order = np.random.default_rng(steps).permutation(len(frames))
     frames = tuple(frames[i] for i in order)
     # 0.4 projector px per camera pixel, as the design's head sees a flat wall
@@ -91,13 +138,17 @@ def test_hdr_takes_the_brightest_unsaturated_exposure() -> None:
 def test_noise_alone_is_not_decoded() -> None:
     frames = standard_sequence(SequenceSpec(), (WIDTH, 800))
     rng = np.random.default_rng(7)
-    images = np.clip(64 + 200 + 15 * rng.standard_normal((len(frames), 200, 300)), 0, 4095).astype(np.uint16)
+    images = np.clip(64 + 200 + 15 * rng.standard_normal((len(frames), 200, 300)), 0, 4095).astype(
+        np.uint16
+    )
     position, _, _ = _decode(frames, images)
     assert np.isfinite(position).mean() < 1e-4
 
 
 def test_discontinuity_filter_masks_scattered_pixels_and_keeps_smooth_slopes() -> None:
-    position = np.tile(np.linspace(100, 300, 200, dtype=np.float32), (100, 1))  # 1 px per pixel: a slope
+    position = np.tile(
+        np.linspace(100, 300, 200, dtype=np.float32), (100, 1)
+    )  # 1 px per pixel: a slope
     rng = np.random.default_rng(3)
     scattered = rng.random(position.shape) < 0.01
     position[scattered] += rng.uniform(5, 50, scattered.sum()).astype(np.float32)
@@ -108,7 +159,11 @@ def test_discontinuity_filter_masks_scattered_pixels_and_keeps_smooth_slopes() -
 
 
 def test_sequence_without_enough_frames_is_refused() -> None:
-    frames = tuple(f for f in standard_sequence(SequenceSpec(), (WIDTH, 800)) if not (f.kind == "gray" and f.bit == 2))
+    frames = tuple(
+        f
+        for f in standard_sequence(SequenceSpec(), (WIDTH, 800))
+        if not (f.kind == "gray" and f.bit == 2)
+    )
     with pytest.raises(SequenceError, match="Gray code bits missing"):
         layout_of(frames)
 
@@ -116,20 +171,29 @@ def test_sequence_without_enough_frames_is_refused() -> None:
 def test_scan_ply_round_trip(tmp_path: Path) -> None:
     rng = np.random.default_rng(2)
     n = 500
-    scan = Scan(rng.normal(0, 100, (n, 3)).astype(np.float32), rng.normal(0, 1, (n, 3)).astype(np.float32),
-                rng.uniform(0, 500, n).astype(np.float32), rng.uniform(0, 0.1, n).astype(np.float32),
-                rng.integers(0, 2, n).astype(np.uint8), rng.integers(0, 3000, (n, 2)).astype(np.uint16))
+    scan = Scan(
+        rng.normal(0, 100, (n, 3)).astype(np.float32),
+        rng.normal(0, 1, (n, 3)).astype(np.float32),
+        rng.uniform(0, 500, n).astype(np.float32),
+        rng.uniform(0, 0.1, n).astype(np.float32),
+        rng.integers(0, 2, n).astype(np.uint8),
+        rng.integers(0, 3000, (n, 2)).astype(np.uint16),
+    )
     back = Scan.load_ply(scan.save_ply(tmp_path / "scan.ply"))
     for name in ("points", "normals", "modulation", "sigma_mm", "camera", "pixel"):
         np.testing.assert_array_equal(getattr(back, name), getattr(scan, name))
     assert back.lab is None
-    coloured = scan.with_colour(np.column_stack([rng.uniform(0, 100, n), rng.normal(0, 30, (n, 2))]))
+    coloured = scan.with_colour(
+        np.column_stack([rng.uniform(0, 100, n), rng.normal(0, 30, (n, 2))])
+    )
     back = Scan.load_ply(coloured.save_ply(tmp_path / "coloured.ply"))
     np.testing.assert_array_equal(back.lab, coloured.lab)
     np.testing.assert_array_equal(back.points, scan.points)
     from headdriver.scan import read_ply_columns
 
-    xyz, missing = read_ply_columns(tmp_path / "scan.ply", ("x", "y", "z"), ("cielab_l", "cielab_a", "cielab_b"))
+    xyz, missing = read_ply_columns(
+        tmp_path / "scan.ply", ("x", "y", "z"), ("cielab_l", "cielab_a", "cielab_b")
+    )
     np.testing.assert_array_equal(xyz, scan.points)
     assert missing is None  # no colour before colour
     with pytest.raises(ValueError, match="not consecutive"):
@@ -152,25 +216,49 @@ def test_an_8_bit_capture_from_elsewhere_decodes(tmp_path: Path) -> None:
     from headdriver.patterns import sequence_from_list, sequence_to_list
 
     frames = list(standard_sequence(SequenceSpec(steps=4), (WIDTH, 800)))
-    frames += [PatternFrame("gray", code_width_px=f.code_width_px, bit=f.bit, bits=f.bits, inverse=True) for f in frames if f.kind == "gray"]
+    frames += [
+        PatternFrame("gray", code_width_px=f.code_width_px, bit=f.bit, bits=f.bits, inverse=True)
+        for f in frames
+        if f.kind == "gray"
+    ]
     frames = tuple(frames[i] for i in np.random.default_rng(4).permutation(len(frames)))
     x_true = np.linspace(30.0, 1240.0, 12000).reshape(60, 200)
-    images = np.clip(_images(frames, x_true, white=3000, black=100, noise=3.0) / 16.0, 0, 255).astype(np.uint8)
+    images = np.clip(
+        _images(frames, x_true, white=3000, black=100, noise=3.0) / 16.0, 0, 255
+    ).astype(np.uint8)
     (tmp_path / "cam0").mkdir()
     records = []
     for i, image in enumerate(images):
         cv2.imwrite(str(tmp_path / f"cam0/f{i}.png"), image)
-        records.append({"file": f"cam0/f{i}.png", "camera": "cam0", "kind": "fringe", "exposure_ms": 10.0, "pattern_index": i})
-    document = {"format": "scancell-raw-capture", "version": 1, "exposures_ms": [10.0], "sequence": sequence_to_list(frames),
-                "cameras": [{"name": "cam0", "width": 200, "height": 60, "bit_depth": 8}], "frames": records}
+        records.append(
+            {
+                "file": f"cam0/f{i}.png",
+                "camera": "cam0",
+                "kind": "fringe",
+                "exposure_ms": 10.0,
+                "pattern_index": i,
+            }
+        )
+    document = {
+        "format": "scancell-raw-capture",
+        "version": 1,
+        "exposures_ms": [10.0],
+        "sequence": sequence_to_list(frames),
+        "cameras": [{"name": "cam0", "width": 200, "height": 60, "bit_depth": 8}],
+        "frames": records,
+    }
     (tmp_path / "capture.json").write_text(json.dumps(document))
     capture = read_capture(tmp_path)
     decoded_frames = sequence_from_list(capture.metadata["sequence"])
     stack = load_stack(capture, "cam0", len(decoded_frames))
-    position = decode_pixels(stack, layout_of(decoded_frames), _camera_info(capture, "cam0"), DecodeSettings(), WIDTH).position
+    position = decode_pixels(
+        stack, layout_of(decoded_frames), _camera_info(capture, "cam0"), DecodeSettings(), WIDTH
+    ).position
     decoded = np.isfinite(position)
     assert decoded.mean() > 0.9
-    assert np.abs(position[decoded] - x_true[decoded]).max() < 0.6  # 8-bit quantisation, no wrong periods
+    assert (
+        np.abs(position[decoded] - x_true[decoded]).max() < 0.6
+    )  # 8-bit quantisation, no wrong periods
 
 
 def test_a_calibration_of_other_cameras_is_refused(tmp_path: Path) -> None:
@@ -180,10 +268,14 @@ def test_a_calibration_of_other_cameras_is_refused(tmp_path: Path) -> None:
     from headdriver.camera_model import CameraModel
 
     camera = CameraModel(200, 60, 300.0, 300.0, 100.0, 30.0)
-    calibration = HeadCalibration("head-test", (camera, camera), (np.eye(4), np.eye(4)), camera, {}, ("CAM-A", "CAM-B"))
+    calibration = HeadCalibration(
+        "head-test", (camera, camera), (np.eye(4), np.eye(4)), camera, {}, ("CAM-A", "CAM-B")
+    )
     back = HeadCalibration.load(calibration.save(tmp_path / "head.json"))
     assert back.camera_serials == ("CAM-A", "CAM-B")
     back.check_cameras(("CAM-A", "CAM-B"))
-    back.check_cameras(("unknown", "unknown"))  # a capture from elsewhere without serials: not checked
+    back.check_cameras(
+        ("unknown", "unknown")
+    )  # a capture from elsewhere without serials: not checked
     with pytest.raises(CalibrationFileError, match="CAM-A, CAM-B.*CAM-A, CAM-C"):
         back.check_cameras(("CAM-A", "CAM-C"))

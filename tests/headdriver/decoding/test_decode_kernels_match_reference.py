@@ -7,10 +7,14 @@ import numpy as np
 from cell.measure.acquire import MeasurementSettings, acquire
 from headdriver.decoding.decode import DecodeSettings, _camera_info, decode_pixels, load_stack
 from headdriver.decoding.decode_kernels import discontinuity_filter
-from headdriver.decoding.decode_reference import decode_hdr_reference, discontinuity_filter_reference, triangulate_reference
+from headdriver.decoding.decode_reference import (
+    decode_hdr_reference,
+    discontinuity_filter_reference,
+    triangulate_reference,
+)
+from headdriver.decoding.triangulation import triangulate
 from headdriver.patterns import sequence_from_list
 from headdriver.sequence_layout import layout_of
-from headdriver.decoding.triangulation import triangulate
 
 
 def test_compiled_decoder_matches_the_numpy_reference(cell_facing) -> None:
@@ -21,17 +25,31 @@ def test_compiled_decoder_matches_the_numpy_reference(cell_facing) -> None:
     stack = load_stack(capture, "cam0", len(frames))
     pixels = decode_pixels(stack, layout, info, settings, 1280)
     position, exposure = pixels.position, pixels.exposure
-    reference = decode_hdr_reference(stack, layout, projector_length=1280, edge_margin=settings.edge_margin_px,
-                                     black_level=info.black_level_dn, saturation_dn=4095, shot_dn=1 / info.electrons_per_dn,
-                                     read_dn=info.read_noise_e / info.electrons_per_dn, min_ratio=settings.min_modulation_to_noise)
+    reference = decode_hdr_reference(
+        stack,
+        layout,
+        projector_length=1280,
+        edge_margin=settings.edge_margin_px,
+        black_level=info.black_level_dn,
+        saturation_dn=4095,
+        shot_dn=1 / info.electrons_per_dn,
+        read_dn=info.read_noise_e / info.electrons_per_dn,
+        min_ratio=settings.min_modulation_to_noise,
+    )
     both = np.isfinite(position) & np.isfinite(reference[0])
     assert np.isfinite(position).mean() > 0.4
-    assert (np.isfinite(position) != np.isfinite(reference[0])).mean() < 1e-3  # float rounding at thresholds
+    assert (
+        np.isfinite(position) != np.isfinite(reference[0])
+    ).mean() < 1e-3  # float rounding at thresholds
     np.testing.assert_allclose(position[both], reference[0][both], atol=1e-3)
     assert (exposure[both] == reference[3][both]).mean() > 0.999
-    same = both & (exposure == reference[3])  # the predicted column noise: sqrt(2 / N) sigma_I / B, in px
+    same = both & (
+        exposure == reference[3]
+    )  # the predicted column noise: sqrt(2 / N) sigma_I / B, in px
     sigma_i = info.noise_dn(reference[2][same] + info.black_level_dn)
-    expected_sigma = np.sqrt(2 / layout.steps) * sigma_i / reference[1][same] * layout.period_px / (2 * np.pi)
+    expected_sigma = (
+        np.sqrt(2 / layout.steps) * sigma_i / reference[1][same] * layout.period_px / (2 * np.pi)
+    )
     np.testing.assert_allclose(pixels.sigma_px[same], expected_sigma, rtol=1e-3)
     assert np.isnan(pixels.sigma_px[~np.isfinite(position)]).all()
     valid = np.empty(position.shape, dtype=bool)

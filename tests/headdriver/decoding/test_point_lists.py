@@ -20,11 +20,26 @@ def _grid(depth: np.ndarray) -> np.ndarray:
 def _normals(points: np.ndarray, baseline_mm: float) -> np.ndarray:
     valid = np.isfinite(points).all(axis=2)
     n = int(valid.sum())
-    out = [np.empty((n, 3), np.float32), np.empty((n, 3), np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
-           np.empty(n, np.uint8), np.empty((n, 2), np.uint16)]
+    out = [
+        np.empty((n, 3), np.float32),
+        np.empty((n, 3), np.float32),
+        np.empty(n, np.float32),
+        np.empty(n, np.float32),
+        np.empty(n, np.uint8),
+        np.empty((n, 2), np.uint16),
+    ]
     h, w = valid.shape
-    compact_pixels(valid, points, CENTRE, baseline_mm, np.ones((h, w), np.float32), np.ones((h, w), np.float32), 0,
-                   first_rows(valid, 0), *out)
+    compact_pixels(
+        valid,
+        points,
+        CENTRE,
+        baseline_mm,
+        np.ones((h, w), np.float32),
+        np.ones((h, w), np.float32),
+        0,
+        first_rows(valid, 0),
+        *out,
+    )
     normals = np.full((h, w, 3), np.nan, np.float32)
     normals[valid] = out[1]
     return normals
@@ -49,10 +64,12 @@ def test_a_sphere_keeps_its_normals_and_a_hole_falls_back_to_nearer_neighbours()
     h = w = 60
     y, x = (np.mgrid[0:h, 0:w].astype(np.float64) - 29.5) * SPACING_MM
     radius = 3.0  # a 6 mm boss, carved relief's scale
-    depth = 400.0 - np.sqrt(np.clip(radius ** 2 - x ** 2 - y ** 2, 0.0, None))
+    depth = 400.0 - np.sqrt(np.clip(radius**2 - x**2 - y**2, 0.0, None))
     points = _grid(depth)
     truth = np.stack([x, y, depth - 400.0], axis=-1) / radius
-    points[30, 34] = np.nan  # a hole four pixels to the right of (30, 30): its 4-pixel stencil is cut
+    points[30, 34] = (
+        np.nan
+    )  # a hole four pixels to the right of (30, 30): its 4-pixel stencil is cut
     normals = _normals(points, baseline_mm=0.8)
     tilt = _tilt_deg(normals, truth)
     off_axis = np.hypot(x, y) / radius

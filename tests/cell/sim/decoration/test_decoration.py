@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import RectBivariateSpline
 
-from cell.sim.decoration.wall_section import Decoration
 from cell.sim.decoration.shapes import inset_distance
+from cell.sim.decoration.wall_section import Decoration
 from cell.sim.room.pigments import FINISH_INDEX, mixture_lab
 
 
@@ -103,7 +103,7 @@ def crack_crossings(deco: Decoration, v: float) -> list[tuple[float, float]]:
             right += 1
         g = np.hypot(gu[left], gv[left])
         if g > 0.0:
-                out.append((depth, (right - left) * 0.0005 * abs(gu[left]) / g))
+            out.append((depth, (right - left) * 0.0005 * abs(gu[left]) / g))
     return out
 
 
@@ -149,7 +149,9 @@ def test_crack_gradient_matches_finite_differences(deco: Decoration) -> None:
 
 def test_height_is_macro_plus_crack(deco: Decoration) -> None:
     u, v = grid(300.0, 310.0, 500.0, 510.0, 0.05)
-    np.testing.assert_allclose(deco.height(u, v), deco.macro_height(u, v) + deco.crack_height(u, v)[0])
+    np.testing.assert_allclose(
+        deco.height(u, v), deco.macro_height(u, v) + deco.crack_height(u, v)[0]
+    )
 
 
 def test_lacquer_panels_flat_but_strongly_textured(deco: Decoration) -> None:

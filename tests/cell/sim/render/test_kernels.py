@@ -4,14 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from cell.sim.render.kernels import FACING_NEEDS_RAY, FACING_SAFE, FACING_UNSEEN, _normal_pair, shade_source
+from cell.sim.render.kernels import (
+    FACING_NEEDS_RAY,
+    FACING_SAFE,
+    FACING_UNSEEN,
+    _normal_pair,
+    shade_source,
+)
 from cell.sim.render.shading import beckmann_specular
 
 
 def test_shade_source_is_lambert_plus_beckmann() -> None:
     rng = np.random.default_rng(11)
     n = 2000
-    points = np.column_stack([rng.uniform(-100, 100, n), rng.uniform(-100, 100, n), np.zeros(n)]).astype(np.float32)
+    points = np.column_stack(
+        [rng.uniform(-100, 100, n), rng.uniform(-100, 100, n), np.zeros(n)]
+    ).astype(np.float32)
     tilt = rng.normal(0, 0.3, (n, 2))
     normals = np.column_stack([tilt, np.ones(n)])
     normals = (normals / np.linalg.norm(normals, axis=1, keepdims=True)).astype(np.float32)
@@ -28,19 +36,44 @@ def test_shade_source_is_lambert_plus_beckmann() -> None:
     out, state = np.empty(n, np.float32), np.empty(n, np.uint8)
     safe = np.zeros(n, dtype=bool)
     axis = np.array([0.2, 0.0, -1.0], dtype=np.float32) / np.linalg.norm([0.2, 0.0, -1.0])
-    shade_source(points, normals, to_view.astype(np.float32), channel, weights, finish, diffuse_table, f0_table, white,
-                 np.ones(n, np.float32), glossy, roughness, safe, np.array([0, 0, 1], np.float32),
-                 light.astype(np.float32), axis, np.float32(1.0), scale, out, state)
+    shade_source(
+        points,
+        normals,
+        to_view.astype(np.float32),
+        channel,
+        weights,
+        finish,
+        diffuse_table,
+        f0_table,
+        white,
+        np.ones(n, np.float32),
+        glossy,
+        roughness,
+        safe,
+        np.array([0, 0, 1], np.float32),
+        light.astype(np.float32),
+        axis,
+        np.float32(1.0),
+        scale,
+        out,
+        state,
+    )
     offset = light - points
     distance = np.linalg.norm(offset, axis=1)
     to_light = offset / distance[:, None]
     cos_i = np.einsum("ij,ij->i", normals, to_light)
     emission = np.clip(-to_light @ axis, 0, None)
     diffuse = np.einsum("ij,ij->i", weights, diffuse_table[channel])
-    lobe, schlick = beckmann_specular(normals.astype(float), to_light, to_view, cos_i, roughness.astype(float))
+    lobe, schlick = beckmann_specular(
+        normals.astype(float), to_light, to_view, cos_i, roughness.astype(float)
+    )
     f0 = f0_table[channel, finish]
     specular = np.where(glossy, lobe * (f0 + schlick * (white[channel] - f0)), 0.0)
-    expected = np.where(cos_i > 0, scale / distance**2 * np.clip(cos_i, 0, None) * emission * (diffuse + specular), 0.0)
+    expected = np.where(
+        cos_i > 0,
+        scale / distance**2 * np.clip(cos_i, 0, None) * emission * (diffuse + specular),
+        0.0,
+    )
     np.testing.assert_allclose(out, expected, rtol=2e-4, atol=1e-3)
     assert set(np.unique(state)) <= {FACING_UNSEEN, FACING_NEEDS_RAY, FACING_SAFE}
     assert ((state == FACING_UNSEEN) == (cos_i <= 0)).all()

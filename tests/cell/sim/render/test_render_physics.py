@@ -40,7 +40,9 @@ SEED = 11
 PROJECTOR_SIZE = (NOMINAL_HEAD.projector_width_px, NOMINAL_HEAD.projector_height_px)
 SEQUENCE = standard_sequence(SequenceSpec(), PROJECTOR_SIZE)  # 6 phase, 8 code, white, black
 PHASE = [i for i, f in enumerate(SEQUENCE) if f.kind == "phase"]
-FINEST_CODE = [i for i, f in enumerate(SEQUENCE) if f.kind == "gray"][-2:]  # sharpest edges: defocus shows
+FINEST_CODE = [i for i, f in enumerate(SEQUENCE) if f.kind == "gray"][
+    -2:
+]  # sharpest edges: defocus shows
 WHITE = next(i for i, f in enumerate(SEQUENCE) if f.kind == "white")
 PLATE_DISTANCE_MM = 500.0
 GREY = 0.18
@@ -77,15 +79,24 @@ def plate_cell() -> tuple[Cell, Plate]:
     (the head stands 600 mm from the wall so that the plate is well clear of it)."""
     cell = _cell(SEED, SCALE, distance_mm=600.0)
     T_head_plate = np.eye(4)
-    T_head_plate[:3, :3] = Rotation.from_rotvec(np.radians(12.0) * np.array([0.6, 0.8, 0.0])).as_matrix()
+    T_head_plate[:3, :3] = Rotation.from_rotvec(
+        np.radians(12.0) * np.array([0.6, 0.8, 0.0])
+    ).as_matrix()
     T_head_plate[:3, 3] = (10.0, -5.0, PLATE_DISTANCE_MM)
-    plate = Plate("grey-plate", cell.truth.rig_pose().T_room_head @ T_head_plate, (-400.0, -400.0), (800.0, 800.0), 10.0)
+    plate = Plate(
+        "grey-plate",
+        cell.truth.rig_pose().T_room_head @ T_head_plate,
+        (-400.0, -400.0),
+        (800.0, 800.0),
+        10.0,
+    )
     plate.pigments = (flat_pigment("grey", GREY),)
     cell.truth.room.place(plate)
     return cell, plate
 
 
 # --- independent ground truth -------------------------------------------------------------
+
 
 def true_camera(truth: SimTruth, index: int) -> tuple[CameraModel, np.ndarray]:
     """The true camera model at the cell's scale and its true ``T_room_cam`` (4, 4)."""
@@ -123,34 +134,51 @@ def plate_geometry(truth: SimTruth, plate: Plate, camera_index: int) -> PlateGeo
     """Intersections of every pixel's true ray with the plate's face towards the camera."""
     camera, T_room_cam = true_camera(truth, camera_index)
     y, x = np.indices((camera.height, camera.width))
-    d_room = camera.rays(np.stack([x.ravel(), y.ravel()], axis=1).astype(np.float64)) @ T_room_cam[:3, :3].T
+    d_room = (
+        camera.rays(np.stack([x.ravel(), y.ravel()], axis=1).astype(np.float64))
+        @ T_room_cam[:3, :3].T
+    )
     origin = T_room_cam[:3, 3]
-    facing_low = plate.to_local(origin[None])[0, 2] < plate.low[2]  # the box's face towards the camera
+    facing_low = (
+        plate.to_local(origin[None])[0, 2] < plate.low[2]
+    )  # the box's face towards the camera
     z_face = plate.low[2] if facing_low else plate.high[2]
     normal = plate.T[:3, 2] * (-1.0 if facing_low else 1.0)
     p0 = plate.T[:3, :3] @ np.array([0.0, 0.0, z_face]) + plate.T[:3, 3]
     t = ((p0 - origin) @ normal) / (d_room @ normal)
     points = origin + t[:, None] * d_room
     local = plate.to_local(points)
-    on_plate = (t > 0) & np.all((local[:, :2] > plate.low[:2] + 1.0) & (local[:, :2] < plate.high[:2] - 1.0), axis=1)
+    on_plate = (t > 0) & np.all(
+        (local[:, :2] > plate.low[:2] + 1.0) & (local[:, :2] < plate.high[:2] - 1.0), axis=1
+    )
     T_head_room = np.linalg.inv(truth.rig_pose().T_room_head)
     in_head = points @ T_head_room[:3, :3].T + T_head_room[:3, 3]
-    return PlateGeometry(points, truth.head.projector.project(in_head), in_head[:, 2], on_plate, normal)
+    return PlateGeometry(
+        points, truth.head.projector.project(in_head), in_head[:, 2], on_plate, normal
+    )
 
 
-def box_gaussian_radiance(profile_u8: np.ndarray, u_px: np.ndarray, sigma_px: np.ndarray, gamma: float, black: float) -> np.ndarray:
+def box_gaussian_radiance(
+    profile_u8: np.ndarray, u_px: np.ndarray, sigma_px: np.ndarray, gamma: float, black: float
+) -> np.ndarray:
     """Radiance at projector coordinates ``u_px`` (n,) of a stripe profile (width,) uint8 whose
     pixels j are boxes [j - 0.5, j + 0.5] of ``black + (1 - black) (value / 255)^gamma``,
     blurred by a Gaussian of ``sigma_px`` (n,): an explicit sum over pixels (0 outside)."""
     emitted = black + (1.0 - black) * (profile_u8.astype(np.float64) / 255.0) ** gamma
     reach = int(np.ceil(8 * sigma_px.max())) + 2
     j = np.floor(u_px)[:, None].astype(int) + np.arange(-reach, reach + 1)[None, :]
-    weight = ndtr((u_px[:, None] - j + 0.5) / sigma_px[:, None]) - ndtr((u_px[:, None] - j - 0.5) / sigma_px[:, None])
+    weight = ndtr((u_px[:, None] - j + 0.5) / sigma_px[:, None]) - ndtr(
+        (u_px[:, None] - j - 0.5) / sigma_px[:, None]
+    )
     inside = (j >= 0) & (j < profile_u8.size)
-    return np.sum(np.where(inside, emitted[np.clip(j, 0, profile_u8.size - 1)] * weight, 0.0), axis=1)
+    return np.sum(
+        np.where(inside, emitted[np.clip(j, 0, profile_u8.size - 1)] * weight, 0.0), axis=1
+    )
 
 
-def projector_irradiance_e_per_ms(truth: SimTruth, points: np.ndarray, normal: np.ndarray) -> np.ndarray:
+def projector_irradiance_e_per_ms(
+    truth: SimTruth, points: np.ndarray, normal: np.ndarray
+) -> np.ndarray:
     """Electrons per ms (n,) an 18 % grey Lambertian at ``points`` (n, 3) with ``normal`` (3,)
     would give in green under the full-white projector: reference level at 500 mm on axis,
     inverse square, cos of incidence, cos^4 fall-off off the projector's axis."""
@@ -183,6 +211,7 @@ def capture(cell: Cell, frame: int | None, exposure_ms: float, camera: int = 0) 
 
 # --- tests ----------------------------------------------------------------------------------
 
+
 def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell, Plate]) -> None:
     """Noise-free projector signal on a matte plane = projector radiance (gamma, black level,
     box pixels convolved with the depth-dependent defocus Gaussian) x irradiance (inverse
@@ -193,7 +222,13 @@ def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell
     view = truth.views()[0]
     geometry = plate_geometry(truth, plate, 0)
     u, v = geometry.projector_px[:, 0], geometry.projector_px[:, 1]
-    usable = geometry.on_plate & (u > 4) & (u < PROJECTOR_SIZE[0] - 5) & (v > 4) & (v < PROJECTOR_SIZE[1] - 5)
+    usable = (
+        geometry.on_plate
+        & (u > 4)
+        & (u < PROJECTOR_SIZE[0] - 5)
+        & (v > 4)
+        & (v < PROJECTOR_SIZE[1] - 5)
+    )
     rows = np.random.default_rng(1).choice(np.flatnonzero(usable), 4000, replace=False)
     assert usable.mean() > 0.5, "the plate should fill most of the view"
 
@@ -201,21 +236,32 @@ def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell
     np.testing.assert_array_equal(view.hits.surface[rows] >= 0, True)
     point_error = np.linalg.norm(view.hits.points[rows] - geometry.points[rows], axis=1)
     print(f"point error max {point_error.max():.2e} mm")
-    assert point_error.max() < 1e-4, f"surface points off the true ray-plane intersection by {point_error.max():.2e} mm"
+    assert point_error.max() < 1e-4, (
+        f"surface points off the true ray-plane intersection by {point_error.max():.2e} mm"
+    )
     on_plane = (view.hits.points[rows] - geometry.points[rows]) @ geometry.normal
-    assert np.abs(on_plane).max() < 1e-6, f"surface points off the plane by {np.abs(on_plane).max():.2e} mm"
+    assert np.abs(on_plane).max() < 1e-6, (
+        f"surface points off the plane by {np.abs(on_plane).max():.2e} mm"
+    )
 
     # full-white level: irradiance x Lambertian response of the flat 18 % pigment
     channel = bayer_channel(view.shape).ravel()[rows]
     response = projector_response(np.full((1, 81), GREY))[:, 0]
-    white = projector_irradiance_e_per_ms(truth, geometry.points[rows], geometry.normal) * response[channel]
+    white = (
+        projector_irradiance_e_per_ms(truth, geometry.points[rows], geometry.normal)
+        * response[channel]
+    )
     rendered_white = view.projector_e_per_ms.ravel()[rows]
     white_error = np.abs(rendered_white / white - 1)
-    assert white_error.max() < 1e-4, f"full-white signal off by up to {white_error.max():.2e} (relative)"
+    assert white_error.max() < 1e-4, (
+        f"full-white signal off by up to {white_error.max():.2e} (relative)"
+    )
 
     optics = truth.head.projector_optics
     depth = geometry.depth_mm[rows]
-    defocus = optics.base_sigma_px + optics.coc_px_per_inv_mm * np.abs(1.0 / depth - 1.0 / optics.focus_mm)
+    defocus = optics.base_sigma_px + optics.coc_px_per_inv_mm * np.abs(
+        1.0 / depth - 1.0 / optics.focus_mm
+    )
     assert defocus.max() - defocus.min() > 0.2, "the tilted plate should span a range of defocus"
     # the camera's own PSF (pixel area and lens), carried into projector columns by the plane's mapping
     u_map = geometry.projector_px[:, 0].reshape(view.shape)
@@ -223,14 +269,20 @@ def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell
     sigma = np.hypot(defocus, CAMERA_PSF_PX * np.hypot(du_dx, du_dy).ravel()[rows])
     for index in (PHASE[0], PHASE[1], *FINEST_CODE):
         image = SEQUENCE[index].render(*PROJECTOR_SIZE)
-        radiance = box_gaussian_radiance(image[0], u[rows], sigma, optics.gamma, optics.black_fraction)
+        radiance = box_gaussian_radiance(
+            image[0], u[rows], sigma, optics.gamma, optics.black_fraction
+        )
         expected = white * radiance
-        rendered = view.projector_e_per_ms.ravel()[rows] * FrameRadiance(image, optics).sample_table(view.projection).ravel()[rows]
+        rendered = (
+            view.projector_e_per_ms.ravel()[rows]
+            * FrameRadiance(image, optics).sample_table(view.projection).ravel()[rows]
+        )
         error = np.abs(rendered - expected) / white  # relative to the pixel's full-white signal
         print(f"frame {index}: radiance error median {np.median(error):.2e} max {error.max():.2e}")
         assert np.median(error) < 1e-3 and error.max() < 1e-2, (
             f"frame {index}: rendered fringe off the analytic intensity by median {np.median(error):.2e}, "
-            f"max {error.max():.2e} of the full-white signal")
+            f"max {error.max():.2e} of the full-white signal"
+        )
 
 
 def test_known_points_project_to_their_pixels(section_cell: Cell) -> None:
@@ -244,9 +296,13 @@ def test_known_points_project_to_their_pixels(section_cell: Cell) -> None:
         T_cam_room = np.linalg.inv(T_room_cam)
         in_cam = view.hits.points @ T_cam_room[:3, :3].T + T_cam_room[:3, 3]
         y, x = np.indices(view.shape)
-        error = np.hypot(*(camera.project(in_cam) - np.stack([x.ravel(), y.ravel()], axis=1)).T).reshape(view.shape)
+        error = np.hypot(
+            *(camera.project(in_cam) - np.stack([x.ravel(), y.ravel()], axis=1)).T
+        ).reshape(view.shape)
         corners = error[[0, 0, -1, -1], [0, -1, 0, -1]]
-        assert error.max() < 1e-4, f"cam{index}: points reproject up to {error.max():.2e} px off their pixels"
+        assert error.max() < 1e-4, (
+            f"cam{index}: points reproject up to {error.max():.2e} px off their pixels"
+        )
         assert corners.max() < 1e-4, f"cam{index}: corners reproject {corners} px off"
 
 
@@ -257,9 +313,20 @@ def test_mid_grey_modulation_to_noise_is_realistic(plate_cell: tuple[Cell, Plate
     cell, plate = plate_cell
     geometry = plate_geometry(cell.truth, plate, 0)
     u, v = geometry.projector_px[:, 0], geometry.projector_px[:, 1]
-    mask = geometry.on_plate & (u > 8) & (u < PROJECTOR_SIZE[0] - 9) & (v > 8) & (v < PROJECTOR_SIZE[1] - 9)
+    mask = (
+        geometry.on_plate
+        & (u > 8)
+        & (u < PROJECTOR_SIZE[0] - 9)
+        & (v > 8)
+        & (v < PROJECTOR_SIZE[1] - 9)
+    )
     black = SensorModel().black_level_dn
-    draws = np.stack([[capture(cell, i, 200.0).ravel()[mask] for i in PHASE] for _ in range(2)]).astype(np.float64) - black
+    draws = (
+        np.stack([[capture(cell, i, 200.0).ravel()[mask] for i in PHASE] for _ in range(2)]).astype(
+            np.float64
+        )
+        - black
+    )
     modulation = six_step_modulation(draws.mean(axis=0))
     sigma_i = np.sqrt(np.mean((draws[0] - draws[1]) ** 2 / 2.0, axis=0))
     ratio = modulation / sigma_i
@@ -277,33 +344,56 @@ def test_sensor_noise_follows_photon_transfer(plate_cell: tuple[Cell, Plate]) ->
     cell, plate = plate_cell
     view = cell.truth.views()[0]
     sensor = SensorModel()
-    gain = (sensor.max_dn - sensor.black_level_dn) / (sensor.adc_full_scale_fraction * sensor.full_well_e)
+    gain = (sensor.max_dn - sensor.black_level_dn) / (
+        sensor.adc_full_scale_fraction * sensor.full_well_e
+    )
     geometry = plate_geometry(cell.truth, plate, 0)
     u, v = geometry.projector_px[:, 0], geometry.projector_px[:, 1]
-    patch = geometry.on_plate & (u > 8) & (u < PROJECTOR_SIZE[0] - 9) & (v > 8) & (v < PROJECTOR_SIZE[1] - 9)
+    patch = (
+        geometry.on_plate
+        & (u > 8)
+        & (u < PROJECTOR_SIZE[0] - 9)
+        & (v > 8)
+        & (v < PROJECTOR_SIZE[1] - 9)
+    )
     channel = bayer_channel(view.shape).ravel()
-    white_e_per_ms = (view.projector_e_per_ms * FrameRadiance(SEQUENCE[WHITE].render(*PROJECTOR_SIZE),
-                      cell.truth.head.projector_optics).sample_table(view.projection)).ravel()
+    white_e_per_ms = (
+        view.projector_e_per_ms
+        * FrameRadiance(
+            SEQUENCE[WHITE].render(*PROJECTOR_SIZE), cell.truth.head.projector_optics
+        ).sample_table(view.projection)
+    ).ravel()
     ambient = view.ambient_e_per_ms.ravel()
     for frame, exposure_ms in ((None, 20.0), (WHITE, 10.0), (WHITE, 60.0), (WHITE, 200.0)):
         for k, name in enumerate("RGB"):
             pixels = patch & (channel == k)
-            signal_e = exposure_ms * (ambient[pixels] + (0.0 if frame is None else white_e_per_ms[pixels]))
+            signal_e = exposure_ms * (
+                ambient[pixels] + (0.0 if frame is None else white_e_per_ms[pixels])
+            )
             signal_e += sensor.dark_current_e_per_s * exposure_ms / 1000.0
-            first, second = (capture(cell, frame, exposure_ms).ravel()[pixels].astype(np.float64) for _ in range(2))
+            first, second = (
+                capture(cell, frame, exposure_ms).ravel()[pixels].astype(np.float64)
+                for _ in range(2)
+            )
             assert second.max() < sensor.max_dn, "photon-transfer exposures must not saturate"
             measured = np.mean((first - second) ** 2) / 2.0
             expected = np.mean((signal_e + sensor.read_noise_e**2) * gain**2) + 1.0 / 12.0
             label = f"{'dark' if frame is None else 'white'} {exposure_ms:.0f} ms, {name}: "
             assert measured == pytest.approx(expected, rel=0.1), (
-                label + f"temporal variance {measured:.2f} DN^2, photon transfer predicts {expected:.2f}")
+                label
+                + f"temporal variance {measured:.2f} DN^2, photon transfer predicts {expected:.2f}"
+            )
             mean_dn = np.mean((first + second) / 2.0) - sensor.black_level_dn
             assert mean_dn == pytest.approx(np.mean(signal_e) * gain, rel=0.01, abs=0.2), (
-                label + f"mean {mean_dn:.2f} DN above black, expected {np.mean(signal_e) * gain:.2f}")
+                label
+                + f"mean {mean_dn:.2f} DN above black, expected {np.mean(signal_e) * gain:.2f}"
+            )
     exposure_ms = 3.0 * sensor.full_well_e / white_e_per_ms[patch].min()
     assert exposure_ms < 10000.0
     saturated = capture(cell, WHITE, exposure_ms).ravel()[patch]
-    assert np.all(saturated == sensor.max_dn), f"{np.mean(saturated != sensor.max_dn):.1%} of pixels not at {sensor.max_dn}"
+    assert np.all(saturated == sensor.max_dn), (
+        f"{np.mean(saturated != sensor.max_dn):.1%} of pixels not at {sensor.max_dn}"
+    )
 
 
 def test_render_is_deterministic_under_seed() -> None:
@@ -312,7 +402,9 @@ def test_render_is_deterministic_under_seed() -> None:
     a, b, c = (_cell(seed, 0.1) for seed in (5, 5, 6))
     shots = {}
     for name, cell in (("a", a), ("b", b), ("c", c)):
-        shots[name] = [capture(cell, PHASE[0], 200.0, camera) for camera in (0, 1)] + [capture(cell, PHASE[0], 200.0)]
+        shots[name] = [capture(cell, PHASE[0], 200.0, camera) for camera in (0, 1)] + [
+            capture(cell, PHASE[0], 200.0)
+        ]
     for camera in (0, 1):
         np.testing.assert_array_equal(shots["a"][camera], shots["b"][camera])
     np.testing.assert_array_equal(shots["a"][2], shots["b"][2])
@@ -321,12 +413,16 @@ def test_render_is_deterministic_under_seed() -> None:
     assert np.mean(shots["a"][0] != shots["c"][0]) > 0.5, "another seed gives another image"
     assert a.truth.head.cameras[0] != c.truth.head.cameras[0]
     # the arms were sent to the same joints; their true flange poses differ between seeds
-    np.testing.assert_allclose(a.devices.arm.reported_pose(), c.devices.arm.reported_pose(), atol=0.01)
+    np.testing.assert_allclose(
+        a.devices.arm.reported_pose(), c.devices.arm.reported_pose(), atol=0.01
+    )
     shift = np.linalg.norm(a.truth.T_base_flange()[:3, 3] - c.truth.T_base_flange()[:3, 3])
     assert shift > 0.05, f"true flange positions of seeds 5 and 6 differ by only {shift:.3f} mm"
 
 
-def segment_clearance(decoration, points: np.ndarray, target: np.ndarray, *, near_mm: float = 1.0) -> np.ndarray:
+def segment_clearance(
+    decoration, points: np.ndarray, target: np.ndarray, *, near_mm: float = 1.0
+) -> np.ndarray:
     """How far (mm) the straight segments from section points (n, 3) (u, v, w) to ``target``
     (3,) pass above the section's exact height (negative: below it, i.e. blocked), marched
     in 0.05 mm steps up to the relief's top. Within ``near_mm`` of the point a positive
@@ -379,13 +475,17 @@ def test_shadow_of_relief_under_a_side_light(section_cell: Cell) -> None:
         blocked, free = lowest < -SHADOW_MARGIN_MM, lowest > SHADOW_MARGIN_MM
         dark = view.lights_e_per_ms[light.name].ravel()[rows] == 0.0
         agreements.append(np.mean(np.concatenate([dark[blocked], ~dark[free]])))
-        summaries.append(f"{light.name}: {blocked.sum()} blocked ({np.sum(~dark[blocked])} of them lit), "
-                         f"{free.sum()} clear ({np.sum(dark[free])} of them dark): agreement {agreements[-1]:.2%}")
+        summaries.append(
+            f"{light.name}: {blocked.sum()} blocked ({np.sum(~dark[blocked])} of them lit), "
+            f"{free.sum()} clear ({np.sum(dark[free])} of them dark): agreement {agreements[-1]:.2%}"
+        )
         assert free.sum() >= 2000, summaries[-1]
         shadowed = max(shadowed, int(blocked.sum()))
     print("\n".join(summaries))
     assert shadowed >= 30, "some column light should cast a visible shadow of the rosette"
-    assert min(agreements) >= 0.99, "light maps disagree with the marched shadows:\n" + "\n".join(summaries)
+    assert min(agreements) >= 0.99, "light maps disagree with the marched shadows:\n" + "\n".join(
+        summaries
+    )
 
 
 def test_relief_does_not_shadow_itself_where_the_projector_is_in_view(section_cell: Cell) -> None:
@@ -397,10 +497,15 @@ def test_relief_does_not_shadow_itself_where_the_projector_is_in_view(section_ce
     section = truth.room.sections[SECTION]
     rows, p = rosette_points(truth, 6000, seed=7)
     centre = truth.rig_pose().T_room_head[:3, 3]
-    clear = segment_clearance(section.decoration, p, section.to_plane(centre[None])[0]) > SHADOW_MARGIN_MM
+    clear = (
+        segment_clearance(section.decoration, p, section.to_plane(centre[None])[0])
+        > SHADOW_MARGIN_MM
+    )
     dark = view.projector_e_per_ms.ravel()[rows] == 0.0
-    summary = (f"{np.sum(clear & dark)} of {clear.sum()} rosette points in clear view of the projector "
-               f"({np.mean(dark[clear]):.2%}) get no projector light")
+    summary = (
+        f"{np.sum(clear & dark)} of {clear.sum()} rosette points in clear view of the projector "
+        f"({np.mean(dark[clear]):.2%}) get no projector light"
+    )
     print(summary)
     assert clear.sum() >= 5000, summary
     assert np.mean(dark[clear]) <= 1e-3, summary
@@ -417,7 +522,9 @@ def test_glossy_highlight_saturates_long_exposure_matte_does_not(section_cell: C
     finishes = section.finishes
     diffuse_scale = np.array([f.diffuse_scale for f in finishes])[materials.finish]
     response = projector_response(np.stack([p.reflectance for p in section.pigments]))
-    diffuse = diffuse_scale * np.einsum("ik,ik->i", materials.weights, response[channel].astype(np.float64))
+    diffuse = diffuse_scale * np.einsum(
+        "ik,ik->i", materials.weights, response[channel].astype(np.float64)
+    )
     names = [f.name for f in finishes]
     matte = materials.finish == names.index("matte")
     glossy = np.isin(materials.finish, [names.index("lacquer"), names.index("gilt")])
@@ -426,9 +533,11 @@ def test_glossy_highlight_saturates_long_exposure_matte_does_not(section_cell: C
     for frame in (WHITE, PHASE[0]):
         image = capture(cell, frame, 500.0).ravel()
         saturated = image >= max_dn
-        summary = (f"frame {frame}: {np.sum(matte & band)} matte and {np.sum(glossy & band)} glossy pixels "
-                   f"of diffuse response 0.1-0.8; saturated: {np.sum(saturated & matte & band)} matte, "
-                   f"{np.sum(saturated & glossy & band)} glossy")
+        summary = (
+            f"frame {frame}: {np.sum(matte & band)} matte and {np.sum(glossy & band)} glossy pixels "
+            f"of diffuse response 0.1-0.8; saturated: {np.sum(saturated & matte & band)} matte, "
+            f"{np.sum(saturated & glossy & band)} glossy"
+        )
         print(summary)
         assert np.sum(matte & band) >= 100, summary
         assert not np.any(saturated & matte & band), summary

@@ -21,7 +21,10 @@ def test_light_spectra_are_distinct_and_near_5650_k() -> None:
     ccts = {name: correlated_colour_temperature(s.spectrum) for name, s in sources.items()}
     assert all(5350 < cct < 6000 for cct in ccts.values()), ccts
     spectra = np.stack([s.spectrum for s in sources.values()])
-    assert np.linalg.matrix_rank(spectra, tol=1e-6) >= 2 and len({round(c) for c in ccts.values()}) == 6
+    assert (
+        np.linalg.matrix_rank(spectra, tol=1e-6) >= 2
+        and len({round(c) for c in ccts.values()}) == 6
+    )
 
 
 def test_column_lights_form_a_square_more_than_two_metres_from_the_wall() -> None:

@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
-import colour
 import numpy as np
 import pytest
 from colour.quality.cfi2017 import load_TCS_CIE2017
 
-from cell.sim.room.pigments import (GOLD_NM, GOLD_R, PIGMENT_TARGETS_LAB, gold_reflectance,
-                               historic_finishes, historic_pigments, mixture_lab,
-                               reflectance_matrix, reflectance_to_lab)
+import colour
+from cell.sim.room.pigments import (
+    GOLD_NM,
+    GOLD_R,
+    PIGMENT_TARGETS_LAB,
+    gold_reflectance,
+    historic_finishes,
+    historic_pigments,
+    mixture_lab,
+    reflectance_matrix,
+    reflectance_to_lab,
+)
 from cell.sim.room.spectral import SPECTRAL_SHAPE, WAVELENGTHS_NM, resampled
 
 
@@ -127,5 +135,7 @@ def test_truth_of_gilding_is_its_body_colour_without_the_specular() -> None:
     lab = truth.surface_lab(points[gilt])
     matte_lab = mixture_lab(material.weights[gilt], section.pigments)
     scale = historic_finishes()[FINISH_INDEX["gilt"]].diffuse_scale
-    np.testing.assert_allclose(lab, mixture_lab(material.weights[gilt] * scale, section.pigments), atol=1e-9)
+    np.testing.assert_allclose(
+        lab, mixture_lab(material.weights[gilt] * scale, section.pigments), atol=1e-9
+    )
     assert (matte_lab[:, 0] - lab[:, 0] > 25).all()

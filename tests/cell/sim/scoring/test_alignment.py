@@ -22,7 +22,9 @@ class WavySurface:
     def surface_distance(self, points: np.ndarray) -> np.ndarray:
         x, y = points[:, 0], points[:, 1]
         slope_x = WAVE_MM / WAVE_LENGTH_MM * np.cos(x / WAVE_LENGTH_MM) * np.cos(y / WAVE_LENGTH_MM)
-        slope_y = -WAVE_MM / WAVE_LENGTH_MM * np.sin(x / WAVE_LENGTH_MM) * np.sin(y / WAVE_LENGTH_MM)
+        slope_y = (
+            -WAVE_MM / WAVE_LENGTH_MM * np.sin(x / WAVE_LENGTH_MM) * np.sin(y / WAVE_LENGTH_MM)
+        )
         return (self.height(x, y) - points[:, 2]) / np.sqrt(1.0 + slope_x**2 + slope_y**2)
 
 
@@ -36,8 +38,15 @@ def _T(rotvec_deg, shift_mm) -> np.ndarray:
 T_HEAD_CALIBRATED = _T([0.002, -0.006, 0.001], [0.012, -0.004, 0.027])
 """The calibration's head frame in the mechanical head's: a demo-sized datum (mm, deg)."""
 
-VIEWS = [_T([tilt_x, tilt_y, 0.0], [x, 0.0, -300.0]) for x, tilt_x, tilt_y in
-         ((0.0, 0.0, 0.0), (60.0, 12.0, -10.0), (120.0, -10.0, 14.0), (180.0, 8.0, 9.0))]
+VIEWS = [
+    _T([tilt_x, tilt_y, 0.0], [x, 0.0, -300.0])
+    for x, tilt_x, tilt_y in (
+        (0.0, 0.0, 0.0),
+        (60.0, 12.0, -10.0),
+        (120.0, -10.0, 14.0),
+        (180.0, 8.0, 9.0),
+    )
+]
 """True T_room_head of four overlapping views along the surface, tilted as the planner does."""
 
 POINTS = 20_000
@@ -59,9 +68,13 @@ def _measurements(seed: int = 3) -> list[np.ndarray]:
 
 def test_the_calibrations_head_datum_is_found_from_the_true_surface() -> None:
     found = head_datum(WavySurface(), _measurements(), VIEWS)
-    rotation_deg = np.degrees(Rotation.from_matrix(found[:3, :3] @ T_HEAD_CALIBRATED[:3, :3].T).magnitude())
-    print(f"head datum: found {np.round(found[:3, 3], 4)} mm, off by {np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]):.5f} mm, "
-          f"{rotation_deg:.5f} deg")
+    rotation_deg = np.degrees(
+        Rotation.from_matrix(found[:3, :3] @ T_HEAD_CALIBRATED[:3, :3].T).magnitude()
+    )
+    print(
+        f"head datum: found {np.round(found[:3, 3], 4)} mm, off by {np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]):.5f} mm, "
+        f"{rotation_deg:.5f} deg"
+    )
     assert np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]) < 0.001 and rotation_deg < 0.0003
 
 
@@ -74,6 +87,10 @@ def test_measurements_in_place_score_as_in_place_once_carried_to_the_calibration
     unchanged = [np.eye(4)] * len(VIEWS)
     mechanical = overlap_registration_errors_mm(points, in_place, VIEWS, unchanged)
     datum = head_datum(WavySurface(), points, VIEWS)
-    carried = overlap_registration_errors_mm(points, in_place, [T @ datum for T in VIEWS], unchanged)
-    print(f"views in place: {np.round(mechanical, 4)} mm apart against the mechanical head, {np.round(carried, 5)} against the calibration's")
+    carried = overlap_registration_errors_mm(
+        points, in_place, [T @ datum for T in VIEWS], unchanged
+    )
+    print(
+        f"views in place: {np.round(mechanical, 4)} mm apart against the mechanical head, {np.round(carried, 5)} against the calibration's"
+    )
     assert len(mechanical) == 3 and min(mechanical) > 0.003 and max(carried) < 0.0005
