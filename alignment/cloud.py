@@ -1,26 +1,34 @@
 """A measurement's points as alignment takes them (:class:`Cloud`: points, normals, texture
-feature, spacing; millimetres), their bounding boxes, thinned to voxels, and handed to Open3D.
-
-Boxes are computed column by column: numpy reduces an (n, 3) array along its rows about six
-times slower than each of its columns, and the alignment crops every pair with them."""
+feature, spacing; millimetres), their bounding boxes, thinned to voxels, and handed to Open3D."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import open3d as o3d
 from scipy.spatial import cKDTree
 
 
-def bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(low (k,), high (k,)): the smallest and largest coordinate of ``points`` (n, k) along each axis."""
+class Box(NamedTuple):
+    """An axis-aligned box: ``low`` (k,) and ``high`` (k,), edges included."""
+
+    low: np.ndarray
+    high: np.ndarray
+
+
+def bounds(points: np.ndarray) -> Box:
+    """(low (k,), high (k,)): the smallest and largest coordinate of ``points`` (n, k) along
+    each axis. Column by column: numpy reduces an (n, 3) array along its rows far slower than
+    each of its columns, and the alignment crops every pair with these boxes."""
     columns = [points[:, k] for k in range(points.shape[1])]
-    return np.array([c.min() for c in columns]), np.array([c.max() for c in columns])
+    return Box(np.array([c.min() for c in columns]), np.array([c.max() for c in columns]))
 
 
 def inside(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """(n,) bool: which of ``points`` (n, k) lie in the box [``low``, ``high``] (both (k,), edges included)."""
+    """(n,) bool: which of ``points`` (n, k) lie in the box [``low``, ``high``] (both (k,),
+    edges included); column by column, as :func:`bounds`."""
     within = np.ones(len(points), dtype=bool)
     for k in range(points.shape[1]):
         column = points[:, k]
@@ -54,7 +62,8 @@ class Cloud:
             or self.points.shape[1] != 3
         ):
             raise ValueError(
-                f"points and normals must both be (n, 3), got {self.points.shape} and {self.normals.shape}"
+                "points and normals must both be (n, 3), "
+                f"got {self.points.shape} and {self.normals.shape}"
             )
         if self.feature is not None and self.feature.shape != (len(self.points),):
             raise ValueError(f"feature must be ({len(self.points)},), got {self.feature.shape}")
@@ -75,9 +84,9 @@ def to_open3d(
 ) -> o3d.geometry.PointCloud:
     """``cloud`` as an Open3D cloud, thinned to ``voxel_mm`` voxels (None: every point;
     :func:`thinned`) and then to at most ``max_points`` (a seeded random subset); the feature
-    rides in all three colour channels (FACTS.md)."""
+    rides in all three colour channels (docs/library-traps.md)."""
     cloud = thinned(cloud, voxel_mm) if voxel_mm else cloud
-    keep = slice(None)
+    keep: slice | np.ndarray = slice(None)
     if max_points is not None and len(cloud.points) > max_points:
         keep = np.sort(
             np.random.default_rng(0).choice(len(cloud.points), max_points, replace=False)
@@ -96,9 +105,10 @@ def to_open3d(
 def thinned(cloud: Cloud, voxel_mm: float) -> Cloud:
     """``cloud`` thinned to ``voxel_mm`` voxels (or its spacing, if coarser; the grid starts at
     its lowest corner): points, unit normals and feature averaged per voxel; the spacing stays
-    the cloud's. (numpy, column by column: 0.17 s for a million points where Open3D's voxel_down_sample took 0.85.)"""
+    the cloud's. (numpy, column by column: several times faster than Open3D's
+    voxel_down_sample.)"""
     voxel = max(voxel_mm, cloud.spacing_mm or 0.0)
-    low = bounds(cloud.points)[0]
+    low = bounds(cloud.points).low
     cells = [
         np.floor((cloud.points[:, k] - low[k]) / voxel).astype(np.int64) for k in range(3)
     ]  # column by column: no (n, 3) temporaries

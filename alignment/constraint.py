@@ -1,14 +1,6 @@
-"""What the geometry of an overlap can hold, and keeping ICP to it.
-
-Point-to-plane ICP constrains a motion only where the surface's normals say something: on a
-plane nothing holds the two slides along it and the turn about its normal; along a straight
-moulding nothing holds the slide along the moulding. There ICP wanders with any small bias
-(on the demo section's overlap strips it slid 1-2 mm along the wall while its residual stayed
-at the points' noise). The weak directions are those of the small eigenvalues of the
-point-to-plane normal matrix (6 x 6, rotations scaled by the points' radius so that both
-parts are in the same units); a correction keeps its motion only along the well held
-directions and leaves the others where the cell put the measurement (the arm is good to
-tenths of a millimetre), for the data layer or the pose graph to settle.
+"""What the geometry of an overlap can hold, and keeping ICP to it: a correction keeps its
+motion only along the directions the overlap's normals hold, and leaves the others where the
+cell put the measurement (docs/decisions/0016).
 """
 
 from __future__ import annotations
@@ -25,9 +17,14 @@ from alignment import tolerances as tol
 class Constraint:
     """The point-to-plane normal matrix of an overlap about the points' ``centre`` (3,) mm:
     ``strengths`` (6,) its eigenvalues per point, ascending, with ``directions`` (6, 6) as
-    columns ((rx, ry, rz) scaled by ``radius_mm``, then (tx, ty, tz)). A strength is the mean
-    square of the normals' component along a direction: 1 for a plane facing it, 0 for a
-    slide along a plane."""
+    columns ((rx, ry, rz) scaled by ``radius_mm``, so that both parts are in the same units,
+    then (tx, ty, tz)). A strength is the mean square of the normals' component along a
+    direction: 1 for a plane facing it, 0 for a slide along a plane.
+
+    Point-to-plane ICP constrains a motion only where the normals say something: on a plane
+    nothing holds the two slides along it and the turn about its normal; along a straight
+    moulding nothing holds the slide along the moulding. There ICP wanders with any small
+    bias while its residual stays at the points' noise."""
 
     centre: np.ndarray
     radius_mm: float
@@ -41,7 +38,8 @@ class Constraint:
 
 
 def constraint_of(points: np.ndarray, normals: np.ndarray) -> Constraint:
-    """The constraint matched points (n, 3) mm on a surface with ``normals`` (n, 3) put on a motion."""
+    """The constraint matched points (n, 3) mm on a surface with ``normals`` (n, 3) put on a
+    motion."""
     centre = points.mean(axis=0)
     offsets = points - centre
     radius = float(np.sqrt(np.mean(np.sum(offsets**2, axis=1)))) or 1.0
@@ -75,7 +73,9 @@ def held_to_geometry(
     T_start: np.ndarray, T_result: np.ndarray, constraint: Constraint
 ) -> np.ndarray:
     """``T_result`` (4, 4) with its motion from ``T_start`` kept only along the directions the
-    geometry holds (``constraint`` taken at the result, in the target's frame)."""
+    geometry holds (``constraint`` taken at the result, in the target's frame); along the
+    others it stays where it started (the arm is good to tenths of a millimetre), for the data
+    layer or the pose graph to settle."""
     if not constraint.weak.any():
         return T_result
     step = T_result @ np.linalg.inv(T_start)

@@ -1,8 +1,6 @@
 """The plane search's rasters and their correlation (:mod:`alignment.plane_search`): points
 laid on a raster of :data:`tol.SEARCH_PIXEL_MM` pixels in a plane, their slow part taken
-away, and the normalised cross-correlation of two such rasters over the pixels both cover,
-for every shift at once (in the Fourier domain, after Padfield 2012, "Masked object
-registration in the Fourier domain", IEEE Trans. Image Processing 21(5)).
+away, and the masked normalised cross-correlation of two such rasters for every shift at once.
 """
 
 from __future__ import annotations
@@ -58,7 +56,8 @@ def rasters(
 
 
 def _correlate(a: np.ndarray, b: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """sum_x a(x) b(x + s) for every shift s, in the Fourier domain over ``shape`` (zero padded, wrapped shifts)."""
+    """sum_x a(x) b(x + s) for every shift s, in the Fourier domain over ``shape`` (zero
+    padded, wrapped shifts)."""
     return np.fft.irfft2(np.conj(np.fft.rfft2(a, shape)) * np.fft.rfft2(b, shape), shape)
 
 
@@ -71,7 +70,9 @@ def masked_ncc(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The normalised cross-correlation of ``source`` and ``target`` (same shape) over the
     pixels both masks cover, for every shift (dy, dx) of the source within ``max_shift_px``:
-    (ncc (2m + 1, 2m + 1), overlap pixel counts of the same shape); index [m + dy, m + dx]."""
+    (ncc (2m + 1, 2m + 1), overlap pixel counts of the same shape); index [m + dy, m + dx].
+    For every shift at once, in the Fourier domain, after Padfield 2012, "Masked object
+    registration in the Fourier domain", IEEE Trans. Image Processing 21(5)."""
     size = (source.shape[0] + max_shift_px + 1, source.shape[1] + max_shift_px + 1)
     ms, mt = source_mask.astype(np.float64), target_mask.astype(np.float64)
     s, t = source * ms, target * mt

@@ -1,17 +1,14 @@
 """Aligning one measurement to what is already aligned: the ICP stages (Open3D, legacy
-point-to-plane) and the data layer's texture stage (:mod:`alignment.texture_fit`);
-millimetres throughout, every tolerance in :mod:`alignment.tolerances`.
-
-``align(source, target)`` returns the correction ``T_target_source`` (4, 4) that moves the
-source's points (in the frame they were given, e.g. the room frame as the arm believed it)
-onto the target, with what each stage achieved, in an :class:`AlignmentResult`. A result
-that does not deserve trust is flagged, never silently used.
+point-to-plane) and the data layer's texture stage (:mod:`alignment.texture_fit`); millimetres
+throughout, every tolerance in :mod:`alignment.tolerances`. A result that does not deserve
+trust is flagged, never silently used.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 import open3d as o3d
@@ -27,7 +24,8 @@ REGISTRATION = o3d.pipelines.registration
 
 
 def search_radius_mm(distance_mm: float, source: Cloud, target: Cloud) -> float:
-    """``distance_mm``, widened to :data:`tol.SPACINGS_PER_RADIUS` point spacings of the sparser cloud."""
+    """``distance_mm``, widened to :data:`tol.SPACINGS_PER_RADIUS` point spacings of the sparser
+    cloud."""
     return max(
         distance_mm,
         tol.SPACINGS_PER_RADIUS * max(source.spacing_mm or 0.0, target.spacing_mm or 0.0),
@@ -54,7 +52,12 @@ class ThinnedPair:
         target: Cloud,
         levels: Mapping[float, tuple[Cloud, Cloud]] | None = None,
     ) -> None:
-        self.source, self.target, self.levels = source, target, dict(levels or {})
+        self.levels: dict[float | None, tuple[Cloud, Cloud]]
+        self.source, self.target, self.levels = (
+            source,
+            target,
+            dict(cast("Mapping[float | None, tuple[Cloud, Cloud]]", levels or {})),
+        )  # keyed by voxel size; None (every point) is never a level, only looked up
         self._made: dict[float | None, tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]] = {}
 
     def at(self, voxel_mm: float | None) -> tuple[o3d.geometry.PointCloud, o3d.geometry.PointCloud]:
@@ -70,7 +73,8 @@ class ThinnedPair:
         return self._made[voxel_mm]
 
     def clouds_at(self, voxel_mm: float) -> tuple[Cloud, Cloud]:
-        """(source, target) as :class:`Cloud` thinned to ``voxel_mm`` (:func:`thinned`), or the given level of that size."""
+        """(source, target) as :class:`Cloud` thinned to ``voxel_mm`` (:func:`thinned`), or the
+        given level of that size."""
         if voxel_mm not in self.levels:
             self.levels[voxel_mm] = (thinned(self.source, voxel_mm), thinned(self.target, voxel_mm))
         return self.levels[voxel_mm]
@@ -129,7 +133,8 @@ def run_stage(
 
 
 def _apart_mm(T_a: np.ndarray, T_b: np.ndarray, points: np.ndarray) -> float:
-    """RMS distance (mm) between ``points`` (n, 3) moved by ``T_a`` and by ``T_b`` (a seeded sample of 2,000)."""
+    """RMS distance (mm) between ``points`` (n, 3) moved by ``T_a`` and by ``T_b`` (a seeded
+    sample of 2,000)."""
     sample = points[
         np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)
     ]
@@ -146,6 +151,7 @@ def data_layer_stage(
     enough to be used (:data:`tol.MIN_FEATURE_AGREEMENT`), or moved the source over the
     overlap by more than ``max_move_mm``; where the move is not limited (None), also when it
     agrees no better than where the geometry left it (:data:`tol.MIN_AGREEMENT_GAIN`)."""
+    assert last.constraint is not None  # align runs the data layer only on a held stage
     source, target = pair.clouds_at(tol.DATA_LAYER_VOXEL_MM)
     pixel = max(
         tol.TEXTURE_PIXEL_MM,
@@ -159,8 +165,8 @@ def data_layer_stage(
         no_gain if max_move_mm is None else moved_mm > max_move_mm
     ):
         logger.info(
-            "texture feature agrees %.2f after the data layer (%.2f before it), which moved it %.3f mm: "
-            "the geometric result is kept",
+            "texture feature agrees %.2f after the data layer (%.2f before it), "
+            "which moved it %.3f mm: the geometric result is kept",
             fit.agreement,
             fit.agreement_start,
             moved_mm,
@@ -195,11 +201,13 @@ def align(
     texture_max_move_mm: float | None = None,
 ) -> AlignmentResult:
     """Align ``source`` to ``target`` (same frame) from ``T_init`` (default identity): the
-    initial, main (repeated until under its RMSE threshold) and detailed stages, then the
-    data layer (when ``data_layer``; default: where the geometry leaves some motion free and
-    both carry a feature), used where the texture agrees. A flat source aligned without the
-    feature is flagged. ``levels``: the
-    two already thinned to some stages' voxel sizes (:class:`ThinnedPair`).
+    correction ``T_target_source`` (4, 4) that moves the source's points (in the frame they
+    were given, e.g. the room frame as the arm believed it) onto the target, with what each
+    stage achieved. The initial (only for a source far off), main (repeated until under its
+    RMSE threshold) and detailed stages, then the data layer (when ``data_layer``; default:
+    where the geometry leaves some motion free and both carry a feature), used where the
+    texture agrees. A flat source aligned without the feature is flagged. ``levels``: the two
+    already thinned to some stages' voxel sizes (:class:`ThinnedPair`).
     ``texture_max_move_mm``: the most the data layer may move the source from where the
     geometry left it (None: any distance; :data:`tol.TEXTURE_MAX_MOVE_MM` where ``T_init``
     is the arm's own pose)."""
@@ -269,7 +277,10 @@ def _flag(
     too few held motions is a reason."""
     correction = float(np.linalg.norm(last.T_target_source[:3, 3] - T_init[:3, 3]))
     if last.fitness < tol.MIN_FITNESS:
-        return f"only {100 * last.fitness:.0f} % of the points overlap (at least {100 * tol.MIN_FITNESS:.0f} % needed)"
+        return (
+            f"only {100 * last.fitness:.0f} % of the points overlap "
+            f"(at least {100 * tol.MIN_FITNESS:.0f} % needed)"
+        )
     if count_weak and last.name != "data_layer" and last.weak_directions > tol.MAX_WEAK_DIRECTIONS:
         return f"the overlap's geometry holds only {6 - last.weak_directions} of the 6 motions" + (
             " and its texture does not agree between the two measurements" if texture_tried else ""
@@ -277,5 +288,8 @@ def _flag(
     if last.rmse_mm > tol.MAX_RMSE_MM:
         return f"residual {last.rmse_mm:.3f} mm RMS is above {tol.MAX_RMSE_MM} mm"
     if correction > tol.MAX_CORRECTION_MM:
-        return f"correction of {correction:.1f} mm is larger than the cell's errors can be ({tol.MAX_CORRECTION_MM} mm)"
+        return (
+            f"correction of {correction:.1f} mm is larger than the cell's errors can be "
+            f"({tol.MAX_CORRECTION_MM} mm)"
+        )
     return ""

@@ -1,16 +1,6 @@
 """Joining aligned stations into one model: each next station (its aligned measurements as
 one cloud) is registered onto the model built so far, by the ICP stages where the platform
-stood close to where it was believed (the next lift height of the same platform position),
-and from the plane search (:mod:`alignment.plane_search`) where it stood centimetres off (a
-new platform position, entered by tape measure).
-
-The search replaced FPFH features matched by RANSAC (docs/decisions/0020): on the virtual
-cell's cabinet, whose carving repeats, RANSAC matched a station turned 63 deg, which no
-platform can be; the search tries only the shifts and turns a platform can make, and flags
-a place that is not distinct.
-
-``join_station`` returns the correction ``T_model_station`` (4, 4) in an
-:class:`~alignment.results.AlignmentResult`, flagged when it should not be trusted.
+stood close to where it was believed, from the plane search where it stood centimetres off.
 """
 
 from __future__ import annotations
@@ -72,11 +62,16 @@ def _searched(station: Cloud, model: Cloud, direct: AlignmentResult | None) -> A
 
 
 def join_station(station: Cloud, model: Cloud, *, platform_moved: bool = True) -> AlignmentResult:
-    """The correction ``T_model_station`` that puts ``station`` (room frame, as its own
-    alignment left it) onto ``model``. Where the platform was moved to the station
+    """The correction ``T_model_station`` (4, 4) that puts ``station`` (room frame, as its own
+    alignment left it) onto ``model``, in an :class:`~alignment.results.AlignmentResult`
+    flagged when it should not be trusted. Where the platform was moved to the station
     (``platform_moved``: its position entered anew, good to centimetres) from the plane
     search's place; where it was not (the next lift height), from where it was believed, and
-    from the search's place only if that is not good enough."""
+    from the search's place only if that is not good enough.
+
+    The search replaced FPFH features matched by RANSAC, which on a carving that repeats
+    matched a turn no platform can make: the search tries only the shifts and turns a platform
+    can make, and flags a place that is not distinct (docs/decisions/0020)."""
     if platform_moved:
         return _searched(station, model, None)
     direct = align_to(station, [model])
@@ -91,6 +86,7 @@ def join_stations(
     station before (default: always). A flagged join is recorded and not applied
     (docs/decisions/0015)."""
     moved_to = list(platform_moved) if platform_moved is not None else [True] * len(stations)
+    results: list[AlignmentResult | None]
     placed, results = [stations[0]], [None]
     for station, platform in zip(stations[1:], moved_to[1:], strict=True):
         result = join_station(station, merged(placed), platform_moved=platform)

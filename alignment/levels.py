@@ -1,18 +1,13 @@
-"""A measurement thinned once to the voxels of the pose graph's pair stages (main, detailed
-and the data layer), so that its edges (a measurement of a 25-pose station has five to eight) crop
-and register the thinned points instead of thinning the whole measurement again for each.
-
-Thinning first and cropping after puts the voxel grid where the whole measurement's is
-rather than where each overlap's is; the registration does not depend on it beyond the
-points' noise. Each level keeps the measurement's own point spacing (``spacing_mm``), so
-that search radii widened to the spacing (:func:`alignment.icp.search_radius_mm`) stay what
-they are for the measurement itself.
+"""A measurement thinned once to the voxels of the pose graph's pair stages (main, detailed and
+the data layer), so that each of its edges crops and registers the thinned points instead of
+thinning the whole measurement again.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -28,7 +23,13 @@ thins the finest of them further."""
 @dataclass(frozen=True)
 class ThinnedCloud:
     """One measurement as the pair stages see it: ``levels`` maps a voxel size (mm) to the
-    measurement thinned to it (:func:`alignment.cloud.thinned`); 0.0 stands for every point."""
+    measurement thinned to it (:func:`alignment.cloud.thinned`); 0.0 stands for every point.
+
+    Thinning first and cropping after puts the voxel grid where the whole measurement's is
+    rather than where each overlap's is; the registration does not depend on it beyond the
+    points' noise. Each level keeps the measurement's own point spacing (``spacing_mm``), so
+    that search radii widened to the spacing (:func:`alignment.icp.search_radius_mm`) stay
+    what they are for the measurement itself."""
 
     levels: Mapping[float, Cloud]
 
@@ -38,7 +39,8 @@ class ThinnedCloud:
         return self.levels[min(self.levels)]
 
     def moved(self, T: np.ndarray) -> ThinnedCloud:
-        """Every level with ``T`` (4, 4) applied (this one itself for the identity: the nightly job's edges start there)."""
+        """Every level with ``T`` (4, 4) applied (this one itself for the identity: the
+        nightly job's edges start there)."""
         return (
             self
             if np.array_equal(T, np.eye(4))
@@ -46,13 +48,19 @@ class ThinnedCloud:
         )
 
     def cropped(self, low: np.ndarray, high: np.ndarray) -> ThinnedCloud | None:
-        """Every level cut to the box [``low``, ``high``] (mm); None where a level has no point there."""
+        """Every level cut to the box [``low``, ``high``] (mm); None where a level has no
+        point there."""
         levels = {v: cropped([c], low, high) for v, c in self.levels.items()}
-        return None if any(c is None for c in levels.values()) else ThinnedCloud(levels)
+        return (
+            None
+            if any(c is None for c in levels.values())
+            else ThinnedCloud(cast("dict[float, Cloud]", levels))
+        )
 
 
 def thin(cloud: Cloud, voxels_mm: tuple[float, ...] = PAIR_VOXELS_MM) -> ThinnedCloud:
-    """``cloud`` (n points) thinned to each of ``voxels_mm``, each level from the next finer one."""
+    """``cloud`` (n points) thinned to each of ``voxels_mm``, each level from the next finer
+    one."""
     levels, finer = {}, cloud
     for voxel in sorted(voxels_mm):
         levels[float(voxel)] = finer = thinned(finer, voxel)

@@ -1,26 +1,6 @@
 """The model's pose graph: on a day of several stations, every automatic measurement of the
-stations whose join held, over every pair that overlaps, within a station and across two.
-
-A join (:mod:`alignment.join`) places a whole station rigidly, by one ICP between two
-stations' clouds of 1 mm voxels. Where their overlap leaves a motion free (the band between
-two lift heights along a straight moulding) that motion stays where the lift left it, and
-each station's own graph may have bent it a little differently: on the bench's day of both
-lift heights of P1 the pairs across the two stations ended 0.077 mm apart, those within each
-0.017 mm. Refining the two joins rigidly by the pairs across (each aligned by the pose graph's
-own edge, :func:`alignment.pose_graph.pair_edge`) gave 0.081 mm: the stations are not rigid
-at that level. Here every measurement is a node and the graph is solved once more over the
-stations' own edges (as their graphs found them) and the pairs across (from where the joins
-put them).
-
-Node ``k`` (station ``a``, join ``J_a``, correction within its station ``C_k``) ends at
-``F_k = delta_k @ J_a @ C_k``; the graph is solved for the small ``delta`` (the joins hold
-the platform's centimetres and degree, which the graph's linearisation would not). An edge
-``F_i = F_j T_j_i`` is ``delta_i = delta_j (J_j C_j T_j_i C_i^-1 J_i^-1)``; each node is tied
-by the arm's accuracy (:data:`tol.ARM_PRIOR_MM`) to its station's placement ``F_k = J_a``
-(``delta_k = J_a C_k^-1 J_a^-1``), as a station's graph ties it to where the cell put it.
-The first node (the anchor station's first measurement) stays. The edges' information is
-used as it was found, in the believed frame: the joins change what a millimetre of motion is
-by less than a hundredth.
+stations whose join held is a node, over every pair that overlaps, within a station and across
+two; solved once more on top of the joins (docs/decisions/0021).
 """
 
 from __future__ import annotations
@@ -57,11 +37,30 @@ def model_corrections(
     edges: Sequence[PairEdge],
     samples: Sequence[np.ndarray],
 ) -> tuple[np.ndarray, ...]:
-    """Per node, ``F_k`` (4, 4): its measurement's correction in the model (see the module).
+    """Per node, ``F_k`` (4, 4): its measurement's correction in the model.
     ``placements``: each node's station join ``J`` (4, 4); ``corrections``: its correction
     ``C`` (4, 4) within the station; ``edges``: between nodes (``T_j_i`` as the pose graph's
     edges have it, from the measurements as believed); ``samples``: each node's points
-    (n, 3) mm, believed room frame, for the arm's prior."""
+    (n, 3) mm, believed room frame, for the arm's prior.
+
+    A join (:mod:`alignment.join`) places a whole station rigidly, by one ICP between two
+    stations' clouds of 1 mm voxels. Where their overlap leaves a motion free (the band
+    between two lift heights along a straight moulding) that motion stays where the lift left
+    it, and each station's own graph may have bent it a little differently; refining the joins
+    rigidly by the pairs across did not help: the stations are not rigid at that level. So
+    every measurement is a node, over the stations' own edges (as their graphs found them) and
+    the pairs across (each aligned by :func:`alignment.pose_graph.pair_edge` from where the
+    joins put them).
+
+    Node ``k`` (station ``a``, join ``J_a``, correction within its station ``C_k``) ends at
+    ``F_k = delta_k @ J_a @ C_k``; the graph is solved for the small ``delta`` (the joins hold
+    the platform's centimetres and degree, which the graph's linearisation would not). An
+    edge ``F_i = F_j T_j_i`` is ``delta_i = delta_j (J_j C_j T_j_i C_i^-1 J_i^-1)``; each
+    node is tied by the arm's accuracy (:data:`tol.ARM_PRIOR_MM`) to its station's placement
+    ``F_k = J_a`` (``delta_k = J_a C_k^-1 J_a^-1``), as a station's graph ties it to where the
+    cell put it. The first node (the anchor station's first measurement) stays. The edges'
+    information is used as it was found, in the believed frame: the joins change what a
+    millimetre of motion is by less than a hundredth."""
     usable = [_delta_edge(e, placements, corrections) for e in edges if e.usable]
     targets = [
         J @ np.linalg.inv(C) @ np.linalg.inv(J)

@@ -1,23 +1,13 @@
-"""Finding where a station stands along the surface, when its platform stood centimetres off
-where the operator entered it (:mod:`alignment.join`).
-
-A wall or ceiling section is close to a plane, and the platform's error is a shift along the
-floor and a turn about the vertical: for the overlap between two stations that is a shift
-within the overlap's plane, a small turn about its normal (a ceiling) or a small tilt out of
-it (a wall), and an offset along the normal. The search tries every shift on a raster of
-:data:`tol.SEARCH_PIXEL_MM` pixels up to :data:`tol.SEARCH_MAX_SHIFT_MM`, at each turn of
-:data:`tol.SEARCH_TURNS_DEG`, and scores each by the normalised cross-correlation of the two
-clouds' relief (the height above the plane, its slow part taken away: tilts and offsets drop
-out) and, where both carry it, of their texture feature, over the pixels both cover
-(:func:`alignment.correlation.masked_ncc`). Unlike matched point features it cannot pick a turn the platform cannot
-make, and it says how distinct its best place is: decoration that repeats along the wall
-scores alike at each repeat, and such a search is flagged rather than trusted.
+"""Finding where a station stands along the surface when its platform stood centimetres off
+where the operator entered it (:mod:`alignment.join`): a search over the shifts and turns a
+platform can make, flagged where its best place is not distinct (docs/decisions/0020).
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
@@ -32,7 +22,8 @@ logger = logging.getLogger("scancell.alignment")
 
 @dataclass(frozen=True)
 class PlaneFrame:
-    """The overlap's plane: ``centre`` (3,) mm and ``axes`` (3, 3), rows u, v (in the plane) and n (its normal)."""
+    """The overlap's plane: ``centre`` (3,) mm and ``axes`` (3, 3), rows u, v (in the plane)
+    and n (its normal)."""
 
     centre: np.ndarray
     axes: np.ndarray
@@ -64,7 +55,8 @@ def plane_frame(points: np.ndarray) -> PlaneFrame:
 
 
 def _plane_coordinates(cloud: Cloud, frame: PlaneFrame, turn_deg: float) -> np.ndarray:
-    """(n, 3): u, v, height of ``cloud``'s points in ``frame``, turned by ``turn_deg`` about its normal through its centre."""
+    """(n, 3): u, v, height of ``cloud``'s points in ``frame``, turned by ``turn_deg`` about its
+    normal through its centre."""
     local = (cloud.points - frame.centre) @ frame.axes.T
     c, s = np.cos(np.radians(turn_deg)), np.sin(np.radians(turn_deg))
     return np.column_stack(
@@ -72,8 +64,9 @@ def _plane_coordinates(cloud: Cloud, frame: PlaneFrame, turn_deg: float) -> np.n
     )
 
 
-def _peak_offset(scores: np.ndarray, row: int, col: int) -> np.ndarray:
-    """Sub-pixel (dx, dy) of the peak at [row, col] of ``scores``, by a parabola through it and its neighbours along each axis."""
+def _peak_offset(scores: np.ndarray, row: int | np.integer, col: int | np.integer) -> np.ndarray:
+    """Sub-pixel (dx, dy) of the peak at [row, col] of ``scores``, by a parabola through it and
+    its neighbours along each axis."""
     offsets = []
     for a, b, c in (scores[row, col - 1 : col + 2], scores[row - 1 : row + 2, col]):
         curvature = a - 2 * b + c
@@ -83,7 +76,7 @@ def _peak_offset(scores: np.ndarray, row: int, col: int) -> np.ndarray:
     return np.array(offsets)
 
 
-def _runner_up(scores: np.ndarray, row: int, col: int) -> float:
+def _runner_up(scores: np.ndarray, row: int | np.integer, col: int | np.integer) -> float:
     """The best score (2D, over shifts) of a peak other than the one at [row, col]: a local
     maximum within :data:`tol.SEARCH_DISTINCT_MM` around it, and at least as far from the best."""
     reach = int(np.ceil(tol.SEARCH_DISTINCT_MM / tol.SEARCH_PIXEL_MM))
@@ -135,7 +128,20 @@ def _turn_scores(
 
 def search_in_plane(source: Cloud, target: Cloud) -> SearchResult:
     """Where ``source`` (points near ``target``'s, as believed) lies on ``target``: the best
-    turn and shift in the target's plane (see the module), as ``T_target_source`` (4, 4)."""
+    turn and shift in the target's plane, as ``T_target_source`` (4, 4).
+
+    A wall or ceiling section is close to a plane, and the platform's error is a shift along
+    the floor and a turn about the vertical: for the overlap between two stations that is a
+    shift within the overlap's plane, a small turn about its normal (a ceiling) or a small
+    tilt out of it (a wall), and an offset along the normal. The search tries every shift on
+    a raster of :data:`tol.SEARCH_PIXEL_MM` pixels up to :data:`tol.SEARCH_MAX_SHIFT_MM`, at
+    each turn of :data:`tol.SEARCH_TURNS_DEG`, and scores each by the normalised
+    cross-correlation of the two clouds' relief (the height above the plane, its slow part
+    taken away: tilts and offsets drop out) and, where both carry it, of their texture
+    feature, over the pixels both cover (:func:`alignment.correlation.masked_ncc`). Unlike
+    matched point features it cannot pick a turn the platform cannot make, and it says how
+    distinct its best place is: decoration that repeats along the wall scores alike at each
+    repeat, and such a search is flagged rather than trusted."""
     frame = plane_frame(target.points)
     use_feature = source.feature is not None and target.feature is not None
     target_uvh = _plane_coordinates(target, frame, 0.0)
@@ -143,10 +149,13 @@ def search_in_plane(source: Cloud, target: Cloud) -> SearchResult:
         np.concatenate([_plane_coordinates(source, frame, 0.0)[:, :2], target_uvh[:, :2]])
     )
     low = low - tol.SEARCH_MAX_SHIFT_MM
-    shape = tuple(
-        int(x)
-        for x in np.ceil((high + tol.SEARCH_MAX_SHIFT_MM - low) / tol.SEARCH_PIXEL_MM)[::-1] + 1
-    )
+    shape = cast(
+        "tuple[int, int]",
+        tuple(
+            int(x)
+            for x in np.ceil((high + tol.SEARCH_MAX_SHIFT_MM - low) / tol.SEARCH_PIXEL_MM)[::-1] + 1
+        ),
+    )  # (rows, columns): the plane is two-dimensional
     target_rasters = rasters(target_uvh, target.feature if use_feature else None, low, shape)
     scores = np.stack(
         [
@@ -188,7 +197,10 @@ def _height_offset_mm(
 
 def _search_flag(best: float, runner_up: float) -> str:
     if best < tol.SEARCH_MIN_SCORE:
-        return f"no place along the surface fits (best correlation {best:.2f}, at least {tol.SEARCH_MIN_SCORE} needed)"
+        return (
+            f"no place along the surface fits (best correlation {best:.2f}, "
+            f"at least {tol.SEARCH_MIN_SCORE} needed)"
+        )
     if runner_up > tol.SEARCH_MAX_RUNNER_UP * best:
         return (
             f"two places along the surface fit alike (correlation {best:.2f} and {runner_up:.2f}): "

@@ -1,16 +1,6 @@
 """Global refinement over every overlapping pair (a pose graph), so that the errors of a
-sequence aligned one by one do not accumulate along it.
-
-Nodes are the measurements, each with its correction ``T_aligned_believed`` (4, 4); an edge
-is a detailed ICP between two measurements that overlap, with what its matches say about the
-motion (nothing along the motions the overlap leaves free, and no surer for having many
-points: :func:`alignment.constraint.held_information`); each measurement is also tied to
-where the cell put it by the arm's accuracy, which settles what no edge holds. Corrections are tenths of a millimetre and thousandths of a degree, so the graph
-is solved as one linear least-squares problem in small motions about the station's centre,
-the first measurement held fixed. Open3D's global optimisation was tried first: in
-millimetres its Levenberg-Marquardt does nothing (FACTS.md), and its line process weighs
-loop closures by their information along z, which is nil on a wall (z runs along it) and
-pruned every one; with them the demo station ended 0.65 mm apart where the cell had it 0.09.
+sequence aligned one by one do not accumulate along it. Solved by our own linear least
+squares in small motions, not Open3D's global optimisation (docs/decisions/0016).
 """
 
 from __future__ import annotations
@@ -116,6 +106,7 @@ def pair_edge(
     levels_i, levels_j = (
         c if isinstance(c, ThinnedCloud) else ThinnedCloud({0.0: c}) for c in (cloud_i, cloud_j)
     )
+    source: ThinnedCloud | None
     source = levels_i.moved(start)
     target = levels_j.cropped(*target_box(source.finest))
     source = None if target is None else source.cropped(*source_box(target.finest))
@@ -161,8 +152,15 @@ def _about(information: np.ndarray, about: np.ndarray) -> np.ndarray:
     return to_origin.T @ information @ to_origin
 
 
-def _solve(n: int, fixed: np.ndarray, edges: list, priors: list) -> np.ndarray:
-    """(n, 6) small motions minimising the weighed edge and prior misfits, the first ``fixed``."""
+def _solve(
+    n: int,
+    fixed: np.ndarray,
+    edges: list[tuple[int, int, np.ndarray, np.ndarray]],
+    priors: list[tuple[int, np.ndarray, np.ndarray]],
+) -> np.ndarray:
+    """(n, 6) small motions minimising the weighed edge and prior misfits, the first ``fixed``
+    (6,). ``edges``: (i, j, information (6, 6), measured twist (6,)); ``priors``: (k,
+    information (6, 6), target twist (6,))."""
     normal, right = np.zeros((6 * n, 6 * n)), np.zeros(6 * n)
     for i, j, weight, measured in edges:
         a, b = slice(6 * i, 6 * i + 6), slice(6 * j, 6 * j + 6)
@@ -194,7 +192,18 @@ def optimise(
     times ``T_j_i``, weighed by its information) and, per measurement, its prior (6, 6)
     information tying it to its given correction; the first is kept as it is. Solved in
     small motions about ``about`` (default: the origin of the frame; give the station's
-    centre)."""
+    centre).
+
+    Nodes are the measurements, each with its correction ``T_aligned_believed`` (4, 4); an
+    edge is a detailed ICP between two measurements that overlap, with what its matches say
+    about the motion (nothing along the motions the overlap leaves free, and no surer for
+    having many points: :func:`alignment.constraint.held_information`); each measurement's
+    prior ties it to where the cell put it by the arm's accuracy, which settles what no edge
+    holds. Corrections are tenths of a millimetre and thousandths of a degree, so the graph
+    is one linear least-squares problem in small motions. Open3D's global optimisation was
+    tried first: in millimetres its Levenberg-Marquardt does nothing
+    (docs/library-traps.md), and its line process weighs loop closures by their information
+    along z, which is nil on a wall (z runs along it), and pruned every one."""
     about = np.zeros(3) if about is None else np.asarray(about, dtype=float)
     start = np.array([twist_about(T, about) for T in corrections])
     edge_terms = [

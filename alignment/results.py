@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -20,14 +21,15 @@ class StageResult:
     rmse_mm: float
     T_target_source: np.ndarray = field(repr=False)
     weak_directions: int = 0
-    """How many of the six motions the overlap's geometry could not hold (:mod:`alignment.constraint`);
-    a geometric stage leaves them where it started."""
+    """How many of the six motions the overlap's geometry could not hold
+    (:mod:`alignment.constraint`); a geometric stage leaves them where it started."""
     feature_agreement: float | None = None
     """Data layer: the correlation of the two measurements' texture features over the overlap
     once registered (1: they see the same texture there; near 0: the feature is noise)."""
     information: np.ndarray | None = field(default=None, repr=False)
-    """(6, 6) what the final matches say about the motion (:func:`alignment.constraint.held_information`;
-    the data layer adds what the texture says along the plane)."""
+    """(6, 6) what the final matches say about the motion
+    (:func:`alignment.constraint.held_information`; the data layer adds what the texture says
+    along the plane)."""
     constraint: Constraint | None = field(default=None, repr=False)
     """What the final matches' geometry holds (:func:`alignment.constraint.constraint_of`)."""
 
@@ -49,7 +51,7 @@ class AlignmentResult:
     """Flagged only because the overlap holds too few of the six motions: along those it holds
     the result is sound (a pose graph may use them), along the others it stayed where it started."""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready, for a node's metadata."""
         return {
             "T_target_source": self.T_target_source.tolist(),

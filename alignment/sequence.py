@@ -1,10 +1,6 @@
-"""Aligning a sequence of measurements one by one against what is already aligned.
-
-The first measurement (the anchor) stays where the cell put it. Each next one, in the order
-given (a station's serpentine order: each overlaps the one before), is aligned
-(:func:`alignment.icp.align`) against the already aligned measurements that overlap it,
-cropped to its bounding box, so that the target stays the size of one field however long
-the sequence; only the source's points inside the target's box take part. Corrections are room-frame transforms ``T_aligned_believed`` per measurement.
+"""Aligning a sequence of measurements one by one against what is already aligned; the first
+(the anchor) stays where the cell put it. Corrections are room-frame transforms
+``T_aligned_believed`` (4, 4) per measurement.
 """
 
 from __future__ import annotations
@@ -12,6 +8,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -56,7 +53,7 @@ def cropped(clouds: Sequence[Cloud], low: np.ndarray, high: np.ndarray) -> Cloud
     feature = (
         None
         if any(c.feature is None for c, _ in parts)
-        else np.concatenate([c.feature[i] for c, i in parts])
+        else np.concatenate([cast(np.ndarray, c.feature)[i] for c, i in parts])
     )
     spacing = max(c.spacing_mm or 0.0 for c, _ in parts) or None
     return Cloud(
@@ -72,7 +69,12 @@ def align_sequence(
 ) -> SequenceResult:
     """Align ``clouds`` (room frame, as believed) in order, each against those before it; the
     first is the anchor. A flagged alignment is recorded but not applied: that measurement
-    stays where the cell put it (its correction is the identity) until an operator has looked."""
+    stays where the cell put it (its correction is the identity) until an operator has looked.
+
+    Each next one, in the order given (a station's serpentine order: each overlaps the one
+    before), is aligned (:func:`align_to`) against the already aligned measurements that
+    overlap it, cropped to its bounding box, so that the target stays the size of one field
+    however long the sequence."""
     if not clouds:
         raise ValueError("a sequence to align needs at least one measurement")
     rest = attach_each(clouds[1:], [clouds[0]], progress=progress)
@@ -140,7 +142,8 @@ def target_box(cloud: Cloud) -> tuple[np.ndarray, np.ndarray]:
 
 def source_box(target: Cloud) -> tuple[np.ndarray, np.ndarray]:
     """The box (low (3,), high (3,), mm) a source's points must lie in to take part against
-    ``target`` (already cut to the source's :func:`target_box`): inside it by the main stage's radius."""
+    ``target`` (already cut to the source's :func:`target_box`): inside it by the main stage's
+    radius."""
     return _inner_box(target.points, tol.MAIN_DISTANCE_MM)
 
 
@@ -156,9 +159,8 @@ def align_to(cloud: Cloud, aligned: Sequence[Cloud]) -> AlignmentResult:
     """``cloud`` aligned to the part of ``aligned`` near it, with only its own points that lie
     inside that part by the main stage's radius: points beyond the target's edge would
     otherwise find false partners along it and pull the source sideways, iteration after
-    iteration (on the demo section one slid 66 mm along a moulding). A wider margin (the
-    initial stage's 8 mm) costs the overlap leverage: on the synthetic sequence the fourth
-    measurement ended 0.011 mm off instead of 0.003."""
+    iteration (one slid far along a moulding). A wider margin (the initial stage's) costs the
+    overlap leverage (docs/decisions/0015)."""
     source, target = overlap_of(cloud, aligned)
     if target is None or source is None:
         return AlignmentResult(

@@ -1,25 +1,7 @@
 """Aligning one station's measurements (a platform position at one lift height): every
-overlapping pair of automatic measurements aligned from where the cell put them (the edges,
-:func:`alignment.pose_graph.pair_edge`), the pose graph over them (the corrections), then the
-manual measurements attached one by one to the aligned automatic ones.
-
-The automatic sequence is the edges taken in the order the measurements were made: each
-measurement's record keeps its alignment to the measurement before it that it overlaps best
-(docs/decisions/0017). The corrections come from the graph, not from aligning each one to
-those already aligned: on the virtual cell at scale 0.25 that left neighbours 0.15 mm apart
-where the arm had left them 0.087 mm apart (an overlap that holds only some motions fits
-them to a neighbour that is itself off along the others, and errors pass on along the
-sequence); the graph over the pairs from the cell's poses, each pair weighed as knowing the
-two to 0.03 mm and every measurement tied to its pose by the arm's 0.3 mm (then), left them
-0.085 mm apart (docs/decisions/0016).
-
-Corrections are room-frame transforms ``T_aligned_believed`` (4, 4), one per measurement,
-automatic ones first, then manual ones, in the order given. A flagged alignment is recorded
-and not applied (docs/decisions/0015): a flagged edge takes no part in the graph (unless it
-was flagged only for holding too few motions: the graph then uses those it holds, nothing
-along the rest), and a measurement with no usable edge stays where the cell put it. On the
-demo day 38 of the 69 pairs hold only the three motions off the wall; with them the graph
-left neighbours 0.0821 mm apart, without them 0.0849 mm.
+overlapping pair of automatic measurements aligned from where the cell put them (the edges),
+the pose graph over them (the corrections), then the manual measurements attached one by one
+to the aligned automatic ones.
 """
 
 from __future__ import annotations
@@ -27,6 +9,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -55,7 +38,11 @@ class StationAlignment:
     """Per measurement (automatic, then manual): the correction (4, 4) and its alignment's
     result (None for the anchor); ``edges``: the pose graph's edges used (0: no graph);
     ``graph_edges``: those edges themselves (indices of the automatic measurements), for the
-    model's graph across stations (:mod:`alignment.model_graph`)."""
+    model's graph across stations (:mod:`alignment.model_graph`).
+
+    Corrections are room-frame transforms ``T_aligned_believed`` (4, 4), one per
+    measurement, automatic ones first, then manual ones, in the order given. A flagged
+    alignment is recorded and not applied (docs/decisions/0015)."""
 
     corrections: tuple[np.ndarray, ...]
     results: tuple[AlignmentResult | None, ...]
@@ -99,7 +86,12 @@ def graph_corrections(auto: Sequence[Cloud], edges: Sequence[PairEdge]) -> tuple
     """Corrections (4, 4) from the pose graph over the usable ``edges`` (computed from where
     the cell put the measurements), each measurement also tied there by the arm's accuracy
     (:func:`alignment.pose_graph.arm_prior`); measurements no usable edge reaches stay where
-    the cell put them."""
+    the cell put them. A flagged edge takes no part, unless it was flagged only for holding
+    too few motions: the graph then uses those it holds, nothing along the rest.
+
+    The corrections come from the graph, not from aligning each measurement to those already
+    aligned: an overlap that holds only some motions fits them to a neighbour that is itself
+    off along the others, and errors pass on along the sequence (docs/decisions/0016)."""
     edges = [e for e in edges if e.usable]
     result = [np.eye(4)] * len(auto)
     if not edges:
@@ -124,13 +116,19 @@ def sequence_results(count: int, edges: Sequence[PairEdge]) -> tuple[AlignmentRe
     """Per automatic measurement (``count``, in the order made), the alignment its record
     keeps: the best-fitting unflagged edge to one made before it, else to any other, else its
     best edge that holds some motions, else its best-fitting edge (flagged: no usable edge
-    reaches it); None for the first (the anchor)."""
+    reaches it); None for the first (the anchor). The automatic sequence is the edges taken
+    in the order the measurements were made (docs/decisions/0017)."""
     results: list[AlignmentResult | None] = [None]
     for k in range(1, count):
         touching = [e for e in edges if k in (e.i, e.j) and e.result is not None]
         ranked = sorted(
             touching,
-            key=lambda e: (e.usable, not e.result.flagged, min(e.i, e.j) < k, e.fitness),
+            key=lambda e: (
+                e.usable,
+                not cast(AlignmentResult, e.result).flagged,  # touching: results not None
+                min(e.i, e.j) < k,
+                e.fitness,
+            ),
             reverse=True,
         )
         results.append(

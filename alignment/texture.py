@@ -1,18 +1,12 @@
-"""The data layer's texture feature: where painted colour changes, independent of lighting.
-
-Per point: CIELab -> sRGB -> HSL saturation (brightness and shading drop out; paint edges
-stay), then a difference of Gaussians over two fixed radii on the surface
-(:data:`alignment.tolerances.FEATURE_RADII_MM`), which keeps the edges between paints and
-drops both point noise and slow changes. A measurement is an organised pixel grid, so the
-Gaussians run on each camera's image grid (σ in pixels = radius / the point spacing there),
-weighted by which pixels hold a point: far cheaper than searching neighbours in 3D.
-The feature is mapped to [0, 1] (0.5 where nothing changes); the data layer's texture stage
-(:mod:`alignment.texture_fit`) registers neighbours by it.
+"""The data layer's texture feature: where painted colour changes, independent of lighting,
+per point in [0, 1] (0.5 where nothing changes); the texture stage (:mod:`alignment.texture_fit`)
+registers neighbours by it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 import cv2
 import numpy as np
@@ -27,7 +21,7 @@ def hsl_saturation(rgb: np.ndarray) -> np.ndarray:
     high, low = (
         np.maximum(np.maximum(red, green), blue),
         np.minimum(np.minimum(red, green), blue),
-    )  # 5x faster than max(axis=1)
+    )  # faster than max(axis=1)
     lightness = (high + low) / 2
     denominator = 1.0 - np.abs(2 * lightness - 1.0)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -48,10 +42,11 @@ def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
     neighbours = np.flatnonzero(key[1:] == key[:-1] + 1)
     if not len(neighbours):
         raise ValueError(
-            "no two points lie on neighbouring pixels: the texture feature needs an organised measurement"
+            "no two points lie on neighbouring pixels: "
+            "the texture feature needs an organised measurement"
         )
-    squared = sum(
-        (points[1:, k] - points[:-1, k]) ** 2 for k in range(3)
+    squared = cast(
+        np.ndarray, sum((points[1:, k] - points[:-1, k]) ** 2 for k in range(3))
     )  # every two consecutive points, column by column
     return float(np.median(np.sqrt(squared[neighbours])))
 
@@ -59,7 +54,7 @@ def grid_spacing_mm(points: np.ndarray, pixel: np.ndarray) -> float:
 def gaussian_blur(image: np.ndarray, sigma_px: float, *, outside_zero: bool = False) -> np.ndarray:
     """``image`` (rows, columns) float64 blurred by a Gaussian of ``sigma_px`` pixels (to four
     sigmas), beyond its edge zero or (default) mirrored: scipy.ndimage.gaussian_filter's
-    figures (to 1e-15 at a sigma of one pixel) through OpenCV, four to five times faster."""
+    figures (to rounding) through OpenCV, which is faster."""
     edge = cv2.BORDER_CONSTANT if outside_zero else cv2.BORDER_REFLECT
     return cv2.GaussianBlur(np.asarray(image, dtype=np.float64), (0, 0), sigma_px, borderType=edge)
 
@@ -84,7 +79,15 @@ def texture_feature(
     HSL saturation of each point's colour. ``points`` (n, 3) mm, ``lab`` (n, 3) CIELab
     relative to ``illuminant_xy``, ``camera`` (n,) and ``pixel`` (n, 2) (x, y) the grid the
     points were measured on; ``spacings_mm``: cameras' :func:`grid_spacing_mm` already known
-    (the others are measured). Points without colour get 0.5. Inputs are not modified."""
+    (the others are measured). Points without colour get 0.5. Inputs are not modified.
+
+    CIELab -> sRGB -> HSL saturation drops brightness and shading and keeps paint edges; the
+    difference of Gaussians over two fixed radii on the surface
+    (:data:`alignment.tolerances.FEATURE_RADII_MM`) keeps the edges between paints and drops
+    both point noise and slow changes. A measurement is an organised pixel grid, so the
+    Gaussians run on each camera's image grid (σ in pixels = radius / the point spacing
+    there), weighted by which pixels hold a point: far cheaper than searching neighbours in
+    3D. The feature is mapped to [0, 1], 0.5 where nothing changes."""
     known = dict(spacings_mm or {})
     saturation = hsl_saturation(lab_to_srgb(lab, illuminant_xy=illuminant_xy))
     dog = np.zeros(len(points))

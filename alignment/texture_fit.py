@@ -1,19 +1,6 @@
 """The data layer's texture stage: where the overlap's geometry leaves motions free (a plane:
-the two slides along it and the turn about its normal), the texture feature settles them.
-
-The target's feature is laid on a raster in the overlap's plane (each point shared among its
-four nearest pixel centres, so that the raster is not biased by where in its pixel a point
-falls, then a normalised Gaussian of one pixel); the source's points, moved by the current
-correction, are projected into it, and Gauss-Newton finds the slides and the turn in the
-plane that best put each source point's feature on the target's there (a gain and an
-offset between the two measurements' features solved alongside), as direct image alignment
-does (points whose feature misfits by more than three standard deviations left out of each
-step). Only the motions the geometry leaves free are taken; the rest stay the geometric
-stages'. On six flat pairs of the virtual cell at scale 0.3 it left neighbours 0.011-0.038 mm
-from where they truly are along the wall (the geometry had left them 0.05-0.11 mm); Open3D's
-coloured ICP, the data layer's first form, took 6-9 s a pair on measurements of a million
-points and ended 0.013-0.024 mm off there, and slid millimetres on the noisier feature of
-scale 0.25 (docs/decisions/0018).
+the two slides along it and the turn about its normal), the texture feature settles them
+(docs/decisions/0018).
 """
 
 from __future__ import annotations
@@ -46,7 +33,9 @@ class TextureFit:
 class _Raster:
     """A cloud's ``feature`` (n,) on a raster of pixels of ``pixel_mm`` in the plane through
     ``centre`` (3,) with axes ``u``, ``v`` (u x v = normal): the plane of its ``points`` (n, 3),
-    or that of the raster ``like``."""
+    or that of the raster ``like``. Each point is shared among its four nearest pixel centres,
+    so that the raster is not biased by where in its pixel a point falls, then blurred by a
+    normalised Gaussian of one pixel."""
 
     def __init__(
         self, points: np.ndarray, feature: np.ndarray, pixel_mm: float, like: _Raster | None = None
@@ -61,10 +50,10 @@ class _Raster:
             self.centre, self.u, self.v = like.centre, like.u, like.v
         self.pixel_mm = pixel_mm
         uv = self.project(points)
-        self.low = bounds(uv)[0] - 3 * pixel_mm
+        self.low = bounds(uv).low - 3 * pixel_mm
         at = (uv - self.low) / pixel_mm - 0.5  # pixel k's centre at k
         corner = np.floor(at).astype(np.int64)
-        shape = tuple(bounds(corner)[1][::-1] + 4)
+        shape = tuple(bounds(corner).high[::-1] + 4)
         total, count = np.zeros(shape[0] * shape[1]), np.zeros(shape[0] * shape[1])
         for dx, dy in (
             (0, 0),
@@ -87,7 +76,8 @@ class _Raster:
             held, iterations=2
         )  # the derivatives next to the edge would look across it
         gradient_v, gradient_u = (g / pixel_mm for g in np.gradient(self.image))
-        # (4, rows x columns): the feature, its derivatives along u and v (per mm), and 1 where the raster holds the cloud
+        # (4, rows x columns): the feature, its derivatives along u and v (per mm), and 1 where
+        # the raster holds the cloud
         self.shape = self.image.shape
         self.planes = np.stack([self.image, gradient_u, gradient_v, valid.astype(float)]).reshape(
             4, -1
@@ -141,7 +131,8 @@ def _misfit(
     """(jacobian (m, 3), residual (m,)) of the points at ``uv`` (n, 2) mm that fall on the
     raster and misfit by at most :data:`tol.TEXTURE_OUTLIER_SIGMAS`: the raster's feature less
     the points' own (a gain and an offset between the two solved first), and its derivatives
-    along (du, dv mm, dθ rad about ``pivot``); ``sampled``: the raster's :meth:`_Raster.sample` at ``uv``."""
+    along (du, dv mm, dθ rad about ``pivot``); ``sampled``: the raster's
+    :meth:`_Raster.sample` at ``uv``."""
     inside, value, du, dv = sampled
     gain, offset = _gain_offset(feature[inside], value[inside])
     residual = value - gain * feature - offset
@@ -157,7 +148,8 @@ def _misfit(
 
 
 def _step(uv: np.ndarray, feature: np.ndarray, raster: _Raster, pivot: np.ndarray) -> np.ndarray:
-    """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2) mm."""
+    """One Gauss-Newton step (du, dv mm, dθ rad about ``pivot``) of the points at ``uv`` (n, 2)
+    mm."""
     jacobian, residual = _misfit(uv, feature, raster.sample(uv), pivot)
     return (
         np.linalg.lstsq(jacobian, -residual, rcond=tol.TEXTURE_UNHELD)[0]
@@ -191,7 +183,8 @@ def _room_information(
 
 
 def _moved(uv: np.ndarray, pivot: np.ndarray, motion: np.ndarray) -> np.ndarray:
-    """``uv`` (n, 2) turned by ``motion[2]`` rad about ``pivot`` (2,), then slid by ``motion[:2]`` mm."""
+    """``uv`` (n, 2) turned by ``motion[2]`` rad about ``pivot`` (2,), then slid by
+    ``motion[:2]`` mm."""
     c, s = np.cos(motion[2]), np.sin(motion[2])
     return (uv - pivot) @ np.array([[c, -s], [s, c]]).T + pivot + motion[:2]
 
@@ -242,7 +235,16 @@ def fit_texture(
     geometry (``constraint``, at ``T``, in the target's frame) leaves weak. The first steps
     take :data:`tol.TEXTURE_COARSE_POINTS` of the points, the last all
     :data:`tol.TEXTURE_POINTS`. Its information is what the final misfit says about the
-    three motions in the plane (:func:`_precision`), wherever the geometry holds them or not."""
+    three motions in the plane (:func:`_precision`), wherever the geometry holds them or not.
+
+    The target's feature is laid on a raster in the overlap's plane (:class:`_Raster`); the
+    source's points, moved by the current correction, are projected into it, and Gauss-Newton
+    finds the slides and the turn in the plane that best put each source point's feature on
+    the target's there (a gain and an offset between the two measurements' features solved
+    alongside), as direct image alignment does, points that misfit by more than
+    :data:`tol.TEXTURE_OUTLIER_SIGMAS` left out of each step. Only the motions the geometry
+    leaves free are taken; the rest stay the geometric stages'."""
+    assert source.feature is not None and target.feature is not None  # the data layer's inputs
     raster = _Raster(target.points, target.feature, pixel_mm)
     sample = np.random.default_rng(0).choice(
         len(source.points), min(len(source.points), tol.TEXTURE_POINTS), replace=False

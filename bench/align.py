@@ -7,7 +7,8 @@ measurement), 25 automatic poses, through the virtual head's own calibration and
 hand-eye pose, so that the poses are off by the arm's own error only. Then `cell align`'s
 job (:func:`cell.nightly.job.align_day`, export included) runs on two hard-linked copies of
 that archive, once with a local cluster of one worker and once with two. ``align_s`` is the
-default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57; ``rms_after_mm`` is how far apart overlapping measurements put the
+default (two workers), ``export_s`` the part of it spent writing model.ply and model.e57;
+``rms_after_mm`` is how far apart overlapping measurements put the
 same surface after alignment against the virtual truth (``rms_before_mm`` before), split
 into along the surface's normal and along the surface (``rms_after_off_surface_mm``,
 ``rms_after_along_surface_mm``), the true poses carried to the head frame of the
@@ -19,9 +20,11 @@ stayed); ``--stations P1:700 P2:700`` adds a second platform position P2, 300 mm
 the wall (the bench's own, not in the site file), whose entered position is off by the
 platform's centimetres: joined by the plane search. The pairs across stations are also
 scored apart (``rms_across_stations_before_mm``, ``rms_across_stations_after_mm``,
-``pairs_across_stations``). ``--workers 2`` times only the two-worker run (for studies; ``align_1_worker_s`` is then null).
+``pairs_across_stations``). ``--workers 2`` times only the two-worker run (for studies;
+``align_1_worker_s`` is then null).
 
-    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR] [--stations P1:700 [P1:1300 | P2:700]] [--workers 1 2]
+    .venv/bin/python bench/align.py [--scale 0.3] [--keep DIR] [--stations P1:700 [P1:1300 |
+    P2:700]] [--workers 1 2]
 """
 
 from __future__ import annotations
@@ -152,7 +155,8 @@ def main() -> None:
         type=_station,
         nargs="+",
         default=[("P1", 700.0)],
-        help="stations to measure, POSITION:LIFT_MM (P1 or P2, 700 or 1300); two make a day of two stations, joined",
+        help="stations to measure, POSITION:LIFT_MM (P1 or P2, 700 or 1300); two make a day of two "
+        "stations, joined",
     )
     parser.add_argument(
         "--workers",
@@ -227,7 +231,8 @@ def _station(text: str) -> tuple[str, float]:
     name, _, lift = text.partition(":")
     if name not in ("P1", "P2") or lift not in ("700", "1300"):
         raise argparse.ArgumentTypeError(
-            f"{text!r}: a station is P1 or P2, a colon, and a lift height of 700 or 1300 (e.g. P1:700)"
+            f"{text!r}: a station is P1 or P2, a colon, and a lift height of 700 or 1300 (e.g. "
+            f"P1:700)"
         )
     return name, float(lift)
 

@@ -11,7 +11,8 @@ views of the same surface. Prints one JSON line (mm):
 
 ``rms_from_cell_mm`` and ``rms_from_truth_mm`` (with ``_off_surface`` and ``_along_surface``
 parts), ``held_edges_median_mm`` (from the truth, the edges the geometry alone placed, holding
-at least five of the six motions), ``texture_edges_along_mm`` (from the truth, RMS along the surface of the edges the
+at least five of the six motions), ``texture_edges_along_mm`` (from the truth, RMS along the surface
+of the edges the
 data layer placed), ``camera_split_along_mm`` (per flat measurement).
 
     .venv/bin/python bench/align_floor.py DIR
@@ -48,7 +49,8 @@ def _rms(values: list[float] | np.ndarray) -> float:
 
 
 def _apart_mm(T_estimate: np.ndarray, T_true: np.ndarray, source: Cloud) -> tuple[float, float]:
-    """(RMS off the surface, RMS along it) between where ``T_estimate`` and ``T_true`` (4, 4) put ``source``'s points."""
+    """(RMS off the surface, RMS along it) between where ``T_estimate`` and ``T_true`` (4, 4) put
+    ``source``'s points."""
     sample = np.random.default_rng(0).choice(
         len(source.points), min(3000, len(source.points)), replace=False
     )
@@ -66,7 +68,8 @@ def _score(
     true: list[np.ndarray],
     corrections: list[np.ndarray],
 ) -> dict[str, float]:
-    """The registration error of ``corrections`` (4, 4 each) over overlapping pairs, and its parts."""
+    """The registration error of ``corrections`` (4, 4 each) over overlapping pairs, and its
+    parts."""
     samples = [scored_sample(folder) for folder in folders]
     points, normals = [p for p, _ in samples], [n for _, n in samples]
     off, along = overlap_errors_by_direction_mm(points, normals, believed, true, corrections)

@@ -1,9 +1,6 @@
 """Choosing the cell: the virtual cell (the default a newcomer meets) or real hardware.
 
-The one module outside ``cell/sim`` that imports the simulator, and only when the user chose
-it. What the virtual cell offers jobs beyond its devices comes through two protocols: the
-:class:`Stagehand` puts artefacts up (as an operator would), the :class:`Referee` scores
-against the truth (reports, benchmarks and tests only; processing never holds one).
+The one module outside ``cell/sim`` that imports the simulator, and only when the user chose it.
 """
 
 from __future__ import annotations
@@ -24,7 +21,8 @@ class HardwareUnavailableError(RuntimeError):
 
 
 class Stagehand(Protocol):
-    """Puts artefacts up in the virtual room and takes them down."""
+    """What the virtual cell offers jobs beyond its devices: it puts artefacts up in the virtual
+    room and takes them down, as an operator would."""
 
     def place_charuco(self, T_room_board: np.ndarray, spec: CharucoSpec | None = None) -> None:
         """The ChArUco board at ``T_room_board`` (4, 4), its OpenCV board frame."""
@@ -42,7 +40,8 @@ class Stagehand(Protocol):
 
 
 class Referee(Protocol):
-    """Scores what the cell believes against the virtual truth."""
+    """Scores what the cell believes against the virtual truth: for reports, benchmarks and tests
+    only; processing never holds one."""
 
     def true_T_room_head(self) -> np.ndarray:
         """(4, 4) where the head really is now."""

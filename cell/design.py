@@ -1,8 +1,6 @@
-"""The nominal cell: where the lights and the arm base sit (design values, in one place).
+"""The nominal cell: where the lights and the arm base sit, as built (design values, in one place).
 
-Like :mod:`headdriver.head_design` these are what the cell was built to; calibration
-measures the real values. Frames as in DESIGN.md: the arm ``base`` sits on the lift carriage,
-``platform`` is on the floor (x along the wall, y towards it, z up).
+Calibration measures the real values. Frames as in docs/design.md "Conventions".
 """
 
 from __future__ import annotations
@@ -36,6 +34,9 @@ class LightPlacement:
 
 @dataclass(frozen=True)
 class CellDesign:
+    """The cell as built, like :mod:`headdriver.head_design` for the head: the arm ``base`` sits
+    on the lift carriage, ``platform`` is on the floor (x along the wall, y towards it, z up)."""
+
     # The four column panels: a 1.2 m square, 1.0 m behind the arm base (so more than 2 m
     # from the wall at the design's ~1.05 m platform distance), centred 0.5 m above the base.
     column_square_mm: float = 1200.0

@@ -37,10 +37,10 @@ def diagnose() -> dict:
         ctypes.util.find_library("usb-1.0") or "missing (apt-get install libusb-1.0-0)"
     )
     colour = importlib.import_module("colour")
-    report["colour_module"] = str(Path(colour.__file__).parent)
+    report["colour_module"] = str(Path(str(colour.__file__)).parent)
     report["colour_is_colour_science"] = hasattr(colour, "SDS_COLOURCHECKERS")
     scancolour = importlib.import_module("scancolour")
-    report["scancolour_module"] = str(Path(scancolour.__file__).parent)
+    report["scancolour_module"] = str(Path(str(scancolour.__file__)).parent)
     try:
         importlib.import_module("open3d")
         report["open3d_imports"] = True

@@ -1,5 +1,5 @@
-"""The measurement head: device interfaces, pattern sequences, raw captures and (later)
-decoding, HDR, phase filtering, head calibration and triangulation.
+"""The measurement head: device interfaces, pattern sequences, raw captures, decoding, head
+calibration and triangulation.
 
 This package never imports :mod:`cell`; it sees only what real hardware gives.
 """

@@ -1,10 +1,5 @@
 """Bayer mosaics: which colour each pixel sees, and which OpenCV conversion code demosaics
-which sensor layout.
-
-OpenCV names its Bayer codes after the second row's second and third pixels, not after the
-2x2 cell at pixel (0, 0): a sensor whose cell at (0, 0) is "RGGB" (what capture.json's
-``bayer_pattern`` states) needs ``cv2.COLOR_BayerBG2BGR``. Using the code that reads the
-same as the pattern swaps red and blue without any error.
+which sensor layout. OpenCV's code names do not read as the pattern does (:func:`demosaic_code`).
 """
 
 from __future__ import annotations
@@ -27,7 +22,13 @@ _TO_RGB = {
 
 
 def demosaic_code(bayer_pattern: str) -> int:
-    """The cv2.cvtColor code that turns a ``bayer_pattern`` mosaic into BGR."""
+    """The cv2.cvtColor code that turns a ``bayer_pattern`` mosaic into BGR.
+
+    OpenCV names its Bayer codes after the second row's second and third pixels, not after the
+    2x2 cell at pixel (0, 0): a sensor whose cell at (0, 0) is "RGGB" (what capture.json's
+    ``bayer_pattern`` states) needs ``cv2.COLOR_BayerBG2BGR``. Using the code that reads the
+    same as the pattern swaps red and blue without any error.
+    """
     try:
         return _TO_BGR[bayer_pattern.upper()]
     except KeyError:

@@ -8,10 +8,14 @@ Distortion coefficients are OpenCV's ``(k1, k2, p1, p2, k3)``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import cv2
 import numpy as np
 from scipy.interpolate import RectBivariateSpline
+
+Distortion = tuple[float, float, float, float, float]
+"""OpenCV's Brown-Conrady coefficients ``(k1, k2, p1, p2, k3)``."""
 
 
 @dataclass(frozen=True)
@@ -24,7 +28,7 @@ class CameraModel:
     fy: float
     cx: float
     cy: float
-    distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    distortion: Distortion = (0.0, 0.0, 0.0, 0.0, 0.0)
     _rays: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -67,10 +71,11 @@ class CameraModel:
         return np.stack([self.fx * xyd[:, 0] + self.cx, self.fy * xyd[:, 1] + self.cy], axis=1)
 
     def undistort_normalised(self, pixels: np.ndarray) -> np.ndarray:
-        """Ideal normalised coordinates (n, 2) float64 of pixels (n, 2), to ~1e-9 px."""
+        """Ideal normalised coordinates (n, 2) float64 of pixels (n, 2), solved iteratively to
+        far below the phase noise."""
         pix = np.ascontiguousarray(np.asarray(pixels, dtype=np.float64).reshape(-1, 1, 2))
         criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-        out = cv2.undistortPointsIter(
+        out = cv2.undistortPointsIter(  # type: ignore[call-overload]  # cv2 stubs lack None for R, P
             pix, self.matrix, np.asarray(self.distortion), None, None, criteria
         )
         return out.reshape(-1, 2)
@@ -85,7 +90,8 @@ class CameraModel:
         """Rays (h*w, 3) float32 through every pixel centre, row-major; cached, read-only.
 
         The undistortion is solved exactly on every 8th pixel and interpolated with cubic
-        splines in between (the distortion is smooth: the error is below 1e-9 rad).
+        splines in between (the distortion is smooth, so the interpolation error is negligible
+        against the phase noise).
         """
         if "grid" not in self._rays:
             step = 8
@@ -114,6 +120,7 @@ class CameraModel:
         return self._rays["grid"]
 
     def to_dict(self) -> dict:
+        """The model as a JSON-ready dict (:meth:`from_dict` reads it back)."""
         return {
             "width": self.width,
             "height": self.height,
@@ -133,5 +140,5 @@ class CameraModel:
             float(data["fy"]),
             float(data["cx"]),
             float(data["cy"]),
-            tuple(float(k) for k in data["distortion"]),
+            cast(Distortion, tuple(float(k) for k in data["distortion"])),
         )

@@ -1,18 +1,7 @@
-"""Raw captures on disk: the images of one measurement exactly as the hardware gave them.
+"""Raw captures on disk: the images of one measurement exactly as the hardware gave them
+(``scancell-raw-capture`` version 1, laid out as docs/raw-capture-format.md describes).
 
-Layout (format ``scancell-raw-capture``, version 1; see README "Raw capture format")::
-
-    CAPTURE_DIR/
-      capture.json              metadata: cameras, projector, pattern sequence, exposures,
-                                every frame with its file and SHA-256, poses, timings
-      cam0/fringe_e0_f00.png    16-bit PNG, raw Bayer values right-aligned (12-bit: 0..4095);
-                                8-bit images (from other systems) are read too
-      cam0/colour_e0_ambient.png   every light off, at colour exposure 0
-      cam0/colour_e0_head-left.png ...
-      cam1/...
-
-A capture is written into ``CAPTURE_DIR.partial`` and renamed when complete, so a folder
-without that suffix is always whole; an existing capture is never overwritten.
+A folder without the ``.partial`` suffix is always a whole capture (:func:`write_capture`).
 """
 
 from __future__ import annotations
@@ -118,7 +107,12 @@ def _write_file(path: Path, data: bytes) -> str:
 def write_capture(
     capture: RawCapture, folder: Path | str, *, progress: Callable[[int, int], None] | None = None
 ) -> Path:
-    """Write ``capture`` to ``folder`` atomically; refuse to overwrite. Returns the folder."""
+    """Write ``capture`` to ``folder`` atomically; refuse to overwrite. Returns the folder.
+
+    The capture is written into ``folder.partial`` (``capture.json`` last, with every frame's
+    SHA-256) and renamed when complete, so a folder without that suffix is always whole; an
+    existing capture is never overwritten.
+    """
     folder = Path(folder)
     if folder.exists():
         raise FileExistsError(
@@ -188,7 +182,8 @@ def _read_document(folder: Path) -> dict[str, Any]:
     if document.get("version") != FORMAT_VERSION:
         raise CaptureFormatError(
             meta,
-            f"version {document.get('version')} is not supported (this scancell reads {FORMAT_VERSION})",
+            f"version {document.get('version')} is not supported "
+            f"(this scancell reads {FORMAT_VERSION})",
             "Use the scancell version that wrote it, or convert the capture.",
         )
     return document

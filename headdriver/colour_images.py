@@ -1,21 +1,14 @@
 """Colour frames as camera RGB of one light alone: the raw Bayer frame less the ambient frame,
 interpolated at a pixel, with chromaticity pooled over Bayer cells (docs/decisions/0012).
 
-A colour frame is one raw Bayer frame under one light; the capture's ``ambient`` frame, at
-the same exposure with every light off, holds the dark offset plus what the room's own light
-adds, so their difference is the light's own contribution in DN. It is kept raw (one value
-a pixel). At a pixel, green (lightness) is bilinear demosaicing of that difference: the
-pixel's own value or the mean of its four (green) or two or four (red, blue) neighbours of
-the channel. A pixel is saturated when a raw value of its 3 x 3 neighbourhood (what
-bilinear demosaicing reads) reached the sensor's maximum in the image or the ambient frame.
-Red and blue follow the R/G and B/G of the mean over a window of Bayer cells around the
-pixel's cell (``chroma_window_cells`` = 3: 6 x 6 pixels, 9 red, 18 green, 9 blue values).
+Lightness is the pixel's own; red and blue follow the pooled window's R/G and B/G (:func:`rgb_at`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -24,7 +17,8 @@ from headdriver.colour_images_kernels import light_alone
 from headdriver.interfaces import SensorInfo
 
 CHROMA_WINDOW_CELLS = 3
-"""Default side, in 2 x 2 Bayer cells, of the window a point's chromaticity is pooled over."""
+"""Default side, in 2 x 2 Bayer cells, of the window a point's chromaticity is pooled over
+(3: 6 x 6 pixels, 9 red, 18 green, 9 blue values)."""
 
 
 def saturated_dn(dtype: np.dtype) -> int:
@@ -32,10 +26,21 @@ def saturated_dn(dtype: np.dtype) -> int:
     return int(np.iinfo(dtype).min)
 
 
+class PixelRGB(NamedTuple):
+    """Camera RGB (n, 3) float64 in DN of the light alone at n pixels, and (n,) bool where it
+    saturated."""
+
+    rgb: np.ndarray
+    saturated: np.ndarray
+
+
 @dataclass(frozen=True)
 class ExposureStack:
     """One light in one camera at e exposures, each less the ambient frame of its exposure.
 
+    The capture's ``ambient`` frame, at the same exposure with every light off, holds the dark
+    offset plus what the room's own light adds, so the difference is the light's own
+    contribution in DN. It is kept raw (one value a pixel).
     ``raw`` (e, h, w) int16 (int32 past 15 bits): DN of the light alone, ``saturated_dn``
     where the image or its ambient frame reached the sensor's maximum; ``chroma`` (e,
     ceil(h / 2), ceil(w / 2), 3) float32: mean R, G, B of the light alone over the window
@@ -68,32 +73,35 @@ class ExposureStack:
             or len(self.raw) == 0
         ):
             raise ValueError(
-                f"an exposure stack needs raw (e, h, w) int16 or int32, one per exposure; got {self.raw.shape} "
-                f"{self.raw.dtype} for exposures {self.exposures_ms}"
+                "an exposure stack needs raw (e, h, w) int16 or int32, one per exposure; "
+                f"got {self.raw.shape} {self.raw.dtype} for exposures {self.exposures_ms}"
             )
         if min(self.raw.shape[1:]) < 2:
             raise ValueError(
-                f"colour frames must be at least 2 x 2 pixels; got {self.raw.shape[2]} x {self.raw.shape[1]}"
+                "colour frames must be at least 2 x 2 pixels; "
+                f"got {self.raw.shape[2]} x {self.raw.shape[1]}"
             )
         cells = (len(self.raw), -(-self.raw.shape[1] // 2), -(-self.raw.shape[2] // 2), 3)
         if (self.chroma is None) != (self.chroma_window_cells == 0) or (
             self.chroma_window_cells and self.chroma_window_cells % 2 == 0
         ):
             raise ValueError(
-                f"chroma_window_cells must be odd with chroma and 0 without; got {self.chroma_window_cells}"
+                "chroma_window_cells must be odd with chroma and 0 without; "
+                f"got {self.chroma_window_cells}"
             )
         if self.chroma is not None and (
             self.chroma.shape != cells or self.chroma.dtype != np.float32
         ):
             raise ValueError(
-                f"an exposure stack's chroma must be {cells} float32; got {self.chroma.shape} {self.chroma.dtype}"
+                f"an exposure stack's chroma must be {cells} float32; "
+                f"got {self.chroma.shape} {self.chroma.dtype}"
             )
         if list(self.exposures_ms) != sorted(set(self.exposures_ms)):
             raise ValueError(
                 f"exposures must be distinct and shortest first, got {self.exposures_ms}"
             )
 
-    def rgb_at(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def rgb_at(self, pixels: np.ndarray) -> PixelRGB:
         """Camera RGB (n, 3) float64 of the light alone at ``pixels`` (n, 2) integer (x, y),
         in DN at the reference exposure, from the longest exposure that did not saturate at
         each pixel (see :func:`rgb_at`); and (n,) bool where every exposure saturated."""
@@ -109,7 +117,7 @@ class ExposureStack:
             take = left & ~saturated
             rgb[take] = values[take] * (self.exposures_ms[0] / self.exposures_ms[e])
             left &= saturated
-        return rgb, left
+        return PixelRGB(rgb, left)
 
 
 def exposure_stack(
@@ -175,12 +183,16 @@ def _light_alone(
     )
 
 
-def pixel_rgb(
-    raw: np.ndarray, bayer_pattern: str, pixels: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def pixel_rgb(raw: np.ndarray, bayer_pattern: str, pixels: np.ndarray) -> PixelRGB:
     """Bilinear demosaicing of a light-alone ``raw`` (h, w) at ``pixels`` (n, 2) integer (x,
     y): RGB (n, 3) float64 and (n,) bool where a value of the 3 x 3 neighbourhood saturated
-    (edges mirrored without repeating the edge pixel)."""
+    (edges mirrored without repeating the edge pixel).
+
+    Each channel is the pixel's own value or the mean of its four (green) or two or four (red,
+    blue) neighbours of the channel. A pixel is saturated when a raw value of its 3 x 3
+    neighbourhood (what bilinear demosaicing reads) reached the sensor's maximum in the image
+    or the ambient frame (``raw`` holds ``saturated_dn`` there).
+    """
     x, y = pixels[:, 0].astype(np.intp), pixels[:, 1].astype(np.intp)
     steps = np.array([-1, 0, 1])
     rows, columns = (
@@ -206,7 +218,7 @@ def pixel_rgb(
     rgb[index[green], beside[green]], rgb[index[green], above[green]] = across[green], along[green]
     rgb[~green, 1] = orthogonal[~green]
     rgb[index[~green], 2 - own[~green]] = diagonal[~green]  # red's opposite is blue
-    return rgb, saturated
+    return PixelRGB(rgb, saturated)
 
 
 def _reflect(index: np.ndarray, size: int) -> np.ndarray:
@@ -247,19 +259,20 @@ def chroma_at(chroma: np.ndarray, pixels: np.ndarray, bayer_pattern: str) -> np.
 
 def rgb_at(
     raw: np.ndarray, chroma: np.ndarray | None, bayer_pattern: str, pixels: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> PixelRGB:
     """Camera RGB (n, 3) float64 in DN of the light alone at ``pixels`` (n, 2) integer (x, y)
     of one exposure (``raw`` (h, w), ``chroma`` (h2, w2, 3) or None, as in an
     :class:`ExposureStack`), and (n,) bool where the pixel saturated.
 
     Green is the pixel's own; with ``chroma`` red and blue follow the window's R/G and B/G:
-    lightness at the pixel, chromaticity pooled (a camera pixel's own R, G and B carry about
-    1 % shot noise each, about 2 units of a* and b*). NaN red and blue where the window's
-    green is not positive; the pixel's own where the window held a saturated value.
+    lightness at the pixel, chromaticity pooled (a camera pixel's own R, G and B carry shot
+    noise that scatters a* and b* by several units; docs/decisions/0010). NaN red and blue
+    where the window's green is not positive; the pixel's own where the window held a
+    saturated value.
     """
     rgb, saturated = pixel_rgb(raw, bayer_pattern, pixels)
     if chroma is None:
-        return rgb, saturated
+        return PixelRGB(rgb, saturated)
     mean = chroma_at(chroma, pixels, bayer_pattern)
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = np.where(mean[:, 1] > 0, rgb[:, 1] / mean[:, 1], np.nan)
@@ -268,4 +281,4 @@ def rgb_at(
         mean[pooled, 0] * scale[pooled],
         mean[pooled, 2] * scale[pooled],
     )
-    return rgb, saturated
+    return PixelRGB(rgb, saturated)

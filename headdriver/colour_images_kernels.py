@@ -7,36 +7,51 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]  # type: ignore[attr-defined]  # numba.config sets its attributes at run time
 
 ROWS_PER_TASK = 64
 """Cell rows one parallel task makes (it recomputes the window's rows above them)."""
 
 
 @numba.njit(cache=True, inline="always")
-def _mirror(index, size):  # pragma: no cover - compiled
-    """An index any distance outside 0..size-1 mirrored without repeating the edge (keeps parity)."""
+def _mirror(index: int, size: int) -> int:  # pragma: no cover - compiled
+    """An index any distance outside 0..size-1 mirrored without repeating the edge (keeps
+    parity)."""
     while index < 0 or index >= size:
         index = -index if index < 0 else 2 * (size - 1) - index
     return index
 
 
 @numba.njit(cache=True, inline="always")
-def _alone(raw, ambient, full_dn, y, x):  # pragma: no cover - compiled
+def _alone(
+    raw: np.ndarray, ambient: np.ndarray, full_dn: int, y: int, x: int
+) -> tuple[np.int32, bool]:  # pragma: no cover - compiled
     """(raw - ambient at (y, x), whether either reached full_dn)."""
     a, b = raw[y, x], ambient[y, x]
     return np.int32(a) - np.int32(b), (a >= full_dn) | (b >= full_dn)
 
 
 @numba.njit(cache=True, inline="always")
-def _pick(index, v00, v01, v10, v11):  # pragma: no cover - compiled
+def _pick(
+    index: int, v00: np.int32, v01: np.int32, v10: np.int32, v11: np.int32
+) -> np.int32:  # pragma: no cover - compiled
     return v00 if index == 0 else (v01 if index == 1 else (v10 if index == 2 else v11))
 
 
 @numba.njit(cache=True, inline="always")
 def _cell_row(
-    raw, ambient, full_dn, saturated_dn, red_at, blue_at, cy, out_raw, write, cells, marked
-):  # pragma: no cover
+    raw: np.ndarray,
+    ambient: np.ndarray,
+    full_dn: int,
+    saturated_dn: int,
+    red_at: int,
+    blue_at: int,
+    cy: int,
+    out_raw: np.ndarray,
+    write: bool,
+    cells: np.ndarray,
+    marked: np.ndarray,
+) -> None:  # pragma: no cover
     """Cell row cy: its pixels' raw - ambient into out_raw (if write; saturated_dn where either
     reached full_dn); cells (w2, 3) float32 its cells' R, G (the mean of two) and B, 0 in a
     cell with a saturated value, where marked (w2,) is 1. A cell past an odd edge mirrors it."""
@@ -67,7 +82,9 @@ def _cell_row(
 
 
 @numba.njit(cache=True, inline="always")
-def _window_row(ring, ring_marked, window, out):  # pragma: no cover - compiled
+def _window_row(
+    ring: np.ndarray, ring_marked: np.ndarray, window: int, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
     """out (w2, 3): the mean of the ring's window rows of cells (window, w2, 3) over window
     cells along each row (edges mirrored), NaN where one of them is marked."""
     w2 = out.shape[0]
@@ -96,8 +113,16 @@ def _window_row(ring, ring_marked, window, out):  # pragma: no cover - compiled
 
 @numba.njit(parallel=True, cache=True)
 def light_alone(
-    raw, ambient, full_dn, saturated_dn, red_at, blue_at, window, out_raw, chroma
-):  # pragma: no cover - compiled
+    raw: np.ndarray,
+    ambient: np.ndarray,
+    full_dn: int,
+    saturated_dn: int,
+    red_at: int,
+    blue_at: int,
+    window: int,
+    out_raw: np.ndarray,
+    chroma: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """out_raw (h, w) = raw - ambient (both (h, w) uint16), or saturated_dn where either
     reached full_dn; chroma (ceil(h / 2), ceil(w / 2), 3) float32: per 2 x 2 Bayer cell the
     mean R, G, B of the light alone over the window x window cells around it (odd window;

@@ -1,8 +1,7 @@
 """Base class and errors shared by every device of the cell.
 
-In the manner of ophyd-async: a constructor does no I/O; :meth:`Device.connect` is explicit,
-takes a timeout and is where a driver opens its port, socket or worker process; a simulated
-twin implements the same interface. Every error names the device and what to do about it.
+A constructor does no I/O and connecting is explicit (:class:`Device`); every error names the
+device and what to do about it.
 """
 
 from __future__ import annotations
@@ -37,6 +36,10 @@ class GarbledReplyError(DeviceError):
 
 class Device(abc.ABC):
     """A device with an explicit connection.
+
+    In the manner of ophyd-async: a constructor does no I/O; :meth:`connect` is explicit,
+    takes a timeout and is where a driver opens its port, socket or worker process; a
+    simulated twin implements the same interface.
 
     Subclasses implement :meth:`_connect` and :meth:`_close`; commands call
     :meth:`_require_connected` first. ``with device:`` does not connect (connecting needs a

@@ -1,11 +1,7 @@
 """The nominal head: design values of the measurement head, in one place.
 
-These are what the head was built to, not what a particular head is: calibration measures
-the real values (a virtual head differs from these as a manufactured one would). Processing
-code may use them as starting guesses. Frames: ``head`` has its origin at the projector's
-optical centre, z along the projector's optical axis towards the wall, x towards camera 1,
-y down (OpenCV-like). ``cam0`` sits at -x, ``cam1`` at +x, both turned in to meet the
-projector axis at the working distance.
+What the head was built to, not what a particular head is: calibration measures the real
+values; processing code may use these only as starting guesses.
 """
 
 from __future__ import annotations
@@ -21,7 +17,13 @@ from headdriver.camera_model import CameraModel
 
 @dataclass(frozen=True)
 class HeadDesign:
-    """Design values (see DESIGN.md, "Nominal head")."""
+    """Design values (docs/design.md, "Nominal head"); a virtual head differs from them as a
+    manufactured one would.
+
+    Frames: ``head`` has its origin at the projector's optical centre, z along the projector's
+    optical axis towards the wall, x towards camera 1, y down (OpenCV-like). ``cam0`` sits at
+    -x, ``cam1`` at +x, both turned in to meet the projector axis at the working distance.
+    """
 
     camera_width_px: int = 3376
     camera_height_px: int = 2704
@@ -46,6 +48,7 @@ class HeadDesign:
 
     @property
     def camera_focal_px(self) -> float:
+        """The cameras' focal length in pixels."""
         return self.camera_focal_mm * 1000.0 / self.camera_pixel_pitch_um
 
     @property
@@ -59,6 +62,7 @@ class HeadDesign:
         return CameraModel(w, h, f, f, (w - 1) / 2, (h - 1) / 2)
 
     def projector_model(self) -> CameraModel:
+        """Ideal intrinsics of the projector as an inverse camera."""
         w, h, f = self.projector_width_px, self.projector_height_px, self.projector_focal_px
         return CameraModel(w, h, f, f, (w - 1) / 2, (h - 1) / 2)
 

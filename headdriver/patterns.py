@@ -3,16 +3,6 @@ complementary bit, white and black references.
 
 A sequence is data: a tuple of :class:`PatternFrame` that renders to projector images and is
 written into every capture, so a decoder can read captures made with any sequence.
-
-Conventions (projector pixels, pixel centres at integers):
-- ``phase`` frame ``step`` n of N: ``I(x) = 0.5 + 0.5 cos(2 pi x / period - 2 pi n / N)``,
-  so the wrapped phase is ``atan2(sum I_n sin d_n, sum I_n cos d_n)`` with ``d_n = 2 pi n / N``
-  and equals ``2 pi x / period`` (mod 2 pi).
-- ``gray`` frame: bit ``bit`` (0 = most significant) of the reflected Gray code of the word
-  index ``floor(x / code_width_px)``, ``bits`` wide; white where the bit is 1 (or 0 if
-  ``inverse``). The main code has one word per fringe period; the complementary frame is
-  the last bit of a code with words of half a period, so decoding needs no period-edge luck.
-- ``x`` means the pattern varies along projector x (vertical stripes); ``y`` along y.
 """
 
 from __future__ import annotations
@@ -29,7 +19,21 @@ Axis = Literal["x", "y"]
 
 @dataclass(frozen=True)
 class PatternFrame:
-    """One projected image, described well enough to be regenerated and decoded."""
+    """One projected image, described well enough to be regenerated and decoded.
+
+    Conventions (projector pixels, pixel centres at integers):
+
+    - ``phase`` frame ``step`` n of N: ``I(x) = 0.5 + 0.5 cos(2 pi x / period - 2 pi n / N)``,
+      so the wrapped phase is ``atan2(sum I_n sin d_n, sum I_n cos d_n)`` with
+      ``d_n = 2 pi n / N`` and equals ``2 pi x / period`` (mod 2 pi).
+    - ``gray`` frame: bit ``bit`` (0 = most significant) of the reflected Gray code of the
+      word index ``floor(x / code_width_px)``, ``bits`` wide; white where the bit is 1 (or 0
+      if ``inverse``). The main code has one word per fringe period; the complementary frame
+      is the last bit of a code with words of half a period, so decoding needs no period-edge
+      luck.
+    - ``axis`` ``x`` means the pattern varies along projector x (vertical stripes); ``y``
+      along y.
+    """
 
     kind: FrameKind
     axis: Axis = "x"
@@ -80,6 +84,7 @@ class PatternFrame:
         return np.broadcast_to(line[:, None], (height, width)).copy()
 
     def to_dict(self) -> dict:
+        """The frame's fields as a dict, defaults left out (``kind`` and ``axis`` always)."""
         return {k: v for k, v in asdict(self).items() if v or k in ("kind", "axis")}
 
 
@@ -121,10 +126,12 @@ def standard_sequence(
 
 
 def sequence_to_list(frames: tuple[PatternFrame, ...]) -> list[dict]:
+    """``frames`` as JSON-ready dicts (what a capture's ``sequence`` holds)."""
     return [f.to_dict() for f in frames]
 
 
 def sequence_from_list(items: list[dict]) -> tuple[PatternFrame, ...]:
+    """The sequence :func:`sequence_to_list` wrote (ValueError on an unknown field)."""
     try:
         return tuple(PatternFrame(**item) for item in items)
     except TypeError as exc:

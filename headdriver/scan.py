@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -99,6 +100,9 @@ class Scan:
             ("py",),
             LAB_NAMES,
         )
+        # every field but colour is in every scan's layout, so only ``lab`` can be None
+        assert points is not None and normals is not None and modulation is not None
+        assert sigma is not None and camera is not None and px is not None and py is not None
         return cls(points, normals, modulation, sigma, camera, np.stack([px, py], axis=1), lab=lab)
 
 
@@ -107,7 +111,7 @@ def read_ply_columns(path: Path | str, *groups: tuple[str, ...]) -> list[np.ndar
     per group of consecutive fields of one type (such as ("x", "y", "z")) an (n, k) array, an
     (n,) one for a single field, None where the file lacks the fields (colour before colour).
     Each is copied out of the packed rows as bytes (the rows are unaligned, and numpy gathers
-    unaligned fields one by one several times slower)."""
+    unaligned fields one by one, which is slow)."""
     data = Path(path).read_bytes()
     end = data.index(b"end_header\n") + len(b"end_header\n")
     header = data[:end].decode().splitlines()
@@ -119,20 +123,22 @@ def read_ply_columns(path: Path | str, *groups: tuple[str, ...]) -> list[np.ndar
     if len(data) - end < count * layout.itemsize:
         raise ValueError(
             f"{path}: {len(data) - end} bytes of points where its header promises {count} points "
-            f"({count * layout.itemsize} bytes): the file is cut short; restore it from the archive's backup"
+            f"({count * layout.itemsize} bytes): the file is cut short; "
+            "restore it from the archive's backup"
         )
     rows = np.frombuffer(data, dtype=np.uint8, count=count * layout.itemsize, offset=end).reshape(
         count, layout.itemsize
     )
 
+    fields = layout.fields
+    assert fields is not None  # a structured dtype always has fields
+
     def column(names: tuple[str, ...]) -> np.ndarray | None:
-        if names[0] not in layout.fields:
+        if names[0] not in fields:
             return None
-        kind, offset = layout.fields[names[0]]
-        if any(
-            layout.fields[name] != (kind, offset + k * kind.itemsize)
-            for k, name in enumerate(names)
-        ):
+        # a field is (dtype, offset), or (dtype, offset, title) where it has a title: none has
+        kind, offset = cast("tuple[np.dtype[Any], int]", fields[names[0]])
+        if any(fields[name] != (kind, offset + k * kind.itemsize) for k, name in enumerate(names)):
             raise ValueError(f"{names} are not consecutive fields of one type in a scan's PLY")
         block = np.ascontiguousarray(rows[:, offset : offset + len(names) * kind.itemsize]).view(
             kind

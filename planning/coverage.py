@@ -5,7 +5,7 @@ raster of the section (:class:`planning.footprint.SurfacePatch`, any frame, mm).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,7 +92,7 @@ def measured_coverage(
 
 def _pieces(
     rows: np.ndarray, columns: np.ndarray, step_mm: float, split_mm: tuple[float, float] | None
-):  # type: ignore[no-untyped-def]
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """The cells of one hole, whole or cut by a grid of ``split_mm`` tiles from its corner."""
     if split_mm is None:
         yield rows, columns
@@ -116,6 +116,7 @@ def _hole(
     centres_v: np.ndarray,
     step_mm: float,
 ) -> Hole:
+    """The hole made of the raster cells at ``rows``, ``columns`` (equal length)."""
     return Hole(
         (float(centres_u[columns].mean()), float(centres_v[rows].mean())),
         float(len(rows) * step_mm**2),

@@ -1,11 +1,7 @@
 """Where a measurement lands on a flat surface: its footprint, coverage and overlap.
 
-A surface patch is a rectangle on a plane (a wall section, a ceiling section), any frame,
-mm. A head pose ``T_frame_head`` (head z along the view, x and y across the field) measures
-the points of the patch inside its field: ``width_mm`` x ``height_mm`` at
-``working_distance_mm``, growing with distance (a pinhole's frustum). Footprints are
-rasterised on the patch at ``step_mm``, which is what coverage, holes and overlap are
-measured on.
+Footprints are rasterised on a :class:`SurfacePatch` at ``step_mm``: coverage, holes and
+overlap are measured on that raster.
 """
 
 from __future__ import annotations
@@ -18,9 +14,12 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SurfacePatch:
-    """``origin_mm`` (3,) the rectangle's (u, v) = (0, 0) corner; ``u_axis``, ``v_axis`` (3,)
+    """A rectangle on a plane (a wall section, a ceiling section), any frame, mm.
+
+    ``origin_mm`` (3,) the rectangle's (u, v) = (0, 0) corner; ``u_axis``, ``v_axis`` (3,)
     unit, perpendicular, along its sides; ``normal`` (3,) towards the room (the side the head
-    measures from); ``size_mm`` (width along u, height along v)."""
+    measures from); ``size_mm`` (width along u, height along v).
+    """
 
     origin_mm: np.ndarray
     u_axis: np.ndarray
@@ -48,7 +47,8 @@ class SurfacePatch:
 
 @dataclass(frozen=True)
 class HeadField:
-    """The measured field: ``width_mm`` (head x) by ``height_mm`` (head y) at ``working_distance_mm``."""
+    """The measured field: ``width_mm`` (head x) by ``height_mm`` (head y) at
+    ``working_distance_mm``."""
 
     width_mm: float
     height_mm: float
@@ -56,7 +56,11 @@ class HeadField:
 
 
 def footprint(points: np.ndarray, T_frame_head: np.ndarray, field: HeadField) -> np.ndarray:
-    """(m,) bool: which ``points`` (m, 3) lie inside the field of the head at ``T_frame_head``."""
+    """(m,) bool: which ``points`` (m, 3) lie inside the field of the head at ``T_frame_head``.
+
+    Head z runs along the view, x and y across the field: ``width_mm`` x ``height_mm`` at
+    ``working_distance_mm``, growing with distance (a pinhole's frustum).
+    """
     local = (np.asarray(points) - T_frame_head[:3, 3]) @ T_frame_head[:3, :3]
     scale = np.maximum(local[:, 2], 0.0) / field.working_distance_mm
     return (np.abs(local[:, 0]) <= field.width_mm / 2 * scale) & (

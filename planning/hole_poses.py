@@ -1,11 +1,7 @@
 """Manual poses proposed for the holes coverage left, as an operator would click them.
 
-Each hole (largest first, from :func:`planning.coverage.measured_coverage`) gets a pose aimed
-at its centre. A hole that lay inside a measurement's field was seen and not measured:
-relief hid it (a shadow, an undercut) or gloss blinded it, so looking again the same way
-would not help, and the proposal is tilted (the first of :data:`TILTS_DEG` that passes its
-check). A hole outside every field gets a straight pose. Every proposal is checked like any
-pose; a hole that no pose can reach is listed with why.
+A hole that was in a measurement's field gets a tilted pose (looking again the same way would
+not help), one outside every field a straight pose; every proposal is checked like any pose.
 """
 
 from __future__ import annotations
@@ -78,7 +74,15 @@ def propose_hole_poses(
     """Proposals for the holes of ``coverage`` (on ``patch``) of at least ``min_area_mm2``
     (default MIN_HOLE_MM2), largest first, at most ``limit``; ``measured_T_heads``: the head
     poses (the patch's frame) of the measurements taken, to tell a hole that was in view from
-    one that was not."""
+    one that was not.
+
+    Each hole (largest first, from :func:`planning.coverage.measured_coverage`) gets a pose
+    aimed at its centre. A hole that lay inside a measurement's field was seen and not
+    measured: relief hid it (a shadow, an undercut) or gloss blinded it, so looking again the
+    same way would not help, and the proposal is tilted (the first of :data:`TILTS_DEG` that
+    passes its check). A hole outside every field gets a straight pose. A hole that no pose
+    can reach is listed with why (``HoleProposal.reason``).
+    """
     least = MIN_HOLE_MM2 if min_area_mm2 is None else min_area_mm2
     holes = [h for h in coverage.holes if h.area_mm2 >= least][:limit]
     proposals = []

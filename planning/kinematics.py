@@ -1,11 +1,7 @@
 """Forward and inverse kinematics of six-axis arms in standard Denavit-Hartenberg form.
 
-Joint ``i`` contributes ``T_{i-1}_i = Rz(q_i + theta_offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``,
-the convention Universal Robots publishes. Frame 0 is the robot ``base``, frame 6 the
-``flange``. Lengths mm, angles rad. :func:`forward` works for any :class:`DHParameters` (the
-virtual arm's perturbed model uses it); :meth:`ArmKinematics.inverse` is the closed-form
-solution for UR's geometry (three parallel middle axes, spherical-free offset wrist), derived
-as in Hawkins, "Analytic inverse kinematics for the Universal Robots UR-5/UR-10 arms" (2013).
+Frame 0 is the robot ``base``, frame 6 the ``flange``; lengths mm, angles rad. The inverse is
+closed-form and needs UR's geometry (:meth:`ArmKinematics.inverse`).
 """
 
 from __future__ import annotations
@@ -25,7 +21,11 @@ def _six_floats(name: str, values: tuple[float, ...]) -> tuple[float, ...]:
 
 @dataclass(frozen=True)
 class DHParameters:
-    """Standard DH parameters of a six-axis arm; each field is a tuple of 6 floats."""
+    """Standard DH parameters of a six-axis arm; each field is a tuple of 6 floats.
+
+    Joint ``i`` contributes ``T_{i-1}_i = Rz(q_i + theta_offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``,
+    the convention Universal Robots publishes.
+    """
 
     a_mm: tuple[float, ...]
     d_mm: tuple[float, ...]
@@ -110,7 +110,8 @@ def joint_frames(dh: DHParameters, joints_rad: np.ndarray) -> np.ndarray:
 
 
 def forward(dh: DHParameters, joints_rad: np.ndarray) -> np.ndarray:
-    """``T_base_flange`` (4, 4) float64, mm, of any DH model at joints (6,) rad."""
+    """``T_base_flange`` (4, 4) float64, mm, of any DH model at joints (6,) rad (the virtual
+    arm's perturbed model uses it)."""
     return joint_frames(dh, joints_rad)[6]
 
 
@@ -157,7 +158,12 @@ class ArmKinematics:
         return joint_frames(self.dh, joints_rad)[:, :3, 3].copy()
 
     def principal_inverse(self, T_base_flange: np.ndarray) -> np.ndarray:
-        """Closed-form solutions (k, 6) rad, k <= 8, each joint in (-pi, pi], no limits."""
+        """Closed-form solutions (k, 6) rad, k <= 8, each joint in (-pi, pi], no limits.
+
+        The closed form holds for UR's geometry only (three parallel middle axes,
+        spherical-free offset wrist), derived as in Hawkins, "Analytic inverse kinematics for
+        the Universal Robots UR-5/UR-10 arms" (2013); other geometries raise ValueError.
+        """
         T = np.asarray(T_base_flange, dtype=float)
         if T.shape != (4, 4):
             raise ValueError(f"T_base_flange must have shape (4, 4), got {T.shape}")
@@ -256,7 +262,9 @@ def _wrist3(T: np.ndarray, q1: float, q5: float) -> float:
     return float(np.arctan2(-v[1] / s5, v[0] / s5))
 
 
-def _planar(dh: DHParameters, T: np.ndarray, q156: tuple[float, float, float]) -> list:
+def _planar(
+    dh: DHParameters, T: np.ndarray, q156: tuple[float, float, float]
+) -> list[tuple[float, float, float]]:
     """(q2, q3, q4) of the planar 3R chain between frames 1 and 4."""
     q1, q5, q6 = q156
     T14 = np.linalg.inv(_step(dh, 0, q1)) @ T @ np.linalg.inv(_step(dh, 4, q5) @ _step(dh, 5, q6))

@@ -66,7 +66,8 @@ def manual_pose(
         or np.linalg.norm(normal) < 1e-9
     ):
         raise ValueError(
-            f"{label}: a manual pose needs a finite point and a non-zero normal, got {point!r}, {normal!r}"
+            f"{label}: a manual pose needs a finite point and a non-zero normal, "
+            f"got {point!r}, {normal!r}"
         )
     T_base_head = tilted_view(
         point, normal, distance_mm=field.working_distance_mm, tilt_deg=tilt_deg, along=along

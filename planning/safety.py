@@ -1,9 +1,8 @@
-"""Pose checks before the arm moves: reach, joint limits and clearance from the walls.
+"""Pose checks before the arm moves: reach, joint limits and clearance from the walls (robot
+``base`` frame, mm).
 
 :func:`check_pose` is the only way to make a :class:`CheckedPose`, and the arm interface
-accepts nothing else, so no pose reaches the arm unchecked. Everything is in the robot
-``base`` frame, mm. A wall is a plane whose normal points into the room (towards the arm);
-its decorations (carvings, frames, mouldings) stand out up to ``relief_envelope_mm``.
+accepts nothing else, so no pose reaches the arm unchecked.
 """
 
 from __future__ import annotations
@@ -37,7 +36,8 @@ class WallPlane:
     """A wall (or ceiling, floor) plane in the base frame.
 
     ``point_mm`` (3,) lies on the plane; ``normal`` (3,) is normalised here and points into
-    the free room side; ``relief_envelope_mm`` is how far decorations stand out of the plane.
+    the free room side (towards the arm); ``relief_envelope_mm`` is how far decorations
+    (carvings, frames, mouldings) stand out of the plane.
     """
 
     name: str

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -42,11 +43,13 @@ class StationPlan:
     reach: np.ndarray = field(repr=False)
     """(rows, columns) bool: the reach grid (spots every ``reach_step_mm``, edges included)."""
     covered: np.ndarray = field(repr=False)
-    """(m,) bool: the cells of the patch's raster (``SurfacePatch.grid(raster_mm)``) the poses measure."""
+    """(m,) bool: the cells of the patch's raster (``SurfacePatch.grid(raster_mm)``) the poses
+    measure."""
 
 
 def move_s(start_rad: np.ndarray, end_rad: np.ndarray, settings: PlanSettings) -> float:
-    """A joint move's time: the slowest joint at ``speed_fraction`` of its top speed, plus settling."""
+    """A joint move's time: the slowest joint at ``speed_fraction`` of its top speed, plus
+    settling."""
     travel = float(
         np.max(
             np.abs(np.asarray(end_rad) - np.asarray(start_rad))
@@ -84,6 +87,9 @@ def _checked(
     field_: HeadField,
     start_joints_rad: np.ndarray | None,
 ) -> tuple[list[CheckedPose | None], list[str]]:
+    """Each spot's checked pose (None where refused) and the refusals, in order; each pose is
+    checked with the previous one's joints as reference, so that the arm never swaps
+    configuration between neighbours."""
     poses: list[CheckedPose | None] = []
     refused: list[str] = []
     reference = start_joints_rad
@@ -145,7 +151,8 @@ def _layout(
     start_joints_rad: np.ndarray | None,
     settings: PlanSettings,
 ) -> StationPlan:
-    """The plan of one grid layout: poses checked in order, their footprints, coverage, overlap, duration."""
+    """The plan of one grid layout: poses checked in order, their footprints, coverage,
+    overlap, duration."""
     spots = grid_spots(window, field_, counts)
     poses, refused = _checked(patch, spots, context, field_, start_joints_rad)
     T_base_heads = [p.T_base_flange @ context.T_flange_head for p in poses if p is not None]
@@ -163,15 +170,18 @@ def _layout(
         if poses[a] is not None and poses[b] is not None
     ]
     joints = [start_joints_rad] + [p.joints_rad for p in poses if p is not None]
-    duration = sum(
-        move_s(a, b, settings)
-        for a, b in zip(joints[:-1], joints[1:], strict=True)
-        if a is not None
-    ) + settings.measurement_s * len(T_base_heads)
+    duration = (
+        sum(
+            move_s(a, cast(np.ndarray, b), settings)  # only the start can be None
+            for a, b in zip(joints[:-1], joints[1:], strict=True)
+            if a is not None
+        )
+        + settings.measurement_s * len(T_base_heads)
+    )
     return StationPlan(
         tuple(p for p in poses if p is not None),
         spots[[p is not None for p in poses]],
-        tuple(window),
+        cast("tuple[float, float, float, float]", tuple(window)),
         shape,
         counts,
         tuple(refused),
@@ -179,5 +189,5 @@ def _layout(
         min((overlap(prints[a], prints[b]) for a, b in pairs), default=0.0),
         float(duration),
         reach,
-        prints.any(axis=0),
+        cast(np.ndarray, prints.any(axis=0)),
     )

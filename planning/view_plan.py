@@ -1,14 +1,7 @@
 """Where the automatic poses of one station go (a platform position and a lift height).
 
-Everything in the robot base frame, mm. The section is a :class:`planning.footprint.SurfacePatch`.
-Its part in reach is found by checking a pose facing each spot of a coarse grid at the
-working distance (reach, joint limits and clearance, as before any move). The station is
-assigned the window a grid of at most ``max_poses`` fields can cover with ``min_overlap``
-between neighbours (the grid's shape chosen to cover most of the station's share, with the
-fewest poses among equals), centred on what is in reach; the poses are spread evenly over it, in
-serpentine order (row by row, turning at the ends; a grid one row short of the budget gets
-one more pose in some rows, :func:`row_counts`), each checked with the previous one's
-joints as reference so that the arm never swaps configuration between neighbours.
+Robot base frame, mm. A grid of fields covers the window of the section (a
+:class:`planning.footprint.SurfacePatch`) around its part in reach, in serpentine order.
 """
 
 from __future__ import annotations
@@ -101,7 +94,8 @@ def reach_grid(
     patch: SurfacePatch, context: StationContext, field_: HeadField, step_mm: float
 ) -> np.ndarray:
     """(rows, columns) bool: whether a pose facing each spot (multiples of ``step_mm``, edges
-    included) passes its check."""
+    included) at the working distance passes its check (reach, joint limits and clearance, as
+    before any move): the part of the section in reach."""
     us = np.linspace(0.0, patch.size_mm[0], max(2, int(round(patch.size_mm[0] / step_mm)) + 1))
     vs = np.linspace(0.0, patch.size_mm[1], max(2, int(round(patch.size_mm[1] / step_mm)) + 1))
     reach = np.zeros((len(vs), len(us)), dtype=bool)
@@ -130,7 +124,8 @@ def reach_spots(patch: SurfacePatch, reach: np.ndarray) -> np.ndarray:
 def _spans(
     shape: tuple[int, int], share: tuple[float, ...], field_: HeadField, settings: PlanSettings
 ) -> tuple[float, float]:
-    """What a grid of ``shape`` (columns, rows) covers of ``share`` at the planned overlap (mm, mm)."""
+    """What a grid of ``shape`` (columns, rows) covers of ``share`` at the planned overlap
+    (mm, mm)."""
     step = 1.0 - settings.min_overlap - settings.overlap_margin
     return (
         min(share[1] - share[0], field_.width_mm * (1 + (shape[0] - 1) * step)),
@@ -160,9 +155,10 @@ def assigned_window(
     settings: PlanSettings,
     share_mm: tuple[float, float, float, float] | None = None,
 ) -> tuple[tuple[float, ...], tuple[int, int]]:
-    """(u0, u1, v0, v1) mm: the window the grid covers at ``min_overlap``, centred on the
-    reachable spots, inside ``share_mm`` (this station's share of the patch; default all of
-    it); and the grid's (columns, rows)."""
+    """(u0, u1, v0, v1) mm: the window a grid of at most ``max_poses`` fields covers with
+    ``min_overlap`` between neighbours, centred on the reachable spots, inside ``share_mm``
+    (this station's share of the patch; default all of it); and the grid's (columns, rows),
+    chosen by :func:`grid_shape`."""
     share = share_mm if share_mm is not None else (0.0, patch.size_mm[0], 0.0, patch.size_mm[1])
     spots = reach_spots(patch, reach)
     spots = spots[
@@ -198,8 +194,8 @@ def row_counts(shape: tuple[int, int], max_poses: int) -> tuple[int, ...]:
 
 
 def grid_spots(window: Sequence[float], field_: HeadField, counts: Sequence[int]) -> np.ndarray:
-    """(sum(counts), 2) spots (u, v) spread evenly over ``window``, ``counts[j]`` in row j,
-    in serpentine order (even rows left to right, odd rows back)."""
+    """(sum(counts), 2) spots (u, v) spread evenly over ``window``, ``counts[j]`` in row j
+    (:func:`row_counts`), in serpentine order (even rows left to right, odd rows back)."""
     u0, u1, v0, v1 = window
     vs = np.linspace(
         v0 + min(field_.height_mm, v1 - v0) / 2,

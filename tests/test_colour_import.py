@@ -15,7 +15,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 PROBE = (
     "import json, colour, scancolour; "
-    "print(json.dumps({'colour': colour.__file__, 'science': hasattr(colour, 'SDS_COLOURCHECKERS'), "
+    "print(json.dumps({'colour': colour.__file__, 'science': hasattr(colour, "
+    "'SDS_COLOURCHECKERS'), "
     "'scancolour': scancolour.__file__}))"
 )
 

@@ -150,8 +150,10 @@ def test_no_folder_holds_more_modules_than_a_reader_takes_in() -> None:
 
 def test_processing_commands_do_not_load_the_simulator() -> None:
     probe = (
-        "import json, sys, cell.cli.main, cell.measure.capture, cell.measure.capture_check, cell.demo.job, "
-        "headdriver.capture_io; print(json.dumps(sorted(m for m in sys.modules if m.startswith('cell.sim'))))"
+        "import json, sys, cell.cli.main, cell.measure.capture, cell.measure.capture_check, "
+        "cell.demo.job, "
+        "headdriver.capture_io; print(json.dumps(sorted(m for m in sys.modules if "
+        "m.startswith('cell.sim'))))"
     )
     result = subprocess.run(
         [sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=120

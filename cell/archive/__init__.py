@@ -1,1 +1,1 @@
-"""cell.archive.store."""
+"""The measurement archive: its dated tree of measurements, and exports for other tools."""

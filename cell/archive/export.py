@@ -1,21 +1,13 @@
 """Exporting an archive node (a day, a platform position, a lift height, a kind, or one
-measurement: any folder of the tree) for CloudCompare and similar tools.
-
-- E57 (ASTM E2807): one scan per measurement, its points in the head frame as measured and
-  its pose ``T_room_head`` as the scan's pose (so a reader puts it in the room), colour as
-  8-bit sRGB from the CIELab (:func:`scancolour.srgb.lab_to_srgb8`). Written with pye57
-  (libE57Format): E57's paged, checksummed binary sections are not worth writing ourselves.
-- PLY: every measurement's points in the room frame in one binary file, CIELab kept as float
-  properties (with normals, the predicted sigma and the scan's index), and each scan's id
-  and pose in a header comment: ``comment scan K ID T_room_head r00 r01 ... r33``.
-
-Files are written beside their destination and renamed into place when complete. Only
+measurement: any folder of the tree) for CloudCompare and similar tools, as E57 or PLY. Only
 measurements with status "ok" are exported; the originals are only read.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -23,6 +15,9 @@ from scipy.spatial.transform import Rotation
 from cell.archive.store import POINTS, RECORD, ArchiveError, read_record
 from headdriver.scan import LAB_NAMES, read_ply_columns
 from scancolour.srgb import NO_COLOUR_RGB, lab_to_srgb8
+
+if TYPE_CHECKING:
+    from typing_extensions import Buffer
 
 POINT_NAMES, NORMAL_NAMES = ("x", "y", "z"), ("nx", "ny", "nz")
 
@@ -66,12 +61,19 @@ def _write_failed(out: Path, error: Exception) -> ArchiveError:
     """The error for an export the file system would not take (a full disk, a lost share)."""
     return ArchiveError(
         f"{out}: writing the export failed ({error}); nothing was left half-written. Check that "
-        f"{out.parent} has room and can be written (df -h {out.parent}), then run the same command again."
+        f"{out.parent} has room and can be written (df -h {out.parent}), "
+        "then run the same command again."
     )
 
 
 def export_e57(node: Path, out: Path) -> Path:
-    """Write the node's measurements to the E57 file ``out`` (not overwritten)."""
+    """Write the node's measurements to the E57 file ``out`` (ASTM E2807; not overwritten),
+    written beside it and renamed into place when complete.
+
+    One scan per measurement, its points in the head frame as measured and its pose
+    ``T_room_head`` as the scan's pose (so a reader puts it in the room), colour as 8-bit sRGB
+    from the CIELab (:func:`scancolour.srgb.lab_to_srgb8`). Written with pye57 (libE57Format):
+    E57's paged, checksummed binary sections are not worth writing ourselves."""
     import pye57
     from pye57.libe57 import E57Exception
 
@@ -87,7 +89,7 @@ def export_e57(node: Path, out: Path) -> Path:
     return out
 
 
-def _write_e57(node: Path, partial: Path, pye57) -> None:  # type: ignore[no-untyped-def]
+def _write_e57(node: Path, partial: Path, pye57: ModuleType) -> None:
     """Every measurement of ``node`` into a new E57 file at ``partial``."""
     e57 = pye57.E57(str(partial), mode="w")
     try:
@@ -96,6 +98,7 @@ def _write_e57(node: Path, partial: Path, pye57) -> None:  # type: ignore[no-unt
                 read_record(folder),
                 read_ply_columns(folder / POINTS, POINT_NAMES, LAB_NAMES),
             )
+            assert points is not None  # every scan's PLY has x, y, z; only colour may be absent
             _check_count(folder, record, len(points))
             T = _pose(record)
             x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
@@ -130,11 +133,13 @@ def _as_bytes(values: np.ndarray, kind: str) -> np.ndarray:
 
 def _ply_rows(folder: Path, T_room_head: np.ndarray, index: int) -> np.ndarray:
     """(n, row bytes) uint8: the export's vertex rows of the measurement in ``folder``, its
-    points and normals in the room frame (built as byte columns, three times faster than
-    field by field; only the columns it needs are read)."""
+    points and normals in the room frame (built as byte columns, faster than field by field;
+    only the columns it needs are read)."""
     points, normals, lab, sigma_mm = read_ply_columns(
         folder / POINTS, POINT_NAMES, NORMAL_NAMES, LAB_NAMES, ("sigma_mm",)
     )
+    # every scan's PLY has these fields; only colour may be absent
+    assert points is not None and normals is not None and sigma_mm is not None
     room = points.astype(np.float64) @ T_room_head[:3, :3].T + T_room_head[:3, 3]
     normals = normals @ T_room_head[:3, :3].T.astype(np.float32)
     lab = lab if lab is not None else np.full((len(points), 3), np.nan, dtype=np.float32)
@@ -150,8 +155,13 @@ def _ply_rows(folder: Path, T_room_head: np.ndarray, index: int) -> np.ndarray:
 
 def export_ply(node: Path, out: Path) -> Path:
     """Write the node's measurements, in the room frame, to the binary PLY ``out`` (not
-    overwritten). The header (with every scan's pose) comes from the records; the points are
-    streamed one measurement at a time, so memory stays at one measurement's."""
+    overwritten), written beside it and renamed into place when complete. The header (with
+    every scan's pose) comes from the records; the points are streamed one measurement at a
+    time, so memory stays at one measurement's.
+
+    Every measurement's points in the room frame in one binary file, CIELab kept as float
+    properties (with normals, the predicted sigma and the scan's index), and each scan's id and
+    pose in a header comment: ``comment scan K ID T_room_head r00 r01 ... r33``."""
     out = _fresh(out)
     folders = node_measurements(node)
     records = [read_record(f) for f in folders]
@@ -176,7 +186,8 @@ def export_ply(node: Path, out: Path) -> Path:
             for k, (folder, record) in enumerate(zip(folders, records, strict=True)):
                 rows = _ply_rows(folder, _pose(record), k)
                 _check_count(folder, record, len(rows))
-                handle.write(rows)
+                # cast: numpy declares ndarray's buffer protocol only for Python 3.12 on
+                handle.write(cast("Buffer", rows))
         partial.replace(out)
     except OSError as error:
         raise _write_failed(out, error) from error

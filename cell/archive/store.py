@@ -1,13 +1,6 @@
-"""The dated archive of measurements (DESIGN.md, "Archive").
-
-``ROOT/YYYYMMDD/<platform position>/lift-<height>mm/{auto,manual}/YYYYMMDD_HHMMSS/`` holds one
-measurement: ``points.ply`` (binary: x, y, z, normals, quality, CIELab; head frame) and
-``measurement.json``, a versioned record (poses with their calibration ids, exposures,
-timings, status, the points file's size and SHA-256). Dates and times are UTC. A measurement
-is written into a hidden ``.NAME.partial`` folder beside its place and renamed into it when
-complete, so a measurement is either whole or absent (a crash leaves only a hidden partial
-folder, which listing ignores); nothing written is ever modified in place or overwritten.
-A failed pose is recorded the same way, with status "failed", its reason and no points.
+"""The dated archive of measurements (docs/design.md, "Archive"): one folder a measurement,
+holding its points and its record. A measurement is either whole or absent, and nothing written
+is ever modified in place or overwritten.
 """
 
 from __future__ import annotations
@@ -29,13 +22,15 @@ KINDS = ("auto", "manual")
 
 
 class ArchiveError(ValueError):
-    """An archive entry is missing, damaged or would be overwritten; the message says which and what to do."""
+    """An archive entry is missing, damaged or would be overwritten; the message says which and
+    what to do."""
 
 
 def node_path(
     root: Path, when: datetime, platform_position: str, lift_height_mm: float, kind: str
 ) -> Path:
-    """The node a measurement of ``kind`` ("auto" or "manual") taken at ``when`` belongs to."""
+    """The node a measurement of ``kind`` ("auto" or "manual") taken at ``when`` belongs to:
+    ``ROOT/YYYYMMDD/<platform position>/lift-<height>mm/{auto,manual}/`` (the date in UTC)."""
     if kind not in KINDS:
         raise ValueError(f"a measurement is 'auto' or 'manual', not {kind!r}")
     return (
@@ -73,13 +68,22 @@ def write_measurement(
     scan: Scan | None,
 ) -> Path:
     """Write one measurement (``scan`` None: a failed pose, ``record`` saying why) and return
-    its folder; ArchiveError if that folder exists already."""
+    its folder; ArchiveError if that folder exists already.
+
+    The folder ``<node>/YYYYMMDD_HHMMSS/`` (UTC) holds ``points.ply`` (binary: x, y, z,
+    normals, quality, CIELab; head frame) and ``measurement.json``, a versioned record (poses
+    with their calibration ids, exposures, timings, status, the points file's size and
+    SHA-256). A failed pose is recorded the same way, with status "failed", its reason and no
+    points. It is written into a hidden ``.NAME.partial`` folder beside its place and renamed
+    into it when complete (:func:`commit_measurement`): a crash leaves only a hidden partial
+    folder, which listing ignores."""
     node = node_path(root, when, platform_position, lift_height_mm, kind)
     name = when.astimezone(UTC).strftime("%Y%m%d_%H%M%S")
     final, partial = node / name, node / f".{name}.partial"
     if final.exists():
         raise ArchiveError(
-            f"{final} already exists: measurements are never overwritten (two measurements in one second?)"
+            f"{final} already exists: measurements are never overwritten "
+            "(two measurements in one second?)"
         )
     node.mkdir(parents=True, exist_ok=True)
     if partial.exists():
@@ -159,7 +163,8 @@ def read_record(folder: Path) -> dict:
 
 
 def verify_measurement(folder: Path) -> dict:
-    """The record, after checking every file against its recorded size and SHA-256 (ArchiveError naming a mismatch)."""
+    """The record, after checking every file against its recorded size and SHA-256
+    (ArchiveError naming a mismatch)."""
     document = read_record(folder)
     for name, expected in document["files"].items():
         path = Path(folder) / name
@@ -169,6 +174,7 @@ def verify_measurement(folder: Path) -> dict:
             or sha256_of(path) != expected["sha256"]
         ):
             raise ArchiveError(
-                f"{path}: missing or changed since it was written (checksum mismatch); restore it from the backup copy"
+                f"{path}: missing or changed since it was written (checksum mismatch); "
+                "restore it from the backup copy"
             )
     return document

@@ -1,10 +1,6 @@
-"""Calibration and test artefacts as their certificates describe them.
-
-These are what a lab knows about its artefacts (printed board layout, certified diameters and
-distances, the chart's reference spectra), so processing code may use them; the virtual cell
-builds its physical twins from the same specifications. Millimetres. Flat artefacts (boards,
-charts, plates) use OpenCV's board frame: the front face is z = 0, x to the right, y down,
-z into the artefact (away from a viewer facing it). Spheres have their frame at the centre.
+"""Calibration and test artefacts as their certificates describe them, so processing code may use
+them; the virtual cell builds its physical twins from the same specifications. Millimetres. Flat
+artefacts use OpenCV's board frame: front face z = 0, x to the right, y down, z into the artefact.
 """
 
 from __future__ import annotations
@@ -114,7 +110,7 @@ def cie2017_sample_specs() -> tuple[PatchChartSpec, PatchChartSpec]:
         np.asarray(samples.values, dtype=np.float64).T,
         tuple(str(n) for n in samples.labels),
     )
-    return tuple(
+    first, second = (
         PatchChartSpec(
             f"CIE 2017 samples {k + 1} of 2",
             names[50 * k : 50 * (k + 1)],
@@ -125,7 +121,8 @@ def cie2017_sample_specs() -> tuple[PatchChartSpec, PatchChartSpec]:
             border_mm=6.0,
         )
         for k in range(2)
-    )  # type: ignore[return-value]
+    )
+    return first, second
 
 
 @dataclass(frozen=True)

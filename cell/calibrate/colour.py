@@ -1,11 +1,5 @@
-"""Colour calibration: the ColorChecker measured under each of the six lights by both
-cameras, and one colour model per camera and light (12 pairs), chosen by leave-one-out.
-
-The chart is measured like any surface (fringes for its geometry, the ambient frame, one
-image per light). Its patches are found from geometry (:mod:`cell.calibrate.colour_chart`); each
-patch's camera RGB is corrected for the light it received at each pixel
-(:mod:`scancolour.lighting`) and its median taken over the patch's core. The chart's
-reference spectra give the target XYZ under D65.
+"""Colour calibration: the ColorChecker measured under each of the six lights by both cameras, and
+one colour model per camera and light (12 pairs), chosen by leave-one-out.
 """
 
 from __future__ import annotations
@@ -37,7 +31,7 @@ from cell.site.model import Site
 from headdriver.calibration.file import HeadCalibration
 from headdriver.capture_io import RawCapture
 from headdriver.colour_images import ExposureStack
-from headdriver.decoding.decode import decode_capture
+from headdriver.decoding.decode import CameraMaps, decode_capture
 from scancolour.calibration_file import ColourCalibration, PairCalibration
 from scancolour.lighting import LightGeometry, relative_irradiance
 from scancolour.models import select_colour_model
@@ -49,7 +43,8 @@ CHART_SETTINGS = MeasurementSettings()
 """Fringes for the chart's geometry, the ambient frame and one image per light (the site's
 colour lights, :func:`colour_settings`)."""
 CHART_SHAPE = colour.SpectralShape(380, 780, 5)
-"""The wavelengths of the chart's reference spectra (:class:`cell.calibrate.artefacts.PatchChartSpec`)."""
+"""The wavelengths of the chart's reference spectra
+(:class:`cell.calibrate.artefacts.PatchChartSpec`)."""
 CHART_STANDOFF_MM = 100.0
 """How far in front of the wall a colour chart is put up: clear of the relief (up to the
 site's ``relief_mm``) even tilted."""
@@ -64,9 +59,10 @@ def patch_rgb(
     light: LightGeometry,
     spec: PatchChartSpec,
 ) -> tuple[np.ndarray, float]:
-    """(k, 3) each patch's median camera RGB (DN at the reference exposure), corrected to
-    the light's reference (NaN for a patch that saturated under this light at every
-    exposure), and the light's median relative irradiance over the patches."""
+    """(k, 3) each patch's median camera RGB over its core (DN at the reference exposure), each
+    pixel corrected for the light it received to the light's reference (:mod:`scancolour.lighting`;
+    NaN for a patch that saturated under this light at every exposure), and the light's median
+    relative irradiance over the patches."""
     pixels = located.cameras[camera]
     out, irradiances = np.full((len(spec.names), 3), np.nan), []
     for index, rows in enumerate(located.patch_rows[camera]):
@@ -94,7 +90,8 @@ def fit_pairs(
     shape: colour.SpectralShape,
 ) -> tuple[PairCalibration, ...]:
     """Every camera-light pair's model from one measurement of the chart (its
-    :func:`~cell.measure.point_colour.capture_colour_images`)."""
+    :func:`~cell.measure.point_colour.capture_colour_images`); the chart's reference spectra
+    give the target XYZ under D65."""
     xyz, xy = reference_xyz(spec.spectra, shape), white_xy(shape)
     pairs = []
     for index, record in enumerate(capture.metadata["cameras"]):
@@ -115,21 +112,26 @@ def fit_pairs(
 
 
 def locate(
-    camera_images: list[CameraImages], maps: list, T_head_chart: np.ndarray, spec: PatchChartSpec
-) -> LocatedChart:  # type: ignore[type-arg]
+    camera_images: list[CameraImages],
+    maps: list[CameraMaps],
+    T_head_chart: np.ndarray,
+    spec: PatchChartSpec,
+) -> LocatedChart:
     """The chart's patches in each camera of a decoded measurement of it (its maps and
-    :func:`~cell.measure.point_colour.capture_colour_images`)."""
+    :func:`~cell.measure.point_colour.capture_colour_images`), found from geometry
+    (:mod:`cell.calibrate.colour_chart`)."""
     brightness = []
     for stacks in camera_images:
         first = stacks[next(iter(stacks))]
-        brightness.append(lambda pixels, stack=first: stack.rgb_at(pixels)[0][:, 1])
+        brightness.append(lambda pixels, stack=first: stack.rgb_at(pixels).rgb[:, 1])
     located = locate_chart([(m.points, m.valid) for m in maps], brightness, T_head_chart, spec)
     logger.info("colour chart found %.1f, %.1f mm from its nominal place", *located.shift_mm)
     return located
 
 
 def colour_settings(site: Site) -> MeasurementSettings:
-    """What a colour calibration or check measures with: the design's exposures, the site's colour lights."""
+    """What a colour calibration or check measures with: the design's exposures, the site's colour
+    lights."""
     return replace(CHART_SETTINGS, colour_lights=site.lights.colour)
 
 

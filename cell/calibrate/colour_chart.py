@@ -1,11 +1,5 @@
-"""Finding a colour chart's patches in a measurement of it, from geometry.
-
-The operator mounts the chart where the cell asks for it, so its nominal pose in the head
-frame is known to a few millimetres and about a degree. The measurement itself gives the
-rest: the chart's plane from the scan's points, and its place in that plane from the patch
-layout (bright patches on a black surround), matched against one colour image rasterised in
-chart coordinates. Each patch is then sampled over its central part only, so an error of a
-few millimetres left never reaches a patch edge.
+"""Finding a colour chart's patches in a measurement of it, from geometry: its plane from the
+scan's points, its place in that plane from the patch layout.
 """
 
 from __future__ import annotations
@@ -151,6 +145,13 @@ def locate_chart(
 ) -> LocatedChart:
     """The chart of ``spec`` near its nominal ``T_head_chart`` (4, 4).
 
+    The operator mounts the chart where the cell asks for it, so its nominal pose is known to a
+    few millimetres and about a degree. The measurement gives the rest: the chart's plane from
+    the scan's points, and its place in that plane from the patch layout (bright patches on a
+    black surround) matched against one colour image rasterised in chart coordinates. Each patch
+    is then sampled over its core only (:data:`CORE_FRACTION`), so an error of a few millimetres
+    left never reaches a patch edge.
+
     cameras_points: per camera its organised points (h, w, 3) head frame and valid mask
     (h, w); brightness_of: per camera a function of pixels (n, 2) -> (n,) brightness in one
     colour image (only relative values matter).
@@ -158,7 +159,8 @@ def locate_chart(
     nominal = [chart_pixels(points, valid, T_head_chart, spec) for points, valid in cameras_points]
     if sum(len(c.pixels) for c in nominal) < MIN_CORE_PIXELS * len(spec.names):
         raise ColourChartError(
-            "the colour chart was not found in the measurement (too few points where it should be): "
+            "the colour chart was not found in the measurement (too few points where it should "
+            "be): "
             "check that it is mounted at the place the cell asks for, facing the head"
         )
     plane = fitted_plane_frame(T_head_chart, np.concatenate([c.points for c in nominal]))

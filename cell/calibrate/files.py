@@ -16,7 +16,8 @@ COLOUR_NAME = "colour-calibration.json"
 
 
 def head_calibration(path: Path, why: str = "colour is measured through it") -> HeadCalibration:
-    """The head calibration at ``path``; CalibrationFileError saying how to make one if there is none."""
+    """The head calibration at ``path``; CalibrationFileError saying how to make one if there is
+    none."""
     if not path.is_file():
         raise CalibrationFileError(
             f"{path}: no head calibration there; {why}. Run `cell calibrate head` first "

@@ -1,9 +1,5 @@
-"""`cell calibrate head`: calibrate the head from views of the ChArUco board.
-
-The arm takes the head through a plan of tilted views of the board (each pose checked like
-any other); at each, both cameras see the board lit white and under stripes along x and y.
-Only images are used: the board's corners in each camera, and their projector coordinates
-from the decoded stripes.
+"""`cell calibrate head`: calibrate the head from views of the ChArUco board. Only images are used:
+the board's corners in each camera, and their projector coordinates from the decoded stripes.
 """
 
 from __future__ import annotations
@@ -11,7 +7,9 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import replace
+from typing import cast
 
+import cv2
 import numpy as np
 
 from cell.calibrate.artefacts import CharucoSpec
@@ -22,6 +20,7 @@ from cell.pose.positioning import Station, move_head, set_up
 from cell.progress import ProgressLine
 from cell.site.model import Site
 from headdriver.calibration.board_points import (
+    CornerSet,
     dense_samples,
     detect_corners,
     grey_image,
@@ -58,8 +57,12 @@ def white_image(capture: RawCapture, camera: str) -> np.ndarray:
 
 
 def board_view(
-    capture: RawCapture, board, projector_size: tuple[int, int], *, seed: int = 0
-) -> BoardView:  # type: ignore[no-untyped-def]
+    capture: RawCapture,
+    board: cv2.aruco.CharucoBoard,
+    projector_size: tuple[int, int],
+    *,
+    seed: int = 0,
+) -> BoardView:
     """Corners in each camera and in the projector, and dense decoded board pixels, from one
     calibration capture."""
     frames = sequence_from_list(capture.metadata["sequence"])
@@ -85,7 +88,8 @@ def board_view(
         cameras.append(corners)
         projected.append(projector_corners(corners, maps[0], maps[1], radius_px=radius))
         dense.append(dense_samples(corners, maps[0], maps[1], count=DENSE_SAMPLES, rng=rng))
-    return BoardView(tuple(cameras), tuple(projected), tuple(dense))
+    pair = tuple[CornerSet, CornerSet]  # the head's two cameras
+    return BoardView(cast(pair, tuple(cameras)), cast(pair, tuple(projected)), tuple(dense))
 
 
 def calibrate_head_job(
@@ -98,7 +102,11 @@ def calibrate_head_job(
     spec: CharucoSpec = CharucoSpec(),
 ) -> HeadCalibration:
     """Take the views and solve. ``place_board(T_room_board)`` puts the board up (the virtual
-    cell places it; on hardware the operator mounts it there)."""
+    cell places it; on hardware the operator mounts it there).
+
+    The arm takes the head through :func:`cell.calibrate.views.view_plan` (each pose checked
+    like any other); at each, both cameras see the board lit white and under stripes along x
+    and y."""
     station = Station.first_of(site, section)
     set_up(devices, station)
     T_room_board = target_frame(station, spec.size_mm)

@@ -1,9 +1,5 @@
-"""Where calibration targets go and the views the arm takes of them.
-
-The board stands in front of the section's centre, its face towards the room; the head looks
-at its centre from a ring of tilted directions (both axes), with some roll and a spread of
-distances, so that every parameter is observable. Poses that fail the safety check are
-skipped, never forced.
+"""Where calibration targets go (in front of the section's centre, facing the room) and the views
+the arm takes of them. Poses that fail the safety check are skipped, never forced.
 """
 
 from __future__ import annotations
@@ -39,7 +35,8 @@ def view_plan(
     count: int, *, tilt_deg: float = 28.0, seed: int = 0
 ) -> list[tuple[float, float, float, float]]:
     """(tilt about x, tilt about y, roll, distance factor) for ``count`` views: the frontal
-    view, then a ring of tilts in both axes, rolls of up to 15 deg, distances 0.92-1.08."""
+    view, then a ring of tilts in both axes, rolls of up to 15 deg, distances 0.92-1.08, so that
+    every parameter of the head calibration is observable."""
     rng = np.random.default_rng(seed)
     views = [(0.0, 0.0, 0.0, 1.0)]
     for k in range(count - 1):

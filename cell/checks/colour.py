@@ -1,12 +1,5 @@
-"""`cell colour-check`: the colour pipeline against colours it was not fitted on.
-
-The 99 CIE 2017 colour-fidelity samples, as two charts put up in front of the head and
-tilted (so the lights' geometry correction matters), are measured through the whole
-pipeline: fringes, decoding, each light's image, the models, the combination. Each
-patch's colour is the median of its points' CIELab over the patch's core; it is compared
-with the sample's reference CIELab (D65, 2 deg). The floor is what the camera can reach at
-all: per light the best 3x3 matrix fitted on the held-out patches themselves, combined
-over the lights the same way.
+"""`cell colour-check`: the colour pipeline against colours it was not fitted on, each patch scored
+against its reference and against the floor of what the camera can reach at all.
 """
 
 from __future__ import annotations
@@ -101,7 +94,7 @@ def floor_labs(
     camera_images: list[CameraImages],
     located: LocatedChart,
     lights: dict,
-    xyz: np.ndarray,  # type: ignore[type-arg]
+    xyz: np.ndarray,
     spec: PatchChartSpec,
     xy: np.ndarray,
 ) -> list[np.ndarray]:
@@ -134,7 +127,12 @@ def measure_held_out(
     tilt_deg: tuple[float, float],
     hand_eye: HandEyeCalibration | None = None,
 ) -> ChartResult:
-    """Put one held-out chart up in front of the head, measure it and score its patches."""
+    """Put one held-out chart up in front of the head, measure it and score its patches.
+
+    The chart is tilted by ``tilt_deg`` (so the lights' geometry correction matters) and measured
+    through the whole pipeline: fringes, decoding, each light's image, the models, the
+    combination. Each patch's CIELab is compared with the sample's reference (D65, 2 deg), and
+    so is the floor (:func:`floor_labs`): what the camera can reach at all."""
     T_room_target = target_frame(station, spec.size_mm, standoff_mm=CHART_STANDOFF_MM)
     centre = np.array([spec.size_mm[0] / 2, spec.size_mm[1] / 2, 0.0])
     move_head(
@@ -181,8 +179,9 @@ def run_colour_check(
     section: str,
     hand_eye: HandEyeCalibration | None = None,
 ) -> dict:
-    """The figures of `cell colour-check` (one JSON object); ``hand_eye`` aims the head and
-    places the lights (None: the nominal design)."""
+    """The figures of `cell colour-check` (one JSON object): the 99 CIE 2017 colour-fidelity
+    samples as two held-out charts, then the section at :data:`OVERLAP_SPOTS_MM`. ``hand_eye``
+    aims the head and places the lights (None: the nominal design)."""
     station = Station.first_of(site, section)
     set_up(devices, station)
     progress, total = ProgressLine("colour check"), len(HELD_OUT_TILTS_DEG) + len(OVERLAP_SPOTS_MM)
@@ -201,7 +200,7 @@ def run_colour_check(
         )
         progress(len(charts) + len(sections), total, f"{station.section.name} at {spot}")
     specular, highlighted_points = specular_de2000(sections[0])
-    consistency, same_points = consistency_de2000(*sections)
+    consistency, same_points = consistency_de2000(sections[0], sections[1])
     by_finish = finish_figures(sections)
     selected = [p.selected for p in calibration.pairs]
     return {

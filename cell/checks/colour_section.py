@@ -121,6 +121,7 @@ def measure_section_colour(
     point = scan_colour(capture, scan, calibration, head, lights, keep_signals=True)
     cameras = [c["name"] for c in capture.metadata["cameras"]]
     del capture
+    assert point.image_signal is not None  # asked for with keep_signals
     lift = _highlight_lift(
         point.image_signal, scan.camera, green_per_luminance(calibration, cameras)
     )
@@ -210,6 +211,6 @@ def finish_figures(sections: list[SectionColour]) -> dict[str, float | int]:
                 specular_de2000(sections[0], name)
             )
         out[f"consistency_{name}_median_de2000"], out[f"same_{name}_points"] = consistency_de2000(
-            *sections, finish=name
+            sections[0], sections[1], finish=name
         )
     return out

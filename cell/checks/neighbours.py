@@ -1,13 +1,5 @@
-"""How far neighbouring measurements are apart before ICP (virtual cell; scoring only).
-
-The arm takes the head to a grid of neighbouring spots at one platform position and lift
-height, overlapping by about 30 % (as the planner's automatic poses will), every pose
-checked. For each spot the cell's ``T_room_head`` (the pose record's chain) is compared with
-the truth. Where two neighbours overlap, a wall point measured by both lands at
-``E_i p`` and ``E_j p`` (``E = T_room_head_believed @ inv(T_room_head_true)``); the RMS of
-their distance over the overlap is the pre-ICP misalignment ICP must take out. The platform
-and lift errors are common to both neighbours and cancel; what is left is the arm's absolute
-error between the two poses and the hand-eye error seen from two directions.
+"""How far neighbouring measurements are apart before ICP: the cell's believed head poses over a
+grid of overlapping spots against the truth (virtual cell; scoring only).
 """
 
 from __future__ import annotations
@@ -61,7 +53,14 @@ def _overlap_points(station: Station, T_a: np.ndarray, T_b: np.ndarray) -> np.nd
 def misalignment_mm(
     station: Station, believed: list[np.ndarray], true: list[np.ndarray]
 ) -> list[float]:
-    """RMS distance (mm) between where each pair of grid neighbours puts their shared wall points."""
+    """RMS distance (mm) between where each pair of grid neighbours puts their shared wall
+    points.
+
+    A wall point ``p`` measured by neighbours i and j lands at ``E_i p`` and ``E_j p``
+    (``E = T_room_head_believed @ inv(T_room_head_true)``); the RMS of their distance over the
+    overlap is the pre-ICP misalignment ICP must take out. The platform and lift errors are
+    common to both neighbours and cancel; what is left is the arm's absolute error between the
+    two poses and the hand-eye error seen from two directions."""
     pairs = [(k, k + 1) for k in range(len(true)) if (k + 1) % GRID[0]] + [
         (k, k + GRID[0]) for k in range(len(true) - GRID[0])
     ]
@@ -81,13 +80,19 @@ def run_pose_chain_check(
 ) -> dict:
     """The pre-ICP misalignment of the GRID's neighbours (the cell set up at ``station``) with
     ``hand_eye``, and for comparison from the same reported poses with the nominal design and
-    with the true head pose on the flange (what is left is the arm's own error)."""
+    with the true head pose on the flange (what is left is the arm's own error).
+
+    The arm takes the head to the GRID's spots at one platform position and lift height,
+    overlapping by OVERLAP (as the planner's automatic poses will), every pose checked; each
+    spot's ``T_room_head`` from the pose record's chain is compared with the truth."""
     links, true = [], []
     for u, v in neighbour_spots(station):
         face_spot(devices, station, u, v, T_flange_head=T_flange_head_of(hand_eye))
+        position = devices.platform.position()
+        assert position is not None  # face_spot stands at the station's confirmed position
         links.append(
             (
-                devices.platform.position().T_room_platform,
+                position.T_room_platform,
                 devices.lift.height_mm(),
                 devices.arm.reported_pose(),
             )

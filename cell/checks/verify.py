@@ -1,10 +1,6 @@
-"""`cell verify --sim`: an acceptance test in the manner of VDI/VDE 2634 part 2.
-
-The artefacts' certified dimensions are all the evaluation knows: probing error form (PF)
-and size (PS) on a sphere, sphere-spacing error (SD) on a ball bar, flatness (F) on a plane,
-each in several positions through the measurement volume. On the demo section the scan is
-also scored against the virtual truth (relief RMS, outliers), with the point spacing, the
-measured-to-predicted noise ratio and the HDR gain on glossy areas.
+"""`cell verify --sim`: an acceptance test in the manner of VDI/VDE 2634 part 2. The artefacts'
+certified dimensions are all the evaluation knows; only the demo section's scan is scored against
+the virtual truth.
 """
 
 from __future__ import annotations
@@ -32,6 +28,7 @@ from headdriver.calibration.artefact_fits import (
 )
 from headdriver.calibration.file import HeadCalibration
 from headdriver.decoding.decode import decode_capture
+from headdriver.interfaces import SensorInfo
 from headdriver.scan import Scan
 
 logger = logging.getLogger("scancell.cell")
@@ -124,8 +121,8 @@ def _outline_mm(placement: Placement) -> np.ndarray:
 
 
 def _image_region(
-    placement: Placement, calibration: HeadCalibration, info, index: int
-) -> tuple[slice, slice]:  # type: ignore[no-untyped-def]
+    placement: Placement, calibration: HeadCalibration, info: SensorInfo, index: int
+) -> tuple[slice, slice]:
     """Where the artefact should appear in camera ``index``: its nominal outline's bounding box."""
     camera = calibration.for_sensor(index, info.width, info.height)
     T_cam_head = np.linalg.inv(calibration.T_head_cams[index])
@@ -208,7 +205,8 @@ def measure_artefacts(
     calibration: HeadCalibration,
     progress: ProgressLine,
 ) -> list[dict]:
-    """Every placement measured and evaluated; the head stands ARTEFACT_STANDOFF_MM from the wall."""
+    """Every placement measured and evaluated; the head stands ARTEFACT_STANDOFF_MM from the
+    wall."""
     width, height = station.section.size_mm
     face_spot(devices, station, width / 2, height / 2, distance_mm=ARTEFACT_STANDOFF_MM)
     results = []
@@ -261,7 +259,12 @@ def run_verify(
     section: str,
     scale: float,
 ) -> dict:
-    """The whole test; returns the figures (JSON-ready)."""
+    """The whole test; returns the figures (JSON-ready).
+
+    Probing error form (PF) and size (PS) on a sphere, sphere-spacing error (SD) on a ball bar,
+    flatness (F) on a plane, each in several :data:`PLACEMENTS` through the measurement volume;
+    on the demo section, the relief RMS and outliers against the truth, the point spacing, the
+    measured-to-predicted noise ratio and the HDR gain on glossy areas."""
     calibration.check_cameras(tuple(camera.info.serial for camera in devices.cameras))
     station = Station.first_of(site, section)
     set_up(devices, station)

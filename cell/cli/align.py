@@ -90,7 +90,8 @@ def summary_lines(report: dict) -> list[str]:
     """What an operator reads at the end of the job."""
     if report.get("already_aligned"):
         return [
-            f"{report['day']} was already aligned with these measurements: {report['output']} (nothing done)"
+            f"{report['day']} was already aligned with these measurements: {report['output']} "
+            f"(nothing done)"
         ]
     count = sum(len(s["measurements"]) for s in report["stations"])
     lines = [

@@ -38,7 +38,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--hand-eye",
         type=Path,
         default=None,
-        help="hand-eye calibration for aiming and the pose record (default hand-eye-calibration.json "
+        help="hand-eye calibration for aiming and the pose record (default "
+        "hand-eye-calibration.json "
         "if it exists, else the nominal head design, said in the record)",
     )
     parser.set_defaults(run=run)

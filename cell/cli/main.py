@@ -76,7 +76,8 @@ EXIT_CODES = """exit codes: 0 done; 1 a check failed (doctor); 2 a usage error o
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cell",
-        description="Run the scanning cell, or its virtual twin (--sim). `cell COMMAND --help` for each command.",
+        description="Run the scanning cell, or its virtual twin (--sim). `cell COMMAND --help` for "
+        "each command.",
         epilog=EXIT_CODES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

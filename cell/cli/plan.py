@@ -40,7 +40,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--hand-eye",
         type=Path,
         default=None,
-        help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the nominal design)",
+        help="hand-eye calibration (default hand-eye-calibration.json if it exists, else the "
+        "nominal design)",
     )
     parser.set_defaults(run=run)
 
@@ -73,7 +74,8 @@ def summary_lines(campaign: dict) -> list[str]:
     """What a team reads to quote the room."""
     lines = [
         f"{campaign['site']}: {_count(len(campaign['sections']), 'section')}, "
-        f"{_count(campaign['stations'], 'station')}, {_count(campaign['measurements'], 'automatic measurement')}"
+        f"{_count(campaign['stations'], 'station')}, "
+        f"{_count(campaign['measurements'], 'automatic measurement')}"
     ]
     for section in campaign["sections"]:
         lines += _section_lines(section)
@@ -93,7 +95,8 @@ def _section_lines(section: dict) -> list[str]:
         else ""
     )
     lines = [
-        f"{section['section']} ({section['wall']}, {width:.0f} x {height:.0f} mm): planned coverage "
+        f"{section['section']} ({section['wall']}, {width:.0f} x {height:.0f} mm): planned "
+        f"coverage "
         f"{100 * section['planned_coverage']:.1f} %{missing}"
     ]
     return lines + [_station_line(station) for station in section["stations"]]
@@ -106,8 +109,10 @@ def _station_line(station: dict) -> str:
     u0, u1, v0, v1 = station["window_mm"]
     refused = f", {len(station['refused'])} refused" if station["refused"] else ""
     return (
-        f"{where}: {station['poses']} poses{refused}, window {u0:.0f}-{u1:.0f} x {v0:.0f}-{v1:.0f} mm, "
-        f"neighbours overlap >= {100 * station['neighbour_overlap']:.0f} %, {station['duration_s'] / 60:.1f} min"
+        f"{where}: {station['poses']} poses{refused}, window {u0:.0f}-{u1:.0f} x {v0:.0f}-{v1:.0f} "
+        f"mm, "
+        f"neighbours overlap >= {100 * station['neighbour_overlap']:.0f} %, "
+        f"{station['duration_s'] / 60:.1f} min"
     )
 
 

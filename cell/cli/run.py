@@ -110,14 +110,16 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         type=int,
         default=4,
         metavar="N",
-        help="after each station's automatic poses, up to N manual poses aimed at the holes coverage "
+        help="after each station's automatic poses, up to N manual poses aimed at the holes "
+        "coverage "
         "left (default 4; 0: none; a resumed run keeps what it was started with)",
     )
     parser.add_argument(
         "--manual",
         type=Path,
         default=None,
-        help="JSON list of clicked manual poses to queue: platform_position, lift_height_mm, point_mm and "
+        help="JSON list of clicked manual poses to queue: platform_position, lift_height_mm, "
+        "point_mm and "
         "normal (room frame), optional tilt_deg",
     )
     parser.add_argument(
@@ -166,8 +168,10 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.yes and not args.dry_run and not sys.stdin.isatty():
         raise RunError(
-            "`cell run` waits at each platform position for the operator to confirm it, but no one can "
-            "answer here: run it at a terminal, or add --yes for an unattended run on the virtual cell"
+            "`cell run` waits at each platform position for the operator to confirm it, but no one "
+            "can "
+            "answer here: run it at a terminal, or add --yes for an unattended run on the virtual "
+            "cell"
         )
     session = _session(args)
     if args.dry_run:
@@ -218,8 +222,10 @@ def _session(args: argparse.Namespace) -> RunSession:
 def summary_lines(report: dict) -> list[str]:
     """What the operator reads at the end of the run."""
     lines = [
-        f"run {report['run_id']}: {report['measurements']} measurements, {report['failed']} failed, "
-        f"{report['ik_failures']} IK failures, {report['clearance_violations']} clearance violations"
+        f"run {report['run_id']}: {report['measurements']} measurements, {report['failed']} "
+        f"failed, "
+        f"{report['ik_failures']} IK failures, {report['clearance_violations']} clearance "
+        f"violations"
     ]
     for s in report["stations"]:
         holes = (
@@ -228,8 +234,10 @@ def summary_lines(report: dict) -> list[str]:
             else ""
         )
         lines.append(
-            f"  {s['platform_position']} at lift {s['lift_height_mm']:.0f} mm: {s['automatic']} automatic + "
-            f"{s['manual']} manual, coverage {100 * s['coverage_auto']:.1f} % after the automatic poses, "
+            f"  {s['platform_position']} at lift {s['lift_height_mm']:.0f} mm: {s['automatic']} "
+            f"automatic + "
+            f"{s['manual']} manual, coverage {100 * s['coverage_auto']:.1f} % after the automatic "
+            f"poses, "
             f"{100 * s['coverage']:.1f} % after all{holes}"
         )
     lines += [f"  pose {index} failed: {reason}" for index, reason in report["failures"].items()]

@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
             calibration = HeadCalibration.load(args.calibration)
         else:
             print(
-                f"{args.calibration} does not exist: calibrating the head first ({args.views} views)",
+                f"{args.calibration} does not exist: calibrating the head first ({args.views} "
+                f"views)",
                 file=sys.stderr,
             )
             calibration = calibrate_head_job(

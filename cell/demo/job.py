@@ -1,14 +1,8 @@
 """`cell demo`: the main job on the virtual cell, stage by stage, ending in report.json.
 
-Stages so far: calibrate the head from board views; calibrate the head's pose on the flange
-(hand-eye) from 20 arm poses round the same board, and measure how far neighbouring
-measurements are apart before ICP; calibrate colour from the ColorChecker; capture one
-measurement of the demo section (its pose record built with the hand-eye calibration) and
-check it from its images; decode it with that calibration and colour every point; the colour
-check's figures; then a run of the demo section at its first station (25 automatic poses
-and manual ones for the holes their coverage left) into ``out/archive``; last, the nightly
-alignment of that day (`cell align`). Figures against the virtual truth are marked
-``virtual_cell_*`` (the alignment's ``rms_before_mm`` and ``rms_after_mm`` too).
+Stages: calibrate the head, hand-eye and colour; capture and decode one measurement; check
+colour; run the demo section's first station; align its day. Figures against the virtual truth
+are marked ``virtual_cell_*``, except the alignment's ``rms_before_mm`` and ``rms_after_mm``.
 """
 
 from __future__ import annotations
@@ -76,6 +70,8 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
         colour_calibration = _calibrate_colour(
             devices, site, cell.stagehand, calibration, hand_eye, out, report
         )
+        # one measurement of the demo section, its pose record built with the hand-eye
+        # calibration, checked from its images
         capture, folder = take_capture(
             devices,
             site,
@@ -111,6 +107,7 @@ def run_demo(site_path: Path, out: Path, *, scale: float, seed: int | None) -> d
 def _calibrate(
     devices: CellDevices, site: Site, stagehand: Stagehand, out: Path, report: dict
 ) -> HeadCalibration:
+    """The head calibrated from :data:`CALIBRATION_VIEWS` views of the ChArUco board."""
     started = time.monotonic()
     calibration = calibrate_head_job(
         devices,
@@ -138,6 +135,8 @@ def _calibrate_hand_eye(
     out: Path,
     report: dict,
 ) -> HandEyeCalibration:
+    """The head's pose on the flange (hand-eye) from arm poses round the same board, and how
+    far neighbouring measurements are apart before ICP (against the virtual truth)."""
     started = time.monotonic()
     hand_eye = calibrate_hand_eye_job(
         devices, site, head, section=DEMO_SECTION, place_board=cell.stagehand.place_charuco
@@ -169,6 +168,7 @@ def _calibrate_colour(
     out: Path,
     report: dict,
 ) -> ColourCalibration:
+    """Colour calibrated from the ColorChecker."""
     started = time.monotonic()
     calibration = calibrate_colour_job(
         devices,
@@ -199,6 +199,7 @@ def _colour_check(
     hand_eye: HandEyeCalibration,
     report: dict,
 ) -> None:
+    """The colour check's figures (:func:`cell.checks.colour.run_colour_check`)."""
     started = time.monotonic()
     figures = run_colour_check(
         devices,
@@ -224,6 +225,8 @@ def _decode(
     scan_path: Path,
     report: dict,
 ) -> None:
+    """Decode the capture in ``folder`` with the head calibration, colour every point, and
+    score its relief against the virtual truth."""
     started = time.monotonic()
     capture = read_capture(folder)
     scan, maps = decode_capture(capture, calibration)
@@ -232,6 +235,7 @@ def _decode(
         np.asarray(pose["T_base_flange_reported"]), np.asarray(pose["T_flange_head"])
     )
     scan = scan.with_colour(scan_colour(capture, scan, colour_calibration, calibration, lights).lab)
+    assert scan.lab is not None  # with_colour just set it
     scan_path.parent.mkdir(parents=True, exist_ok=True)
     scan.save_ply(scan_path)
     report["stages"]["decode"] = {
@@ -303,7 +307,8 @@ def _run_section(
 def _align_section(archive: Path, referee: Referee, report: dict) -> None:
     """The nightly job on the run's day (`cell align`, a local Dask cluster), scored against
     the virtual truth: how far apart overlapping measurements put the same surface before
-    and after alignment (``rms_before_mm``, ``rms_after_mm``)."""
+    and after alignment (``rms_before_mm``, ``rms_after_mm``: against the virtual truth too,
+    though not named ``virtual_cell_*``)."""
     started = time.monotonic()
     day = next(iter(report["stages"]["run_section"]["virtual_cell_T_room_head"]))[:8]
     with AlignmentCluster() as cluster:

@@ -18,8 +18,8 @@ def summary_lines(report: dict) -> list[str]:
         )
         lines.append(f"{name}         {parts}")
         lines.append(
-            f"             usable pixels: {100 * camera['usable_fraction_any_exposure']:.1f}% with HDR, "
-            f"{100 * camera['usable_fraction_best_single']:.1f}% best single exposure"
+            f"             usable pixels: {100 * camera['usable_fraction_any_exposure']:.1f}% with "
+            f"HDR, {100 * camera['usable_fraction_best_single']:.1f}% best single exposure"
         )
     calibration = report["stages"]["calibrate_head"]
     lines.insert(
@@ -31,19 +31,22 @@ def summary_lines(report: dict) -> list[str]:
     decoded = report["stages"]["decode"]
     relief = decoded["virtual_cell_relief"]
     lines.append(
-        f"scan         {decoded['scan']}  ({decoded['points']} points in {decoded['duration_s']:.1f} s)"
+        f"scan         {decoded['scan']}  ({decoded['points']} points in "
+        f"{decoded['duration_s']:.1f} s)"
     )
     lines.append(
         f"             against the true relief: RMS {1000 * relief['relief_rms_mm']:.0f} um, bias "
-        f"{1000 * relief['relief_mean_mm']:.0f} um, {relief['outlier_fraction']:.1e} beyond 0.2 mm; after a rigid "
-        f"fit of {1000 * relief['fit_shift_mm']:.0f} um / {relief['fit_rotation_deg']:.3f} deg (the head-frame datum): "
-        f"RMS {1000 * relief['relief_rms_fitted_mm']:.0f} um"
+        f"{1000 * relief['relief_mean_mm']:.0f} um, {relief['outlier_fraction']:.1e} beyond 0.2 "
+        f"mm; after a rigid fit of {1000 * relief['fit_shift_mm']:.0f} um / "
+        f"{relief['fit_rotation_deg']:.3f} deg (the head-frame datum): RMS "
+        f"{1000 * relief['relief_rms_fitted_mm']:.0f} um"
     )
     colour = report["stages"]["colour_check"]
     lines.append(
         f"colour       held-out CIE 2017 samples {colour['heldout_mean_de2000']:.2f} mean / "
-        f"{colour['heldout_max_de2000']:.2f} max dE2000 (camera floor {colour['floor_mean_de2000']:.2f}); "
-        f"highlights {colour['specular_mean_de2000']:.2f}; overlap consistency {colour['consistency_median_de2000']:.2f}"
+        f"{colour['heldout_max_de2000']:.2f} max dE2000 (camera floor "
+        f"{colour['floor_mean_de2000']:.2f}); highlights {colour['specular_mean_de2000']:.2f}; "
+        f"overlap consistency {colour['consistency_median_de2000']:.2f}"
     )
     lines.append(
         f"             by finish (highlights / consistency): {_finish_figures(colour)}"
@@ -56,8 +59,9 @@ def summary_lines(report: dict) -> list[str]:
     errors = capture["virtual_cell_pose_errors"]
     lines.append(
         f"pose chain   head off its believed pose by {errors['head_in_room_error_mm']:.1f} mm "
-        f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} mm, "
-        f"hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a platform position)"
+        f"(platform {errors['platform_error_mm']:.1f} mm, arm {errors['arm_flange_error_mm']:.2f} "
+        f"mm, hand-eye {errors['hand_eye_error_mm']:.2f} mm; the platform's error is common to a "
+        "platform position)"
     )
     lines += _run_lines(report) + _align_lines(report)
     lines.append(f"report       {report['report']}  (in {report['duration_s']:.0f} s)")
@@ -68,11 +72,14 @@ def _run_lines(report: dict) -> list[str]:
     """The section run's lines of the summary."""
     run = report["stages"]["run_section"]
     return [
-        f"run          {run['run_id']}: {run['automatic_poses']} automatic + {run['manual_poses']} manual poses, "
-        f"{report['measurements']} measurements in {run['duration_s']:.0f} s; coverage {100 * report['coverage_auto']:.1f} % "
-        f"after the automatic poses, {100 * report['coverage']:.1f} % after the manual ones",
-        f"             {report['ik_failures']} IK failures, {report['clearance_violations']} clearance violations; the head's "
-        f"true clearance at least {run['virtual_cell_min_clearance_mm']:.0f} mm ({run['clearance_required_mm']:.0f} mm required)",
+        f"run          {run['run_id']}: {run['automatic_poses']} automatic + {run['manual_poses']} "
+        f"manual poses, {report['measurements']} measurements in {run['duration_s']:.0f} s; "
+        f"coverage {100 * report['coverage_auto']:.1f} % after the automatic poses, "
+        f"{100 * report['coverage']:.1f} % after the manual ones",
+        f"             {report['ik_failures']} IK failures, {report['clearance_violations']} "
+        "clearance violations; the head's true clearance at least "
+        f"{run['virtual_cell_min_clearance_mm']:.0f} mm ({run['clearance_required_mm']:.0f} mm "
+        "required)",
     ]
 
 
@@ -81,11 +88,14 @@ def _align_lines(report: dict) -> list[str]:
     align = report["stages"]["align"]
     flagged, left = (sum(s[key] for s in align["stations"]) for key in ("flagged", "left_in_place"))
     return [
-        f"alignment    {align['output']}: overlapping measurements {1000 * report['rms_before_mm']:.0f} um RMS apart before, "
-        f"{1000 * report['rms_after_mm']:.0f} um after ({1000 * align['rms_after_off_surface_mm']:.0f} off the surface, "
-        f"{1000 * align['rms_after_along_surface_mm']:.0f} along it; {align['pairs']} pairs, virtual truth, in the frame of the head "
-        f"calibration, {1000 * align['head_datum_mm']:.0f} um / {align['head_datum_deg']:.3f} deg off the mechanical head's); "
-        f"{flagged} flagged, {left} of them left where the cell put them; in {align['duration_s']:.0f} s",
+        f"alignment    {align['output']}: overlapping measurements "
+        f"{1000 * report['rms_before_mm']:.0f} um RMS apart before, "
+        f"{1000 * report['rms_after_mm']:.0f} um after "
+        f"({1000 * align['rms_after_off_surface_mm']:.0f} off the surface, "
+        f"{1000 * align['rms_after_along_surface_mm']:.0f} along it; {align['pairs']} pairs, "
+        f"virtual truth, in the frame of the head calibration, {1000 * align['head_datum_mm']:.0f} "
+        f"um / {align['head_datum_deg']:.3f} deg off the mechanical head's); {flagged} flagged, "
+        f"{left} of them left where the cell put them; in {align['duration_s']:.0f} s",
         f"model        {report['model']['ply']}, {report['model']['e57']}",
     ]
 
@@ -94,12 +104,15 @@ def _hand_eye_lines(hand_eye: dict) -> list[str]:
     """The hand-eye stage's lines of the summary."""
     neighbours = hand_eye["virtual_cell_neighbours"]
     return [
-        f"hand-eye     {hand_eye['calibration']}  ({hand_eye['poses']} poses, board spread {hand_eye['board_spread_mm']:.2f} mm, "
-        f"reprojection RMS {hand_eye['reprojection_rms_px']:.3f} px; against the truth "
-        f"{hand_eye['virtual_cell_translation_error_mm']:.2f} mm / {hand_eye['virtual_cell_rotation_error_deg']:.3f} deg)",
-        f"             neighbouring measurements before ICP: {neighbours['pre_icp_misalignment_rms_mm']:.2f} mm RMS "
-        f"(nominal hand-eye {neighbours['pre_icp_misalignment_nominal_hand_eye_rms_mm']:.2f} mm; the arm alone, with the "
-        f"true hand-eye, {neighbours['pre_icp_misalignment_true_hand_eye_rms_mm']:.2f} mm)",
+        f"hand-eye     {hand_eye['calibration']}  ({hand_eye['poses']} poses, board spread "
+        f"{hand_eye['board_spread_mm']:.2f} mm, reprojection RMS "
+        f"{hand_eye['reprojection_rms_px']:.3f} px; against the truth "
+        f"{hand_eye['virtual_cell_translation_error_mm']:.2f} mm / "
+        f"{hand_eye['virtual_cell_rotation_error_deg']:.3f} deg)",
+        "             neighbouring measurements before ICP: "
+        f"{neighbours['pre_icp_misalignment_rms_mm']:.2f} mm RMS (nominal hand-eye "
+        f"{neighbours['pre_icp_misalignment_nominal_hand_eye_rms_mm']:.2f} mm; the arm alone, with "
+        f"the true hand-eye, {neighbours['pre_icp_misalignment_true_hand_eye_rms_mm']:.2f} mm)",
     ]
 
 

@@ -1,15 +1,5 @@
-"""The robot arm interface.
-
-Units are the project's: millimetres and 4x4 transforms ``T_base_flange`` (flange frame to
-robot base frame), joints in radians. A real UR driver converts to ur-rtde's metres and
-rotation vectors at its edge (:mod:`cell.devices.ur_pose`).
-
-Facts the interface is designed around (ur-rtde 1.6): a blocking move returns False, with no
-exception, on a protective stop; the constructors hold the GIL during a handshake without a
-timeout, and a dropped connection has crashed the process. The real driver therefore runs
-ur-rtde in a separate supervised process and turns every False, silence or crash into one of
-the errors below. Moves take a :class:`planning.safety.CheckedPose` only: no pose reaches the
-arm unless reach, joint limits and wall clearance were checked.
+"""The robot arm interface, in the project's units: ``T_base_flange`` (4, 4) mm (flange frame to
+robot base frame), joints in radians. The arm moves only to checked poses.
 """
 
 from __future__ import annotations
@@ -40,11 +30,21 @@ class UnreachablePoseError(DeviceError):
 
 
 class Arm(Device):
-    """A six-axis arm carrying the head on its flange."""
+    """A six-axis arm carrying the head on its flange. A real UR driver converts to ur-rtde's
+    metres and rotation vectors at its edge (:mod:`cell.devices.ur_pose`).
+
+    The interface is designed around ur-rtde's traps (docs/library-traps.md "Universal Robots
+    and ur-rtde (1.6.5)"): a blocking move returns False, with no exception, on a protective
+    stop; the constructors hold the GIL during a handshake without a timeout, and a dropped
+    connection has crashed the process. The real driver therefore runs ur-rtde in a separate
+    supervised process and turns every False, silence or crash into one of this module's
+    errors."""
 
     @abc.abstractmethod
     def move_to(self, pose: CheckedPose, *, speed_fraction: float = 0.25) -> None:
-        """Move in joint space to ``pose.joints_rad`` and block until it arrives.
+        """Move in joint space to ``pose.joints_rad`` and block until it arrives. Only a
+        :class:`planning.safety.CheckedPose` is taken: no pose reaches the arm unless reach,
+        joint limits and wall clearance were checked.
 
         Raises :class:`ProtectiveStopError` if the arm stops on the way,
         :class:`UnreachablePoseError` if the controller refuses the target.

@@ -1,12 +1,6 @@
-"""Conversions between the project's ``T_base_flange`` and ur-rtde's pose vectors.
-
-ur-rtde (like the UR controller) uses ``[x, y, z, rx, ry, rz]``: position in metres and a
-rotation vector (axis times angle, radians), in the robot base frame. The project uses 4x4
-transforms in millimetres. Only the real UR driver calls these, at its edge.
-
-Mixed units are the classic silent failure here (a pose in mm read as metres puts the arm
-kilometres away, or a 4x4 in metres puts the flange inside the base), so both directions
-refuse values no UR arm can have.
+"""Conversions between the project's ``T_base_flange`` (4, 4) mm and ur-rtde's pose vectors, at the
+real UR driver's edge. Mixed units fail silently, so both directions refuse values no UR arm can
+have.
 """
 
 from __future__ import annotations
@@ -23,7 +17,8 @@ MIN_FLANGE_DISTANCE_MM = 5.0
 
 
 def T_from_ur_pose(pose: Sequence[float]) -> np.ndarray:
-    """``T_base_flange`` (4, 4) float64, mm, from a UR pose ``[x, y, z, rx, ry, rz]`` (m, rad).
+    """``T_base_flange`` (4, 4) float64, mm, from a UR pose ``[x, y, z, rx, ry, rz]``: position
+    in metres and a rotation vector (axis times angle, radians), in the robot base frame.
 
     Raises ValueError for a pose that is not 6 finite numbers or whose position is farther
     than 5 m from the base (a pose in millimetres passed where metres belong).

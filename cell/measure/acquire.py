@@ -1,9 +1,5 @@
 """One measurement: the fringe sequence at every exposure, then one colour image with every
 light off (the room's ambient light, to subtract) and one per light.
-
-Works on any :class:`cell.devices.bundle.CellDevices`, real or virtual. Both cameras are
-triggered together (two threads, as two real cameras expose at once). However it ends, the
-projector and every light are switched off.
 """
 
 from __future__ import annotations
@@ -13,6 +9,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -40,7 +37,7 @@ class MeasurementSettings:
     sequence: SequenceSpec = SequenceSpec()
     colour_exposures_ms: tuple[float, ...] = (150.0, 600.0)
     colour_lights: tuple[str, ...] | None = None
-    axes: tuple[str, ...] = ("x",)
+    axes: tuple[Literal["x", "y"], ...] = ("x",)
 
     def frames(self, projector_size: tuple[int, int]) -> tuple[PatternFrame, ...]:
         """The projected sequence: each axis's phase and Gray frames, one white, one black."""
@@ -64,7 +61,9 @@ def _capture_both(
 def acquire(
     devices: CellDevices, settings: MeasurementSettings, *, progress: Progress | None = None
 ) -> RawCapture:
-    """Run one measurement and return it in memory (not yet written)."""
+    """Run one measurement on ``devices`` (real or virtual) and return it in memory (not yet
+    written). Both cameras are triggered together (two threads, as two real cameras expose at
+    once). However it ends, the projector and every light are switched off."""
     frames = settings.frames(devices.projector.resolution)
     lights = devices.lights.names if settings.colour_lights is None else settings.colour_lights
     total = len(frames) * len(settings.exposures_ms) + (
@@ -87,7 +86,16 @@ def acquire(
     return RawCapture(metadata, records, images)
 
 
-def _fringe_images(pool, devices, settings, frames, images, records, progress, total) -> int:  # type: ignore[no-untyped-def]
+def _fringe_images(
+    pool: ThreadPoolExecutor,
+    devices: CellDevices,
+    settings: MeasurementSettings,
+    frames: tuple[PatternFrame, ...],
+    images: dict[str, np.ndarray],
+    records: list[FrameRecord],
+    progress: Progress | None,
+    total: int,
+) -> int:
     done = 0
     for e, exposure in enumerate(settings.exposures_ms):
         for index in range(len(frames)):
@@ -106,7 +114,17 @@ def _fringe_images(pool, devices, settings, frames, images, records, progress, t
     return done
 
 
-def _colour_images(pool, devices, settings, lights, images, records, progress, done, total) -> None:  # type: ignore[no-untyped-def]
+def _colour_images(
+    pool: ThreadPoolExecutor,
+    devices: CellDevices,
+    settings: MeasurementSettings,
+    lights: tuple[str, ...],
+    images: dict[str, np.ndarray],
+    records: list[FrameRecord],
+    progress: Progress | None,
+    done: int,
+    total: int,
+) -> None:
     for light in ((None,) + tuple(lights)) if lights else ():
         if light is not None:
             devices.lights.switch_on(light)

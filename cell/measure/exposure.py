@@ -1,9 +1,5 @@
-"""Choosing the HDR exposures for what stands in front of the head (auto-exposure).
-
-The design's exposures (50, 200, 500 ms) span the dark and glossy decoration of a room. A
-bright, uniform object such as a white calibration artefact is better served by a ladder
-fitted to it: the shortest exposure keeps the brightest pixels just below saturation, so the
-fringe modulation and with it the phase accuracy are as high as the sensor allows.
+"""Choosing the HDR exposures for what stands in front of the head (auto-exposure): the shortest
+keeps the object's brightest pixels just below saturation.
 """
 
 from __future__ import annotations
@@ -39,7 +35,12 @@ def auto_exposures(
     """Exposures (ms) ``shortest * ladder``: ``shortest`` brings the BRIGHT_PERCENTILE of the
     full-white image of the brighter camera (within each camera's ``regions`` entry, if
     given: where the object is) to TARGET_FRACTION of full scale. The projector is off
-    again afterwards, whatever happens."""
+    again afterwards, whatever happens.
+
+    The design's exposures (:class:`cell.measure.acquire.MeasurementSettings`) span the dark and
+    glossy decoration of a room; a bright, uniform object such as a white calibration artefact
+    is better served by a ladder fitted to it, so that the fringe modulation, and with it the
+    phase accuracy, is as high as the sensor allows."""
     width, height = devices.projector.resolution
     try:
         devices.lights.all_off()

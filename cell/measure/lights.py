@@ -1,10 +1,5 @@
-"""Where the six measuring lights are in the head frame of one measurement.
-
-The head lights are fixed to the head; the column lights stand on the lift carriage in the
-arm base frame, so their place relative to the head follows the arm pose:
-``T_head_base = inv(T_base_flange @ T_flange_head)``. Positions are the design's (cell and
-head design); a light a few millimetres off changes its irradiance at 0.5-2 m by well
-under 1 %.
+"""Where the six measuring lights are in the head frame of one measurement: the head lights are
+fixed to the head, the column lights follow the arm pose.
 """
 
 from __future__ import annotations
@@ -40,7 +35,12 @@ def lights_in_head(
     cell: CellDesign = NOMINAL_CELL,
 ) -> dict[str, LightGeometry]:
     """Each light by name, in the head frame, for the arm at ``T_base_flange`` (4, 4) with
-    the head mounted at ``T_flange_head`` (4, 4), mm."""
+    the head mounted at ``T_flange_head`` (4, 4), mm.
+
+    The column lights stand on the lift carriage in the arm base frame:
+    ``T_head_base = inv(T_base_flange @ T_flange_head)``. Positions are the design's (cell and
+    head design); a light a few millimetres off changes its irradiance at 0.5-2 m by well under
+    1 %."""
     T_head_base = np.linalg.inv(T_base_flange @ T_flange_head)
     placements = (
         cell.head_lights(head.head_lights_mm, head.working_distance_mm) + cell.column_lights()

@@ -1,6 +1,6 @@
-"""Per-point colour of a decoded measurement: every point gets XYZ and CIELab from the six
-lights' images of the camera that measured it (see :mod:`scancolour.point_colour_reference`; computed
-by the compiled :func:`scancolour.point_colour.colour_points`)."""
+"""Per-point colour of a decoded measurement: every point gets XYZ and CIELab from the six lights'
+images of the camera that measured it (see :mod:`scancolour.point_colour_reference`; computed by
+the compiled :func:`scancolour.point_colour.colour_points`)."""
 
 from __future__ import annotations
 
@@ -37,7 +37,8 @@ def colour_images(
     ambients = {r.exposure_ms: r for r in capture.select(camera=camera, kind="ambient")}
     if not ambients:
         raise ColourCaptureError(
-            f"capture has no ambient frame for {camera}: colour needs it (measure again with this version)"
+            f"capture has no ambient frame for {camera}: colour needs it (measure again with this "
+            f"version)"
         )
     exposures = sorted(ambients)
     by_light: dict[str, dict[float, FrameRecord]] = {}
@@ -46,7 +47,8 @@ def colour_images(
     for light, records in by_light.items():
         if sorted(records) != exposures:
             raise ColourCaptureError(
-                f"{camera} under {light} has colour exposures {sorted(records)} ms but ambient frames at "
+                f"{camera} under {light} has colour exposures {sorted(records)} ms but ambient "
+                f"frames at "
                 f"{exposures} ms; the capture is incomplete (measure again)"
             )
     files = [ambients[e].file for e in exposures] + [
@@ -105,7 +107,8 @@ def _colour_rows(
     missing = [p.light for p in pairs if p.light not in camera_images]
     if missing:
         raise ColourCaptureError(
-            f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated lights"
+            f"capture has no {name} image under {', '.join(missing)}; colour needs all calibrated "
+            f"lights"
         )
     return colour_points(
         scan.points[rows],

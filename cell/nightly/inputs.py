@@ -1,13 +1,11 @@
-"""Alignment's inputs from the archive: a day's measurements by station (platform position
-and lift height; automatic, then manual, each in time order), and one measurement read as
-alignment's cloud: its valid points in the room frame as the cell believed it (the record's
-``T_room_head``), normals, point spacing and the texture feature (kept in the job's work
-folder once computed, so a resumed job does not compute it again)."""
+"""Alignment's inputs from the archive: a day's valid measurements by station, and one
+measurement read as alignment's cloud in the room frame as the cell believed it."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,7 +17,8 @@ from headdriver.scan import Scan
 
 @dataclass(frozen=True)
 class StationInputs:
-    """One station's valid measurements of the day (folders, in time order)."""
+    """One station's valid measurements of the day (folders: automatic, then manual, each in
+    time order)."""
 
     platform_position: str
     lift_height_mm: float
@@ -41,7 +40,8 @@ def day_inputs(archive: Path, day: str) -> list[StationInputs]:
     taken; failed measurements are left out. ArchiveError when the day holds none."""
     if not (Path(archive) / day).is_dir():
         raise ArchiveError(
-            f"{Path(archive) / day}: no measurements of day {day} in this archive (`cell archive ls {archive}` lists them)"
+            f"{Path(archive) / day}: no measurements of day {day} in this archive "
+            f"(`cell archive ls {archive}` lists them)"
         )
     grouped: dict[tuple[str, float], dict[str, list[Path]]] = {}
     for folder in measurements(archive, day):
@@ -62,15 +62,26 @@ def day_inputs(archive: Path, day: str) -> list[StationInputs]:
     return sorted(stations, key=lambda s: min(f.name for f in s.folders))
 
 
-def measurement_cloud(folder: Path, feature_cache: Path | None = None) -> tuple[Cloud, np.ndarray]:
+class PlacedCloud(NamedTuple):
+    """A measurement's cloud in the believed room frame, and the ``T_room_head`` (4, 4) that
+    put it there."""
+
+    cloud: Cloud
+    T_room_head: np.ndarray
+
+
+def measurement_cloud(folder: Path, feature_cache: Path | None = None) -> PlacedCloud:
     """(cloud in the believed room frame, ``T_room_head`` (4, 4) it was put there with) of the
-    measurement in ``folder``; points without a normal are left out. The texture feature is
-    read from ``feature_cache`` (a .npy file) when it is there, and written to it when not.
-    ArchiveError for a failed measurement (it has no points)."""
+    measurement in ``folder``: its valid points with their normals, point spacing and texture
+    feature; points without a normal are left out. The texture feature is read from
+    ``feature_cache`` (a .npy file in the job's work folder) when it is there, and written to it
+    when not, so that a resumed job does not compute it again. ArchiveError for a failed
+    measurement (it has no points)."""
     record = read_record(folder)
     if record["status"] != "ok":
         raise ArchiveError(
-            f"{folder}: a failed measurement has no points to align ({record.get('failure', 'no reason recorded')})"
+            f"{folder}: a failed measurement has no points to align "
+            f"({record.get('failure', 'no reason recorded')})"
         )
     T = np.asarray(record["pose"]["T_room_head"], dtype=float)
     scan = Scan.load_ply(Path(folder) / POINTS)
@@ -83,12 +94,13 @@ def measurement_cloud(folder: Path, feature_cache: Path | None = None) -> tuple[
     first = int(camera.min())
     spacing = grid_spacing_mm(points[camera == first], pixel[camera == first])
     feature = _feature(points, scan, keep, feature_cache, {first: spacing})
-    return Cloud(
+    cloud = Cloud(
         points @ T[:3, :3].T + T[:3, 3],
         scan.normals[keep].astype(np.float64) @ T[:3, :3].T,
         feature,
         spacing,
-    ), T
+    )
+    return PlacedCloud(cloud, T)
 
 
 def _feature(

@@ -1,13 +1,5 @@
-"""`cell align ARCHIVE --day YYYYMMDD`: the nightly alignment of a day's measurements.
-
-Per station (platform position and lift height), on Dask: the automatic sequence one by
-one, the pose graph's edges (in parallel), then the refinement and the manual measurements
-attached; then the stations joined into one model; then the aligned nodes written, the model
-exported (PLY and E57 with per-scan poses) and the report. The job works in a hidden folder
-``aligned/.YYYYMMDD.partial/`` (its ``.work/`` keeps every finished step) renamed to
-``aligned/YYYYMMDD/`` at the end: interrupted, it resumes from its last finished step; run
-again on the same measurements, it does nothing and returns the report; run on a day that
-gained measurements since, it writes the next revision (``YYYYMMDD-2``) beside the first.
+"""`cell align ARCHIVE --day YYYYMMDD`: the nightly alignment of a day's measurements into
+``aligned/YYYYMMDD/``; interrupted, it resumes from its last finished step (:func:`align_day`).
 """
 
 from __future__ import annotations
@@ -35,7 +27,7 @@ INPUTS = "inputs.json"
 
 def _inputs_record(archive: Path, stations: list[StationInputs]) -> list[dict]:
     """Every input measurement with its points' SHA-256 (hashed in threads: hashlib lets go of
-    the GIL, and the bench's 25 files took 2.2 s in one)."""
+    the GIL while it hashes)."""
     folders = [f for s in stations for f in s.folders]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as threads:
         digests = list(threads.map(sha256_of, [f / "points.ply" for f in folders]))
@@ -87,7 +79,17 @@ def align_day(
     export: bool = True,
     progress: Callable[[str, int, int, str], None] | None = None,
 ) -> dict:
-    """Align ``day``'s measurements of ``archive`` (see the module's docstring); the report."""
+    """Align ``day``'s measurements of ``archive``; the report.
+
+    Per station (platform position and lift height), on Dask: the automatic sequence one by
+    one, the pose graph's edges (in parallel), then the refinement and the manual measurements
+    attached; then the stations joined into one model; then the aligned nodes written, the
+    model exported (PLY and E57 with per-scan poses) and the report. The job works in a hidden
+    folder ``aligned/.YYYYMMDD.partial/`` (its ``.work/`` keeps every finished step) renamed to
+    ``aligned/YYYYMMDD/`` at the end: interrupted, it resumes from its last finished step; run
+    again on the same measurements, it does nothing and returns the report; run on a day that
+    gained measurements since, it writes the next revision (``YYYYMMDD-2``) beside the first.
+    """
     started = time.monotonic()
     archive = Path(archive)
     stations = day_inputs(archive, day)

@@ -1,18 +1,13 @@
-"""The nightly job's last alignment step on a day of several stations: the model's pose graph
-(:mod:`alignment.model_graph`) over every automatic measurement of the stations whose join
-held, with each station's own edges and every pair that overlaps across two stations, each
-such pair aligned on the job's workers from where the joins put the two.
-
-A station whose join was flagged keeps its own alignment (not joined). A manual measurement
-moves with the automatic measurement of its station nearest to it. The report's join keeps
-the number of pairs across stations used (``pairs_across_stations``).
-"""
+"""The nightly job's last step on a day of several stations: the model's pose graph
+(:mod:`alignment.model_graph`) over the joined stations' automatic measurements, with the pairs
+that overlap across stations. A station whose join was flagged keeps its own alignment."""
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +17,15 @@ from alignment.pose_graph import PairEdge, pairs_of_summaries
 from alignment.station import StationAlignment
 from cell.nightly import tasks as align_tasks
 from cell.nightly.inputs import StationInputs
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+Member = tuple[int, int]
+"""(station, measurement): a measurement by its station's index and its index in the station's
+folders (automatic, then manual)."""
+Summary = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""A measurement's :func:`alignment.pose_graph.overlap_summary`."""
 
 logger = logging.getLogger("scancell.cell")
 
@@ -40,15 +44,21 @@ def _nearest(sample: np.ndarray, candidates: list[tuple[int, np.ndarray]]) -> in
 
 
 def model_graph(
-    client,
+    client: Client,
     stations: list[StationInputs],
     results: list[StationAlignment],
     joins: list[dict | None],
-    work: Path,  # type: ignore[no-untyped-def]
+    work: Path,
     say: Callable[[str, int, int, str], None],
 ) -> tuple[list[dict | None], dict[str, np.ndarray]]:
-    """``joins`` with the pairs across stations each used, and every joined measurement's
-    correction in the model (folder -> ``T_aligned_measured`` (4, 4))."""
+    """``joins`` with the pairs across stations each used (``pairs_across_stations``), and every
+    joined measurement's correction in the model (folder -> ``T_aligned_measured`` (4, 4)).
+
+    The graph holds every automatic measurement of the stations whose join held, with each
+    station's own edges and every pair that overlaps across two stations, each such pair
+    aligned on the job's workers from where the joins put the two. A station whose join was
+    flagged keeps its own alignment (not joined). A manual measurement moves with the automatic
+    measurement of its station nearest to it."""
     placed = [np.eye(4) if join is None else np.asarray(join["T_model_station"]) for join in joins]
     joined = _joined(joins)
     members = [
@@ -109,7 +119,15 @@ def model_graph(
     return counted, _per_folder(stations, members, auto, summaries, in_model, final)
 
 
-def _edges_across(client, stations, auto, summaries, placements, work, say) -> list[PairEdge]:  # type: ignore[no-untyped-def]
+def _edges_across(
+    client: Client,
+    stations: list[StationInputs],
+    auto: list[Member],
+    summaries: dict[Member, Summary],
+    placements: list[np.ndarray],
+    work: Path,
+    say: Callable[[str, int, int, str], None],
+) -> list[PairEdge]:
     """The pose-graph edges of every pair of automatic measurements (nodes ``auto``, each
     where ``placements`` (4, 4) put it in the model) that overlap across two stations,
     aligned on the workers from there."""
@@ -141,9 +159,17 @@ def _edges_across(client, stations, auto, summaries, placements, work, say) -> l
     return across
 
 
-def _per_folder(stations, members, auto, summaries, in_model, final) -> dict[str, np.ndarray]:  # type: ignore[no-untyped-def]
+def _per_folder(
+    stations: list[StationInputs],
+    members: list[Member],
+    auto: list[Member],
+    summaries: dict[Member, Summary],
+    in_model: dict[Member, np.ndarray],
+    final: tuple[np.ndarray, ...],
+) -> dict[str, np.ndarray]:
     """Each member's correction in the model: an automatic one its node's, a manual one where
-    its join and station put it (``in_model``), moved as the station's nearest automatic one was."""
+    its join and station put it (``in_model``), moved as the station's nearest automatic one
+    was."""
     by_node = dict(zip(auto, final, strict=True))
     result = {}
     for k, m in members:

@@ -1,12 +1,6 @@
 """The aligned nodes the nightly job writes: ``ARCHIVE/aligned/YYYYMMDD/`` mirrors the day's
-tree (``<platform position>/lift-<height>mm/{auto,manual}/<measurement id>/``). Each aligned
-measurement is a measurement record like the original's, with ``pose.T_room_head`` the
-aligned pose, the pose as measured kept as ``pose.T_room_head_as_measured``, and an
-``alignment`` block (correction, result, the original's path and checksum); its points are
-the original's file, hard-linked (copied where the file system cannot link), since points
-stay in the head frame and only the pose changes. Each station's node has a ``node.json``.
-Writes are atomic (hidden partial folder, renamed); the originals are only read.
-"""
+tree, each aligned measurement a record like the original's with the aligned pose and the
+original's points file. The originals are only read."""
 
 from __future__ import annotations
 
@@ -32,7 +26,14 @@ def write_aligned_measurement(
     node: Path, original: Path, archive: Path, T_aligned_measured: np.ndarray, alignment: dict
 ) -> Path:
     """Write the aligned copy of the measurement ``original`` into ``node`` (its kind's folder
-    of the aligned station) and return it; an existing complete copy is left as it is."""
+    of the aligned station, ``<platform position>/lift-<height>mm/{auto,manual}/``) and return
+    it; an existing complete copy is left as it is.
+
+    The copy's record is the original's with ``pose.T_room_head`` the aligned pose, the pose as
+    measured kept as ``pose.T_room_head_as_measured``, and an ``alignment`` block (correction,
+    result, the original's path and checksum). Its points are the original's file, hard-linked
+    (copied where the file system cannot link), since points stay in the head frame and only
+    the pose changes. The write is atomic (a hidden partial folder, renamed)."""
     record = read_record(original)
     final, partial = node / original.name, node / f".{original.name}.partial"
     if final.is_dir():

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from alignment.results import AlignmentResult
 from alignment.station import StationAlignment
 from cell.archive.export import export_e57, export_ply
 from cell.nightly.inputs import StationInputs
@@ -19,7 +20,13 @@ from headdriver.json_files import write_json_atomic
 MODEL_PLY, MODEL_E57 = "model.ply", "model.e57"
 
 
-def _entry(folder: Path, kind: str, T_aligned: np.ndarray, correction: np.ndarray, result) -> dict:  # type: ignore[no-untyped-def]
+def _entry(
+    folder: Path,
+    kind: str,
+    T_aligned: np.ndarray,
+    correction: np.ndarray,
+    result: AlignmentResult | None,
+) -> dict:
     flagged = "" if result is None else result.flagged
     return {
         "id": folder.name,
@@ -69,6 +76,9 @@ def station_records(
 def _write_nodes(
     archive: Path, partial: Path, report: dict, progress: Callable[[str, int, int, str], None]
 ) -> None:
+    """Every measurement of ``report`` aligned into its station's node in ``partial``
+    (:func:`cell.nightly.nodes.write_aligned_measurement`), and each node's ``node.json`` (its
+    station's record without the measurements)."""
     entries = [(station, e) for station in report["stations"] for e in station["measurements"]]
     for k, (station, entry) in enumerate(entries, start=1):
         node = partial / station["node"] / entry["kind"]
@@ -109,9 +119,9 @@ def finish_output(
         (partial / name).unlink(missing_ok=True)  # a resumed job exports afresh
     say("export", 0, 2, f"{MODEL_PLY} and {MODEL_E57}")
     with ThreadPoolExecutor(max_workers=2) as threads:
-        pool = (
-            executor or threads
-        )  # on the bench's 25 measurements: 16 s each alone, 25 s in two threads, 18 s in two workers
+        # two workers write the two files faster than two threads here, which share the GIL
+        # (bench/align.py measures export_s)
+        pool = executor or threads
         writing = {
             pool.submit(export_ply, partial, partial / MODEL_PLY): MODEL_PLY,
             pool.submit(export_e57, partial, partial / MODEL_E57): MODEL_E57,

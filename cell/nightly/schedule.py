@@ -1,11 +1,6 @@
-"""Running the nightly alignment's tasks (:mod:`cell.nightly.tasks`) on Dask: a local cluster
-on this machine by default, an existing one by its scheduler's address. Every station's
-pose-graph edges (each from where the cell put its two measurements) start at once, spread
-over the workers; each station's graph and manual measurements follow; the
-join waits for all stations, then the model's pose graph over all of them (:mod:`cell.nightly.model`). A finished station is kept in the work folder, so that a resumed job skips it.
-
-Workers read the archive by path: on a cluster of several machines the archive must be
-mounted at the same path on each, and scancell installed there.
+"""Running the nightly alignment's tasks (:mod:`cell.nightly.tasks`) on Dask: a local cluster by
+default, an existing one by its scheduler's address. Workers read the archive by path: on
+several machines it must be mounted at the same path on each, with scancell installed.
 """
 
 from __future__ import annotations
@@ -16,6 +11,7 @@ import pickle
 from collections.abc import Callable
 from concurrent.futures import Executor
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -23,6 +19,9 @@ from alignment.station import StationAlignment, graph_pairs_of
 from cell.nightly import tasks as align_tasks
 from cell.nightly.inputs import StationInputs
 from cell.nightly.model import model_graph
+
+if TYPE_CHECKING:
+    from distributed import Client, LocalCluster
 
 logger = logging.getLogger("scancell.cell")
 CACHE_VERSION = 4
@@ -33,17 +32,17 @@ LOCAL_WORKER_SETTINGS = {
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
-"""Dask settings for the local cluster's workers (a cluster started elsewhere keeps its own).
+"""Dask settings for the local cluster's workers (a cluster started elsewhere keeps its own);
+decision 0019 (docs/decisions/0019-the-local-cluster-runs-quiet-workers.md).
 
 - Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which hands freed memory back to
   the system at once; glibc then also stops raising its threshold for serving large arrays
-  from fresh pages, and every array of a task is faulted in anew. Left unset: a pose-graph
-  edge took 0.89 s with it and 0.65 s without (one process, the bench's measurements).
+  from fresh pages, and every array of a task is faulted in anew. It is left unset.
 - A worker's own periodic work (its statistical profiler every 10 ms, the event loop's health
   check every 20 ms, the memory and system monitors) slows a task's thread of many short
-  numpy calls: the bench's 68 edges took 39-40 s as one task on one worker with Dask's
-  defaults, 36-38 s without the profiler, 28 s with these settings, and 23-25 s in a plain
-  process. Only the dashboard's figures get coarser."""
+  numpy calls; with these settings a worker runs an edge nearly as fast as a plain process.
+  Only the dashboard's figures get coarser. bench/align.py times it with one and two workers.
+"""
 
 
 class AlignmentCluster:
@@ -57,7 +56,8 @@ class AlignmentCluster:
     ) -> None:
         self.scheduler, self.timeout_s = scheduler, timeout_s
         self.requested_workers = workers or min(2, os.cpu_count() or 1)
-        self.client, self._cluster = None, None
+        self.client: Client | None = None
+        self._cluster: LocalCluster | None = None
 
     def connect(self) -> AlignmentCluster:
         import dask
@@ -81,7 +81,8 @@ class AlignmentCluster:
                 self.client = Client(self._cluster, timeout=self.timeout_s)
         except (OSError, TimeoutError) as error:
             raise ConnectionError(
-                f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} within {self.timeout_s:g} s "
+                f"no Dask scheduler answered at {self.scheduler or 'the local cluster'} "
+                f"within {self.timeout_s:g} s "
                 f"({error}); start it (dask scheduler), check the address, or leave --scheduler out"
             ) from error
         return self
@@ -141,10 +142,18 @@ def align_stations(
     progress: Callable[[str, int, int, str], None] | None = None,
 ) -> tuple[list[StationAlignment], list[dict | None], dict[str, np.ndarray]]:
     """Every station's alignment, the joins of stations into the model, and (on a day of
-    several stations) each joined measurement's correction in the model by its folder (see the module)."""
+    several stations) each joined measurement's correction in the model by its folder.
+
+    Every station's pose-graph edges (each from where the cell put its two measurements) start
+    at once, spread over the workers; each station's graph and manual measurements follow; the
+    join waits for all stations, then the model's pose graph over all of them
+    (:mod:`cell.nightly.model`). A finished station is kept in the work folder, so that a
+    resumed job skips it. ``cluster`` is connected (:meth:`AlignmentCluster.connect`)."""
     from distributed import as_completed
 
-    client, say = cluster.client, progress or (lambda *args: None)
+    # connected by the caller; a cast, not an assert: a resumed day of one cached station never
+    # uses the client
+    client, say = cast("Client", cluster.client), progress or (lambda *args: None)
     work, cache = Path(work), Path(work) / "stations"
     cache.mkdir(parents=True, exist_ok=True)
     paths = {s.key: cache / f"{s.key.replace('/', '_')}.pickle" for s in stations}
@@ -160,9 +169,8 @@ def align_stations(
         future.result()  # a measurement that cannot be read stops the job here, with its error
         say("prepare", k, len(prepared), "texture features")
     edges = {}
-    for station in (
-        todo
-    ):  # every station's edges at once: each starts from where the cell put its two measurements
+    # every station's edges at once: each starts from where the cell put its two measurements
+    for station in todo:
         auto = folders[station.key][0]
         pairs = graph_pairs_of([prepared[f].result() for f in auto])
         edges[station.key] = [
@@ -186,17 +194,20 @@ def align_stations(
             "align",
             done,
             len(todo),
-            f"{station.key}: {len(auto)} automatic, {len(manual)} manual, {len(result.flagged)} flagged",
+            f"{station.key}: {len(auto)} automatic, {len(manual)} manual, "
+            f"{len(result.flagged)} flagged",
         )
+    # every station is aligned by now: read from the work folder or aligned above
+    aligned = cast("dict[str, StationAlignment]", results)
     if len(stations) == 1:
-        return [results[stations[0].key]], [None], {}
+        return [aligned[stations[0].key]], [None], {}
     joins = client.submit(
         align_tasks.join_task,
         str(work),
         [list(sum(folders[s.key], [])) for s in stations],
-        [list(results[s.key].corrections) for s in stations],
+        [list(aligned[s.key].corrections) for s in stations],
         platform_moves(stations),
         pure=False,
     ).result()
-    ordered = [results[s.key] for s in stations]
+    ordered = [aligned[s.key] for s in stations]
     return (ordered, *model_graph(client, stations, ordered, joins, work, say))

@@ -1,23 +1,13 @@
 """The nightly alignment's tasks, as Dask runs them on its workers: each takes folder paths
-and small results (corrections, alignment results) and returns small results, so that no
-point cloud travels between processes (FACTS.md).
-
-Preparing a measurement reads it once, keeps its texture feature and its thinned levels
-(:mod:`alignment.levels`) in the job's work folder, and returns its overlap summary; the
-pose graph's edges, the graph and the join then read only the thinned levels, and only
-manual measurements are read whole again. A worker keeps
-what it has read (up to :data:`CACHED_CLOUDS` whole clouds and :data:`CACHED_THINNED`
-thinned ones), since a station's tasks read the same measurements again. The thinned
-levels are always read back from their file, so that every worker computes with the same
-numbers whichever prepared the measurement.
-"""
+and small results and returns small results, so that no point cloud travels between processes
+(docs/library-traps.md, "Dask")."""
 
 from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Callable
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -48,6 +38,9 @@ def thinned_path(work: Path, folder: Path) -> Path:
 
 
 def _kept(cache: OrderedDict[str, Kept], key: str, size: int, read: Callable[[], Kept]) -> Kept:
+    """``cache``'s entry for ``key``, read once and kept among the ``size`` last used: a worker
+    keeps what it has read (up to :data:`CACHED_CLOUDS` whole clouds and :data:`CACHED_THINNED`
+    thinned ones), since a station's tasks read the same measurements again."""
     if key not in cache:
         cache[key] = read()
         while len(cache) > size:
@@ -57,17 +50,18 @@ def _kept(cache: OrderedDict[str, Kept], key: str, size: int, read: Callable[[],
 
 
 def cloud_of(folder: str | Path, work: str | Path) -> Cloud:
-    """A measurement's whole cloud in the room frame as believed (:func:`cell.nightly.inputs.measurement_cloud`), cached in this process."""
+    """A measurement's whole cloud in the room frame as believed
+    (:func:`cell.nightly.inputs.measurement_cloud`), cached in this process."""
     return _kept(
         _clouds,
         str(folder),
         CACHED_CLOUDS,
-        lambda: measurement_cloud(Path(folder), feature_path(Path(work), Path(folder)))[0],
+        lambda: measurement_cloud(Path(folder), feature_path(Path(work), Path(folder))).cloud,
     )
 
 
 def _save_thinned(path: Path, thinned: ThinnedCloud) -> None:
-    arrays = {}
+    arrays: dict[str, Any] = {}  # Any: numpy's stub checks each ** value against allow_pickle
     for voxel, cloud in thinned.levels.items():
         arrays[f"points_{voxel}"], arrays[f"normals_{voxel}"] = (
             cloud.points,
@@ -101,7 +95,9 @@ def _read_thinned(path: Path) -> ThinnedCloud:
 
 
 def thinned_of(folder: str | Path, work: str | Path) -> ThinnedCloud:
-    """A prepared measurement's thinned levels (as :func:`prepare_task` kept them), cached in this process."""
+    """A prepared measurement's thinned levels (as :func:`prepare_task` kept them), cached in
+    this process. They are always read back from their file, so that every worker computes with
+    the same numbers whichever prepared the measurement."""
     return _kept(
         _thinned,
         str(folder),
@@ -111,9 +107,12 @@ def thinned_of(folder: str | Path, work: str | Path) -> ThinnedCloud:
 
 
 def prepare_task(folder: str, work: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Read one measurement, keep its texture feature and its thinned levels; its overlap
-    summary (:func:`alignment.pose_graph.overlap_summary`, where the cell put it), from which
-    the station's pairs are found without reading its points again."""
+    """Read one measurement, keep its texture feature and its thinned levels
+    (:mod:`alignment.levels`) in the job's work folder; its overlap summary
+    (:func:`alignment.pose_graph.overlap_summary`, where the cell put it), from which the
+    station's pairs are found without reading its points again. The pose graph's edges, the
+    graph and the join then read only the thinned levels; only manual measurements are read
+    whole again."""
     cloud, path = cloud_of(folder, work), thinned_path(Path(work), Path(folder))
     if not path.is_file():
         _save_thinned(path, thin(cloud))
@@ -162,8 +161,9 @@ def finish_task(
 def station_cloud(folders: list[str], corrections: list[np.ndarray], work: str) -> Cloud:
     """A station's measurements as aligned, thinned to the main stage's voxels, as one cloud
     that keeps the measurements' own point spacing (as :mod:`alignment.levels` does): declared
-    1 mm apart, the detailed stage's radius widened to 2 mm and the true join of the bench's
-    two lift heights left 0.088 mm RMS (flagged), against 0.044 mm at their own spacing."""
+    at the voxels' spacing, the detailed stage's radius widens with it and a true join of two
+    lift heights comes out worse, flagged (``bench/align.py --stations P1:700 P1:1300``
+    measures such a join)."""
     return merged(
         [
             moved(thinned_of(f, work).levels[tol.MAIN_VOXEL_MM], T)
@@ -178,10 +178,10 @@ def join_task(
     corrections: list[list[np.ndarray]],
     platform_moved: list[bool],
 ) -> list[dict | None]:
-    """Every station after the first joined onto those before it (:func:`alignment.join.join_stations`;
-    ``platform_moved``: per station, whether the platform was moved to it from the one before):
-    per station None (the anchor) or {"T_model_station", "result"}; a flagged join is
-    recorded with the identity, not applied."""
+    """Every station after the first joined onto those before it
+    (:func:`alignment.join.join_stations`; ``platform_moved``: per station, whether the platform
+    was moved to it from the one before): per station None (the anchor) or
+    {"T_model_station", "result"}; a flagged join is recorded with the identity, not applied."""
     results = join_stations(
         [
             station_cloud(folders, Ts, work)

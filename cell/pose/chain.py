@@ -1,13 +1,6 @@
-"""The pose chain from room to head, and head targets turned into flange targets.
-
-``T_room_head = T_room_platform @ T_platform_base(lift) @ T_base_flange @ T_flange_head``
-(DESIGN.md). Everything here uses what the cell knows: the entered platform position, the
-reported lift height and arm pose, and the hand-eye calibration (the nominal design where
-none is given, and the record says so). Millimetres.
-
-A measurement's pose record (:func:`chain_record`, in its capture's metadata) keeps every
-link and the ids of the calibrations used, so :func:`T_room_head_of` can rebuild ``T_room_head`` with a calibration
-redone later.
+"""The pose chain from room to head (docs/design.md "Pose chain and hand-eye calibration"), and head
+targets turned into flange targets. Only what the cell knows is used: the entered platform
+position, the reported lift height and arm pose, the hand-eye calibration. Millimetres.
 """
 
 from __future__ import annotations
@@ -37,7 +30,8 @@ def chain_T_room_head(
     T_flange_head: np.ndarray,
     design: CellDesign = NOMINAL_CELL,
 ) -> np.ndarray:
-    """(4, 4) ``T_room_head`` = T_room_platform @ T_platform_base(lift) @ T_base_flange @ T_flange_head."""
+    """(4, 4) ``T_room_head`` = T_room_platform @ T_platform_base(lift) @ T_base_flange @
+    T_flange_head."""
     return (
         np.asarray(T_room_platform)
         @ design.T_platform_base(lift_height_mm)
@@ -54,7 +48,9 @@ def chain_record(
     design: CellDesign = NOMINAL_CELL,
 ) -> dict:
     """The links of the chain and ``T_room_head`` (JSON-ready), with the hand-eye calibration's
-    id and the head calibration whose frame it is (None: the nominal design)."""
+    id and the head calibration whose frame it is (None: the nominal design, and the record says
+    so). A measurement keeps this pose record in its capture's metadata, so that
+    :func:`T_room_head_of` can rebuild ``T_room_head`` with a calibration redone later."""
     T_platform_base = design.T_platform_base(lift_height_mm)
     T_flange_head = T_flange_head_of(hand_eye)
     return {

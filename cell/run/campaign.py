@@ -1,15 +1,6 @@
-"""`cell plan SITE --dry-run`: every section of a site planned, so a team can quote a room.
-
-A section is shared among its stations (each platform position at each lift height): the
-platform positions split it at the midpoints between their reach along the axis where
-their reach differs most (along a wall; across a ceiling as the positions lie), the lift
-heights split the other axis (up a wall) at the midpoints between theirs, each share
-reaching past a split by half the overlap neighbours need, so that stations overlap too. Each station is planned within its share
-(:func:`planning.station_plan.plan_station`: 25 checked poses). The section's planned
-coverage is the union of the stations' footprints; what no station covers is reported, so
-the site file can get another lift height or platform position. Durations add the stations'
-moves and measurements, a lift move between heights and the operator's move between
-platform positions (:class:`CampaignAssumptions`).
+"""`cell plan SITE --dry-run`: every section of a site planned, station by station, so a team
+can quote a room. What no station covers is reported, so that the site file can get another
+lift height or platform position.
 """
 
 from __future__ import annotations
@@ -32,8 +23,8 @@ from planning.view_plan import PlanSettings, reach_grid, reach_spots
 class CampaignAssumptions:
     """What a quote assumes beyond the plan itself: the operator's move of the platform to the
     next position (levelled, confirmed), a lift move, a working day, and what a measurement
-    stores (points as measured at full resolution, 11.5 M on the demo section, rounded up; x,
-    y, z, normal, CIELab float32 and a float32 quality: 40 bytes a point)."""
+    stores (points as measured at full resolution on the demo section, rounded up; x, y, z,
+    normal, CIELab float32 and a float32 quality: 40 bytes a point)."""
 
     platform_move_s: float = 900.0
     lift_move_s: float = 60.0
@@ -87,8 +78,11 @@ def _mean_centres(centres: dict, keys: list, index: int) -> dict:
 
 
 def _shares(section: Section, centres: dict, settings: PlanSettings) -> dict:
-    """Each reaching station's share (u0, u1, v0, v1) of the section: platform positions split
-    it where their reach differs most, lift heights the other axis."""
+    """Each reaching station's share (u0, u1, v0, v1) of the section. The platform positions
+    split it at the midpoints between their reach along the axis where their reach differs most
+    (along a wall; across a ceiling as the positions lie), the lift heights split the other axis
+    (up a wall) at the midpoints between theirs, each share reaching past a split by half the
+    overlap neighbours need, so that stations overlap too."""
     by_spot = _mean_centres(centres, [s.name for s in section.platform_positions], 0)
     by_height = _mean_centres(centres, list(section.lift_heights_mm), 1)
     spot_axis = (
@@ -137,7 +131,9 @@ def plan_section(
     hand_eye: HandEyeCalibration | None,
     settings: PlanSettings,
 ) -> tuple[list[StationResult], float]:
-    """Every station of ``section`` planned in its share, and the section's planned coverage."""
+    """Every station of ``section`` planned in its share (:func:`_shares`;
+    :func:`planning.station_plan.plan_station`: at most ``settings.max_poses`` checked poses),
+    and the section's planned coverage: the union of the stations' footprints."""
     stations = {
         (spot.name, height): Station(site, wall, section, spot, height)
         for spot in section.platform_positions
@@ -196,14 +192,16 @@ def plan_campaign(
     assumptions: CampaignAssumptions = CampaignAssumptions(),
     progress: Callable[[int, int, str], None] | None = None,
 ) -> dict:
-    """The whole site's plan and quote (JSON-ready)."""
+    """The whole site's plan and quote (JSON-ready). Durations add the stations' moves and
+    measurements, a lift move between heights and the operator's move between platform
+    positions (``assumptions``)."""
     sections = [(wall, section) for wall in site.planes for section in wall.sections]
     out, stations_total, measurements, scanning_s = [], 0, 0, 0.0
     for k, (wall, section) in enumerate(sections):
         results, coverage = plan_section(site, wall, section, kinematics, hand_eye, settings)
-        planned = [r for r in results if r.plan is not None]
-        measurements += sum(len(r.plan.poses) for r in planned)
-        scanning_s += sum(r.plan.duration_s for r in planned) + assumptions.lift_move_s * len(
+        planned = [r.plan for r in results if r.plan is not None]
+        measurements += sum(len(plan.poses) for plan in planned)
+        scanning_s += sum(plan.duration_s for plan in planned) + assumptions.lift_move_s * len(
             planned
         )
         scanning_s += assumptions.platform_move_s * len(section.platform_positions)

@@ -1,16 +1,13 @@
 """Coverage of a run's station from its actual measurements, and manual poses for its holes.
-
-Each measurement's points (head frame) are put in the room frame with the pose it recorded
-(``T_room_head``, as the cell believed it: the frame the plan was made in), and the
-station's assigned window of the section is rasterised (:func:`planning.coverage.measured_coverage`).
-The holes left get manual poses as an operator would click them (:mod:`planning.hole_poses`:
-tilted where a hole was in view), checked from the site file's station.
+Measurements are placed with the pose they recorded: as the cell believed it, the frame the plan
+was made in.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -33,10 +30,14 @@ piece's centre sees all of it with room to spare for a tilt."""
 
 
 def station_clouds(
-    archive, plan: RunPlan, station: tuple[str, float], kinds: Sequence[str] = ("auto", "manual")
-) -> list[tuple[np.ndarray, np.ndarray]]:  # type: ignore[no-untyped-def]
+    archive: Path,
+    plan: RunPlan,
+    station: tuple[str, float],
+    kinds: Sequence[str] = ("auto", "manual"),
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """(points (n, 3) float64 room frame, T_room_head (4, 4)) of every valid measurement of
-    ``station`` in the run, of ``kinds``."""
+    ``station`` in the run, of ``kinds``: its points (head frame) put in the room frame with the
+    pose it recorded (``T_room_head``, as the cell believed it: the frame the plan was made in)."""
     wanted = {p.index for p in plan.poses if p.station == tuple(station) and p.kind in kinds}
     clouds = []
     for index, folder in sorted(recorded_poses(archive, plan.run_id).items()):
@@ -50,15 +51,16 @@ def station_clouds(
 
 
 def station_coverage(
-    archive,
+    archive: Path,
     site: Site,
     plan: RunPlan,
-    station: tuple[str, float],  # type: ignore[no-untyped-def]
+    station: tuple[str, float],
     kinds: Sequence[str] = ("auto", "manual"),
     split_mm: tuple[float, float] | None = None,
 ) -> tuple[Coverage, list[np.ndarray]]:
-    """Coverage of the station's assigned window by its measurements of ``kinds``, and their
-    head poses (room frame); ``split_mm`` cuts large holes (:func:`planning.coverage.measured_coverage`)."""
+    """Coverage of the station's assigned window of the section by its measurements of
+    ``kinds`` (rasterised, :func:`planning.coverage.measured_coverage`), and their head poses
+    (room frame); ``split_mm`` cuts large holes."""
     at = station_of(site, plan.section, station)
     clouds = station_clouds(archive, plan, station, kinds)
     patch = section_patch(at, np.eye(4))
@@ -69,11 +71,11 @@ def station_coverage(
 
 
 def hole_poses(
-    archive,
+    archive: Path,
     site: Site,
     plan: RunPlan,
     station: tuple[str, float],
-    kinematics: ArmKinematics,  # type: ignore[no-untyped-def]
+    kinematics: ArmKinematics,
     hand_eye: HandEyeCalibration | None,
     *,
     limit: int,
@@ -81,7 +83,9 @@ def hole_poses(
 ) -> tuple[list[PlannedPose], Coverage]:
     """Manual poses for the largest holes of the station's coverage (at most ``limit``; if
     fewer holes are large enough, the ``at_least`` largest holes of any size), and the
-    coverage they were proposed from."""
+    coverage they were proposed from. The poses are proposed as an operator would click them
+    (:mod:`planning.hole_poses`: tilted where a hole was in view), checked from the site file's
+    station."""
     at = station_of(site, plan.section, station)
     T_room_base = nominal_T_room_base(at)
     field = head_field()
@@ -118,7 +122,10 @@ def hole_poses(
             if proposal.tilt_deg == (0.0, 0.0)
             else f", tilted {proposal.tilt_deg[0]:g}/{proposal.tilt_deg[1]:g} deg"
         )
-        label = f"{station[0]} lift {station[1]:.0f} manual {k + 1} (hole of {proposal.hole.area_mm2:.0f} mm2{tilt})"
+        label = (
+            f"{station[0]} lift {station[1]:.0f} manual {k + 1} "
+            f"(hole of {proposal.hole.area_mm2:.0f} mm2{tilt})"
+        )
         poses.append(
             planned_pose(
                 -1,

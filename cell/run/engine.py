@@ -1,15 +1,6 @@
-"""Executing a :class:`cell.run.plan.RunPlan`: station by station, pose by pose.
-
-For each station the operator moves the platform and confirms it (the ``confirm_platform``
-hook; not again for the next lift height where the platform already stands, since it has not
-moved), the lift moves, and each pose not yet in the archive is taken
-(:func:`cell.run.measurement.take_pose`: check again, move, settle, capture, decode, colour,
-write). The archive is the run's journal: a measurement is either complete in it (with its
-run id and plan index) or absent, so a run killed at any moment resumes where it was without
-losing or repeating one. A pose that fails (refused by the check, refused by the controller,
-nothing decoded) is recorded as failed and skipped. A protective stop or a device that stops
-answering pauses the run (:class:`RunPaused`, saying what to do). However the run ends,
-lights and projector are off and the arm and lift stopped.
+"""Executing a :class:`cell.run.plan.RunPlan`: station by station, pose by pose. The archive is
+the run's journal (decision 0014): a measurement is either complete in it or absent, so a run
+killed at any moment resumes where it was without losing or repeating one.
 """
 
 from __future__ import annotations
@@ -78,7 +69,8 @@ class RunSummary:
 
 
 def recorded_poses(root: Path, run_id: str) -> dict[int, Path]:
-    """Plan index -> measurement folder of every pose of run ``run_id`` in the archive (ok or failed)."""
+    """Plan index -> measurement folder of every pose of run ``run_id`` in the archive (ok or
+    failed): each measurement's record names its run id and plan index."""
     found = {}
     for folder in measurements(root):
         run = read_record(folder).get("run", {})
@@ -120,7 +112,16 @@ class RunEngine:
         return [p for p in self.plan.ordered() if p.index not in done]
 
     def run(self) -> RunSummary:
-        """Take every pending pose; RunPaused if the run had to stop before the end."""
+        """Take every pending pose; RunPaused if the run had to stop before the end.
+
+        For each station the operator moves the platform and confirms it (the
+        ``confirm_platform`` hook; not again for the next lift height where the platform
+        already stands, since it has not moved), the lift moves, and each pose not yet in the
+        archive is taken (:func:`cell.run.measurement.take_pose`: check again, move, settle,
+        capture, decode, colour, write). A pose that fails (refused by the check, refused by the
+        controller, nothing decoded) is recorded as failed and skipped. A protective stop or a
+        device that stops answering pauses the run (:class:`RunPaused`, saying what to do).
+        However the run ends, lights and projector are off and the arm and lift stopped."""
         pending = self.pending()
         summary = RunSummary(already_done=len(self.plan.poses) - len(pending))
         self._done, self._total = 0, len(pending)
@@ -159,7 +160,8 @@ class RunEngine:
             self._take_all(pending, summary)
         if not queue:
             return
-        queued = self.hooks.queue_manual(station, self.plan)  # type: ignore[misc]
+        assert self.hooks.queue_manual is not None  # ``queue`` is true only with a hook
+        queued = self.hooks.queue_manual(station, self.plan)
         if queued:
             self.plan = self.plan.with_manual(queued)
             self.plan.save(self.run_folder)
@@ -202,15 +204,22 @@ class RunEngine:
         self.state = RunState.WAITING_FOR_PLATFORM
         spot = station.spot
         where = (
-            f"floor ({spot.floor_mm[0]:.0f}, {spot.floor_mm[1]:.0f}) mm, heading {spot.heading_deg:.0f} deg"
+            (
+                f"floor ({spot.floor_mm[0]:.0f}, {spot.floor_mm[1]:.0f}) mm, "
+                f"heading {spot.heading_deg:.0f} deg"
+            )
             if spot.floor_mm
-            else f"{spot.along_mm:.0f} mm along wall {station.wall.name}, {spot.distance_mm:.0f} mm from it"
+            else (
+                f"{spot.along_mm:.0f} mm along wall {station.wall.name}, "
+                f"{spot.distance_mm:.0f} mm from it"
+            )
         )
         if not self.hooks.confirm_platform(spot.name, where):
             self.state = RunState.PAUSED
             raise RunPaused(
-                f"run {self.plan.run_id}: the operator did not confirm platform position {spot.name}; "
-                "nothing was moved. Run the same command with --resume when the platform stands there."
+                f"run {self.plan.run_id}: the operator did not confirm platform position "
+                f"{spot.name}; nothing was moved. Run the same command with --resume when the "
+                "platform stands there."
             )
         self.devices.platform.confirm_position(position)
 

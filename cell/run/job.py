@@ -1,11 +1,6 @@
 """`cell run SITE --section NAME`: a section's run folder, its plan, resuming, and the report.
-
-A run lives in ``ARCHIVE/runs/<run id>/``: ``plan.json`` (its revisions replace it
-atomically), ``events.jsonl`` (started, paused, resumed, finished; appended and synced) and,
-at the end, ``report.json``. Its measurements live in the archive's dated tree, each naming
-the run and its plan index. A run without a ``finished`` event is unfinished: ``--resume``
-takes the newest unfinished run of the section; starting another while one is unfinished
-is refused unless asked for (``--new``), so that two half runs do not pile up unnoticed.
+A run without a ``finished`` event is unfinished, and starting another while one is unfinished
+is refused unless asked for (``--new``).
 """
 
 from __future__ import annotations
@@ -27,6 +22,10 @@ EVENTS = "events.jsonl"
 
 
 def run_folder(archive: Path, run_id: str) -> Path:
+    """``ARCHIVE/runs/<run id>/``: ``plan.json`` (its revisions replace it atomically),
+    ``events.jsonl`` (started, paused, resumed, finished; appended and synced) and, at the end,
+    ``report.json``. The run's measurements live in the archive's dated tree, each naming the
+    run and its plan index."""
     return Path(archive) / RUNS / run_id
 
 
@@ -72,23 +71,27 @@ def unfinished_runs(archive: Path, section: str) -> list[Path]:
 
 
 def resumable(archive: Path, section: str) -> tuple[RunPlan, Path]:
-    """The newest unfinished run of ``section``; ArchiveError saying so where there is none."""
+    """The newest unfinished run of ``section`` (what ``--resume`` takes); ArchiveError saying
+    so where there is none."""
     found = unfinished_runs(archive, section)
     if not found:
         raise ArchiveError(
-            f"{archive}: no unfinished run of section {section} to resume; start one without --resume"
+            f"{archive}: no unfinished run of section {section} to resume; "
+            "start one without --resume"
         )
     return RunPlan.load(found[0]), found[0]
 
 
 def refuse_if_unfinished(archive: Path, section: str) -> None:
-    """ArchiveError if ``section`` has an unfinished run (resume it, or say --new)."""
+    """ArchiveError if ``section`` has an unfinished run (resume it, or say --new), so that two
+    half runs do not pile up unnoticed."""
     found = unfinished_runs(archive, section)
     if found:
         plan = RunPlan.load(found[0])
         done = len(recorded_poses(archive, plan.run_id))
         raise ArchiveError(
-            f"run {plan.run_id} of section {section} is unfinished ({done} of {len(plan.poses)} poses in the archive): "
+            f"run {plan.run_id} of section {section} is unfinished "
+            f"({done} of {len(plan.poses)} poses in the archive): "
             "continue it with --resume, or start another with --new"
         )
 

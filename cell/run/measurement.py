@@ -1,9 +1,6 @@
-"""One pose of a run: check again, move, settle, capture, decode, colour, write.
-
-The pose is checked against where the cell stands now (the confirmed platform position, the
-lift height the lift reports, the hand-eye calibration), not where the plan assumed it, so
-that no pose reaches the arm unchecked. The measurement goes into the archive whole (points
-and record) or, where the pose fails, as a failed record saying why (:class:`PoseFailed`).
+"""One pose of a run: check again, move, settle, capture, decode, colour, write. The pose is
+checked against where the cell stands now, not where the plan assumed it, so that no pose
+reaches the arm unchecked (decision 0005).
 """
 
 from __future__ import annotations
@@ -61,7 +58,8 @@ def check_now(
     devices: CellDevices, station: Station, pose: PlannedPose, hand_eye: HandEyeCalibration | None
 ) -> CheckedPose:
     """The flange pose putting the head at ``pose.T_room_head`` from where the cell stands
-    now, checked (reach, joint limits, clearance); PoseRejected with the reason."""
+    now (the confirmed platform position, the lift height the lift reports, the hand-eye
+    calibration), checked (reach, joint limits, clearance); PoseRejected with the reason."""
     T_room_base = T_room_base_now(devices)
     target = pose_chain.flange_target(
         pose.T_room_head, T_room_base, pose_chain.T_flange_head_of(hand_eye)
@@ -110,7 +108,8 @@ def _measure(
     record: dict,
     archive: Path,
 ) -> tuple[Scan, datetime]:
-    """The coloured scan of ``pose`` and when its capture began (filling ``timings`` and ``record``)."""
+    """The coloured scan of ``pose`` and when its capture began (filling ``timings`` and
+    ``record``)."""
     started = time.monotonic()
     checked = check_now(devices, station, pose, processing.hand_eye)
     devices.arm.move_to(checked)
@@ -151,7 +150,8 @@ def _measure(
 
 
 def _free_time(archive: Path, station: Station, kind: str) -> datetime:
-    """Now, to the second, waiting for the next second if a measurement of this node already has it."""
+    """Now, to the second, waiting for the next second if a measurement of this node already
+    has it."""
     while True:
         when = datetime.now(UTC)
         folder = node_path(
@@ -179,9 +179,10 @@ def take_pose(
     archive: Path,
     processing: Processing,
 ) -> tuple[Path, dict]:
-    """Measure ``pose`` and write it to ``archive``: (folder, record); PoseFailed (after writing
-    the failed record) where it is refused or yields nothing. A protective stop or a silent
-    device propagates (the run pauses) and writes nothing."""
+    """Measure ``pose`` and write it to ``archive`` whole (points and record): (folder, record);
+    PoseFailed (after writing the failed record, saying why) where it is refused or yields
+    nothing. A protective stop or a silent device propagates (the run pauses) and writes
+    nothing."""
     timings: dict = {}
     record = _record(plan, pose, processing, timings)
     try:

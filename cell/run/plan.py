@@ -1,19 +1,14 @@
-"""A section's run as data: every pose to take, in order, frozen, validated and saved.
-
-A :class:`RunPlan` lists the poses of one section: per station (platform position and lift
-height, in the site file's order) its automatic poses (:func:`cell.run.campaign.plan_section`),
-then the queued manual ones. Each pose is kept as the head's target in the room frame
-(``T_room_head``), because the engine checks it again against where the platform and the lift
-really stand before it moves (:mod:`cell.run.engine`); the planned joints are kept as the
-reference for that check. The plan is saved as ``plan.json`` in its run's folder; it can
-estimate its own duration and be printed as a dry run without moving anything.
+"""A section's run as data: every pose to take, in order, frozen, validated and saved. Each pose
+is the head's target in the room frame, checked again before the arm moves to it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -39,7 +34,9 @@ class PlannedPose:
     """One pose of a run: ``index`` its place in the plan (0-based, never reused), the
     station it belongs to, ``kind`` "auto" or "manual", ``T_room_head`` (4, 4) mm the head's
     target in the room frame, ``joints_rad`` (6,) as planned (the reference for the check
-    before moving), ``spot_mm`` (u, v) on the section where it aims."""
+    before moving), ``spot_mm`` (u, v) on the section where it aims. The pose is kept as the
+    head's room target because the engine checks it again against where the platform and the
+    lift really stand before it moves (:mod:`cell.run.engine`)."""
 
     index: int
     platform_position: str
@@ -93,8 +90,11 @@ class PlannedPose:
 
 @dataclass(frozen=True)
 class RunPlan:
-    """The poses of one section's run, in the order they are taken (stations in order, each
-    station's automatic poses before its manual ones); ``run_id`` names the run's folder."""
+    """The poses of one section's run, in the order they are taken: per station (platform
+    position and lift height, in the site file's order) its automatic poses
+    (:func:`cell.run.campaign.plan_section`), then the queued manual ones; ``run_id`` names the
+    run's folder. Saved as ``plan.json`` there; it can estimate its own duration and be printed
+    as a dry run without moving anything."""
 
     run_id: str
     site: str
@@ -139,9 +139,10 @@ class RunPlan:
         return replace(self, poses=self.poses + queued, revision=self.revision + 1)
 
     def estimate_s(
-        self, done: set[int] = frozenset(), *, measurement_s: float = MEASUREMENT_S
+        self, done: AbstractSet[int] = frozenset(), *, measurement_s: float = MEASUREMENT_S
     ) -> float:
-        """Seconds left for the poses not in ``done``: moves, measurements, one lift move per station."""
+        """Seconds left for the poses not in ``done``: moves, measurements, one lift move per
+        station."""
         left = [p for p in self.poses if p.index not in done]
         return len(left) * (measurement_s + MOVE_S) + LIFT_MOVE_S * len({p.station for p in left})
 
@@ -186,7 +187,11 @@ class RunPlan:
                 (
                     str(w["platform_position"]),
                     float(w["lift_height_mm"]),
-                    tuple(float(x) for x in w["window_mm"]),
+                    # cast: the count is not checked; a window of another count loads as it is
+                    cast(
+                        "tuple[float, float, float, float]",
+                        tuple(float(x) for x in w["window_mm"]),
+                    ),
                 )
                 for w in data.get("windows", [])
             )
@@ -215,7 +220,8 @@ def new_run_id(section: str, when: datetime | None = None) -> str:
 def dry_run_lines(plan: RunPlan) -> list[str]:
     """What the run will do, station by station, and how long it should take."""
     lines = [
-        f"run {plan.run_id}: section {plan.section}, {len(plan.poses)} poses, about {plan.estimate_s() / 60:.0f} min"
+        f"run {plan.run_id}: section {plan.section}, {len(plan.poses)} poses, "
+        f"about {plan.estimate_s() / 60:.0f} min"
     ]
     for name, height in plan.stations:
         poses = [p for p in plan.poses if p.station == (name, height)]

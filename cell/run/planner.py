@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from datetime import UTC, datetime
+from typing import cast
 
 import numpy as np
 
@@ -30,8 +31,10 @@ def station_of(site: Site, section_name: str, station: tuple[str, float]) -> Sta
     spots = {s.name: s for s in section.platform_positions}
     if station[0] not in spots or float(station[1]) not in section.lift_heights_mm:
         raise RunError(
-            f"{site.path}: section {section_name} has no platform position {station[0]!r} at lift {station[1]:.0f} mm "
-            f"(positions: {', '.join(spots)}; lift heights: {', '.join(f'{h:.0f}' for h in section.lift_heights_mm)})"
+            f"{site.path}: section {section_name} has no platform position {station[0]!r} "
+            f"at lift {station[1]:.0f} mm "
+            f"(positions: {', '.join(spots)}; "
+            f"lift heights: {', '.join(f'{h:.0f}' for h in section.lift_heights_mm)})"
         )
     return Station(site, wall, section, spots[station[0]], float(station[1]))
 
@@ -74,7 +77,8 @@ def plan_run(
     wall, section = site.section(section_name)
     results, _ = plan_section(site, wall, section, kinematics, hand_eye, settings)
     wanted = None if stations is None else {(name, float(height)) for name, height in stations}
-    poses, windows = [], []
+    poses: list[PlannedPose] = []
+    windows: list[tuple[str, float, tuple[float, float, float, float]]] = []
     for result in results:
         key = (result.platform_position, result.lift_height_mm)
         if wanted is not None and key not in wanted:
@@ -97,10 +101,20 @@ def plan_run(
                     spot,
                 )
             )
-        windows.append((*key, tuple(float(x) for x in result.plan.assigned_mm)))
+        # cast: assigned_mm holds four values, and tuple() does not keep that count
+        windows.append(
+            (
+                *key,
+                cast(
+                    "tuple[float, float, float, float]",
+                    tuple(float(x) for x in result.plan.assigned_mm),
+                ),
+            )
+        )
     if not poses:
         raise RunError(
-            f"{site.path}: nothing of section {section_name} can be planned from the stations asked for"
+            f"{site.path}: nothing of section {section_name} can be planned "
+            "from the stations asked for"
         )
     created = (when or datetime.now(UTC)).astimezone(UTC)
     return RunPlan(

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from cell.calibrate.hand_eye.file import HandEyeCalibration
+from cell.devices.bundle import CellDevices
 from cell.measure.capture import settings_for
 from cell.pose.stations import nominal_T_room_base
 from cell.progress import ProgressLine
@@ -112,8 +113,8 @@ class RunSession:
             return self.execute_on(devices, processing, hooks)
 
     def execute_on(
-        self, devices, processing: Processing, hooks: RunHooks, *, at_least: int = 0
-    ) -> dict:  # type: ignore[no-untyped-def]
+        self, devices: CellDevices, processing: Processing, hooks: RunHooks, *, at_least: int = 0
+    ) -> dict:
         """Run on ``devices`` (connected); journal it; return and save the report. A head
         calibration of other cameras is refused before anything moves. Holes are filled as
         the plan says (``at_least``: that many manual poses a station even for small holes)."""
@@ -162,7 +163,8 @@ class RunSession:
             at_least=at_least,
         )
         print(
-            f"{station[0]} at lift {station[1]:.0f} mm: {100 * coverage.fraction:.1f} % covered by the automatic poses, "
+            f"{station[0]} at lift {station[1]:.0f} mm: "
+            f"{100 * coverage.fraction:.1f} % covered by the automatic poses, "
             f"{len(coverage.holes)} holes; {len(poses)} manual poses queued for the largest",
             file=sys.stderr,
         )
@@ -172,16 +174,19 @@ class RunSession:
 def load_processing(
     site: Site, head: Path, colour: Path | None, hand_eye: HandEyeCalibration | None, *, source: str
 ) -> Processing:
-    """The calibrations a run measures through (errors naming the missing file and the command that makes it)."""
+    """The calibrations a run measures through (errors naming the missing file and the command
+    that makes it)."""
     head = Path(head)
     if not head.is_file():
         raise FileNotFoundError(
-            f"{head}: no head calibration; make one with `cell calibrate head` (--sim on the virtual cell)"
+            f"{head}: no head calibration; make one with `cell calibrate head` "
+            "(--sim on the virtual cell)"
         )
     colour = head.parent / "colour-calibration.json" if colour is None else Path(colour)
     if not colour.is_file():
         raise FileNotFoundError(
-            f"{colour}: no colour calibration; make one with `cell calibrate colour --calibration {head}`"
+            f"{colour}: no colour calibration; make one with "
+            f"`cell calibrate colour --calibration {head}`"
         )
     return Processing(
         HeadCalibration.load(head),
@@ -195,12 +200,14 @@ def load_processing(
 def clicked_poses(
     site: Site, plan: RunPlan, path: Path, hand_eye: HandEyeCalibration | None
 ) -> list[PlannedPose]:
-    """The manual poses of a clicks file that pass their check (refused ones are said on stderr)."""
+    """The manual poses of a clicks file that pass their check (refused ones are said on
+    stderr)."""
     try:
         clicks = json.loads(Path(path).read_text())
-        assert isinstance(clicks, list)
-    except (OSError, json.JSONDecodeError, AssertionError) as exc:
+    except (OSError, json.JSONDecodeError) as exc:
         raise RunError(f"{path}: not a JSON list of clicked poses ({exc})") from None
+    if not isinstance(clicks, list):
+        raise RunError(f"{path}: not a JSON list of clicked poses ()") from None
     poses = []
     for k, click in enumerate(clicks):
         try:
@@ -224,6 +231,7 @@ def clicked_poses(
             print(f"{path}: click {k + 1} not queued: {refusal}", file=sys.stderr)
         except (KeyError, TypeError, ValueError) as exc:
             raise RunError(
-                f"{path}: click {k + 1}: {exc} (each needs platform_position, lift_height_mm, point_mm, normal)"
+                f"{path}: click {k + 1}: {exc} "
+                "(each needs platform_position, lift_height_mm, point_mm, normal)"
             ) from None
     return poses

@@ -1,29 +1,7 @@
-"""The virtual arm: a UR-like arm whose true kinematics differ from the nominal model.
+"""The virtual arm: a UR-like arm whose true kinematics differ from its nominal model.
 
-A real controller reports ``T_base_flange`` from its nominal DH model and its encoders, while
-the flange actually sits where the arm's *true* (manufactured, mounted) geometry puts it. The
-virtual arm keeps both: :meth:`VirtualArm.reported_pose` is what processing code may read;
-:meth:`VirtualArm.true_T_base_flange` is truth, for scoring in tests and ``verify`` only.
-
-Error model (seeded; each parameter error is a random sign times a magnitude uniform in
-[0.5, 1] x its scale, then the whole error vector is scaled by one factor so that the median
-position error over a fixed spread of the workspace is a seeded value in 0.45-0.70 mm):
-
-- Link lengths and offsets (all 12 DH ``a``/``d``): scale 0.20 mm. Machining and assembly
-  tolerances of tenths of a millimetre on 0.1-0.6 m castings; they dominate the error.
-- Joint zeros (``theta_offset``) and link twists (``alpha``): scale 0.010 deg. Zeroing and
-  bearing-seat errors of this size give 0.1-0.2 mm each at 0.6-1.2 m lever arms.
-- Base mounting: 0.10 mm and 0.005 deg per axis (the DH base frame versus the real base).
-
-The scale factor (0.6-1.7 over 200 seeds) keeps every seed in UR's class: over 300 workspace
-poses the reported position is off by a median of 0.42-0.77 mm, 95th percentile 0.6-1.35 mm,
-maximum 0.7-1.7 mm (500 seeds; "tenths of a millimetre to millimetres"). The seed changes the
-error's pattern, not its class.
-
-Repeatability: each move ends at the commanded joints plus Gaussian joint noise of
-1.2e-5 rad (1 sigma, every joint): an ISO 9283 position repeatability (mean distance to the
-barycentre + 3 sigma) of 0.015-0.06 mm depending on the pose, about 0.04 mm reaching out,
-like UR's +-0.05 mm.
+:meth:`VirtualArm.reported_pose` is what a controller reports and what processing code may
+read; :meth:`VirtualArm.true_T_base_flange` is truth, for scoring in tests and ``verify`` only.
 """
 
 from __future__ import annotations
@@ -41,11 +19,20 @@ from planning.kinematics import ArmKinematics, DHParameters, forward, forward_ma
 from planning.safety import CheckedPose
 
 LENGTH_ERROR_MM = 0.20
+"""Error scale of the 12 DH link lengths and offsets (``a``, ``d``): machining and assembly
+tolerances of tenths of a millimetre on 0.1-0.6 m castings; they dominate the error."""
 ANGLE_ERROR_RAD = np.deg2rad(0.010)
+"""Error scale of the joint zeros (``theta_offset``) and link twists (``alpha``): zeroing and
+bearing-seat errors of this size give 0.1-0.2 mm each at 0.6-1.2 m lever arms."""
 TARGET_MEDIAN_ERROR_MM = (0.45, 0.70)
+"""Range of the seeded median position error over the workspace (:func:`perturbed_model`)."""
 BASE_SHIFT_MM = 0.10
 BASE_TILT_RAD = np.deg2rad(0.005)
+"""Base mounting error scales, per axis: the DH base frame versus the real base."""
 JOINT_NOISE_RAD = 1.2e-5
+"""Repeatability: Gaussian joint noise (1 sigma, every joint) at the end of each move, set so
+that the ISO 9283 position repeatability (mean distance to the barycentre + 3 sigma) is in the
+class of UR's +-0.05 mm."""
 MAX_JOINT_SPEED_RAD_S = np.deg2rad((120.0, 120.0, 180.0, 180.0, 180.0, 180.0))  # UR10e
 SETTLE_S = 0.3
 HOME_JOINTS_RAD = (0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0)
@@ -117,9 +104,12 @@ def perturbed_model(
 ) -> tuple[DHParameters, np.ndarray]:
     """A true DH model near ``nominal`` and a base mounting error ``T_base_dhbase`` (4, 4).
 
-    The drawn errors are scaled as a whole so that the median position error over a fixed
-    spread of the workspace is a seeded value in ``TARGET_MEDIAN_ERROR_MM``: the seed changes
-    the pattern of the error, not whether the arm is in its accuracy class.
+    Each parameter error is a random sign times a magnitude uniform in [0.5, 1] x its scale
+    (``LENGTH_ERROR_MM``, ``ANGLE_ERROR_RAD``, ``BASE_SHIFT_MM``, ``BASE_TILT_RAD``). The drawn
+    errors are then scaled as a whole so that the median position error over a fixed spread
+    of the workspace is a seeded value in ``TARGET_MEDIAN_ERROR_MM``: the seed changes the
+    pattern of the error, not whether the arm is in UR's accuracy class (tenths of a
+    millimetre to millimetres; tests/cell/sim/test_arm.py checks it).
     """
     errors = _raw_errors(rng)
     target_mm = rng.uniform(*TARGET_MEDIAN_ERROR_MM)

@@ -1,12 +1,10 @@
-"""Physical twins of the calibration artefacts, placed in the virtual room on request.
-
-Spheres are exact spheres; boards, charts and plates are exact boxes whose front face
-(z = 0 of the artefact frame, facing -z: OpenCV's board convention, see cell/calibrate/artefacts.py)
-carries the print. All are matte ceramic or matte print.
-Artefacts are free-standing: while one is in the room every shadow ray is cast.
+"""Physical twins of the calibration artefacts, placed in the virtual room on request: exact
+spheres and boxes (plates, printed boards, colour charts) of the specifications processing uses.
 """
 
 from __future__ import annotations
+
+from typing import cast
 
 import cv2
 import numpy as np
@@ -32,7 +30,11 @@ MATTE: tuple[Finish, ...] = (historic_finishes()[0],)
 
 
 class ArtefactSurface(Surface):
-    """An artefact with pose ``T_room_artefact`` (4, 4), mm."""
+    """An artefact with pose ``T_room_artefact`` (4, 4), mm, matte ceramic or matte print.
+
+    Artefacts are free-standing (their :class:`Prepared` has no ``shadow_safe``): while one is
+    in the room, every shadow ray is cast.
+    """
 
     finishes = MATTE
 
@@ -85,7 +87,7 @@ class SphereSet(ArtefactSurface):
         ball = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
         ball.vertices *= self.radius * 1.001  # circumscribed: the mesh is met before the sphere
         meshes = [ball.copy().apply_translation(c) for c in self.centres]
-        return self._prepared(trimesh.util.concatenate(meshes))
+        return self._prepared(cast(trimesh.Trimesh, trimesh.util.concatenate(meshes)))
 
     def intersect(
         self, origin: np.ndarray, directions: np.ndarray
@@ -116,7 +118,11 @@ class SphereSet(ArtefactSurface):
 
 class Plate(ArtefactSurface):
     """A box ``size_mm`` (x, y) by ``thickness_mm``: front face z = 0 spanning
-    ``x0..x0 + sx``, ``y0..y0 + sy`` of the artefact frame, the body behind it (z > 0)."""
+    ``x0..x0 + sx``, ``y0..y0 + sy`` of the artefact frame, the body behind it (z > 0).
+
+    The front face looks along -z (OpenCV's board convention, see cell/calibrate/artefacts.py)
+    and carries any print.
+    """
 
     def __init__(
         self,
@@ -175,7 +181,7 @@ class PrintedPlate(Plate):
         image: np.ndarray,
     ) -> None:
         super().__init__(name, T_room_artefact, (0.0, 0.0), size_mm, thickness_mm)
-        self.pyramid = [image.astype(np.float32)]
+        self.pyramid: list[np.ndarray] = [image.astype(np.float32)]
         while min(self.pyramid[-1].shape) > 16:
             self.pyramid.append(cv2.pyrDown(self.pyramid[-1]))
         self.pigments = (

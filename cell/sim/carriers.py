@@ -1,10 +1,5 @@
-"""The virtual lift column and platform.
-
-Lift: the carriage stops within 0.3 mm (1 sigma) of the commanded height plus a 0.02 %
-scale error, and the column leans by about 0.01 deg, so ``T_platform_base`` is off by a
-fraction of a millimetre. Platform: the position the operator enters (tape measure, floor
-marks) is off from where the platform really stands by about 15 mm per axis and 0.4 deg of
-yaw (1 sigma): centimetres, as the design says.
+"""The virtual lift column and platform: each really stands a little off what it reports, by
+seeded errors of a real lift's and a hand-placed platform's size.
 """
 
 from __future__ import annotations
@@ -25,6 +20,10 @@ PLATFORM_YAW_SIGMA_DEG = 0.4
 
 
 class VirtualLift(Lift):
+    """The lift column. The carriage stops within ``LIFT_STOP_SIGMA_MM`` (1 sigma) of the
+    commanded height, with a ``LIFT_SCALE_ERROR`` scale error, and the column leans by about
+    ``LIFT_LEAN_DEG``: the true ``T_platform_base`` is off by a fraction of a millimetre."""
+
     def __init__(self, design: CellDesign, *, seed: int, name: str = "lift") -> None:
         super().__init__(name)
         self._design = design
@@ -75,6 +74,10 @@ class VirtualLift(Lift):
 
 
 class VirtualPlatform(Platform):
+    """The platform. The position the operator enters (tape measure, floor marks) is off from
+    where it really stands by ``PLATFORM_SIGMA_MM`` per axis and ``PLATFORM_YAW_SIGMA_DEG`` of
+    yaw (1 sigma): centimetres, as docs/design.md ("The cell") says."""
+
     def __init__(self, *, seed: int, name: str = "platform") -> None:
         super().__init__(name)
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x91A7]))

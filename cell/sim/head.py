@@ -1,14 +1,12 @@
 """The virtual head as built: the nominal design perturbed the way a manufactured head is.
 
-Calibration must find these values from images; only the simulator and its scoring read
-them. Perturbations (1 sigma): focal length 0.4 %, principal point 15 px (cameras) / 8 px
-(projector), lens distortion around typical values for a 22 mm lens on a 12.5 mm sensor,
-camera mounting 0.5 mm and 0.15 deg, head-on-flange mounting 2 mm and 0.4 deg.
+Calibration must find these values from images; only the simulator and its scoring read them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -60,7 +58,10 @@ def _perturbed_pose(
 
 
 def _perturbed_intrinsics(
-    model: CameraModel, rng: np.random.Generator, centre_px: float, distortion: tuple
+    model: CameraModel,
+    rng: np.random.Generator,
+    centre_px: float,
+    distortion: tuple[float, float, float, float, float],
 ) -> CameraModel:
     f = model.fx * (1 + 0.004 * rng.standard_normal())
     aspect = 1 + 0.0005 * rng.standard_normal()
@@ -69,18 +70,32 @@ def _perturbed_intrinsics(
         model.cy + centre_px * rng.standard_normal(),
     )
     spread = np.array([0.01, 0.02, 0.0002, 0.0002, 0.01])
-    dist = tuple(float(d) for d in np.asarray(distortion) + spread * rng.standard_normal(5))
+    dist = cast(
+        tuple[float, float, float, float, float],
+        tuple(float(d) for d in np.asarray(distortion) + spread * rng.standard_normal(5)),
+    )
     return CameraModel(model.width, model.height, f, f * aspect, cx, cy, dist)
 
 
 def build_virtual_head(design: HeadDesign, seed: int) -> VirtualHead:
-    """A head built to ``design`` with manufacturing scatter drawn from ``seed``."""
+    """A head built to ``design`` with manufacturing scatter drawn from ``seed``.
+
+    Perturbations (1 sigma): focal length 0.4 %, principal point 15 px (cameras) / 8 px
+    (projector), lens distortion around typical values for a 22 mm lens on a 12.5 mm sensor,
+    camera mounting 0.5 mm and 0.15 deg, head-on-flange mounting 2 mm and 0.4 deg.
+    """
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x4EAD]))
-    cameras = tuple(
-        _perturbed_intrinsics(design.camera_model(), rng, 15.0, (-0.08, 0.12, 0, 0, -0.05))
-        for _ in range(2)
+    cameras = cast(
+        tuple[CameraModel, CameraModel],
+        tuple(
+            _perturbed_intrinsics(design.camera_model(), rng, 15.0, (-0.08, 0.12, 0, 0, -0.05))
+            for _ in range(2)
+        ),
     )
-    T_head_cams = tuple(_perturbed_pose(design.T_head_cam(i), rng, 0.5, 0.15) for i in range(2))
+    T_head_cams = cast(
+        tuple[np.ndarray, np.ndarray],
+        tuple(_perturbed_pose(design.T_head_cam(i), rng, 0.5, 0.15) for i in range(2)),
+    )
     projector = _perturbed_intrinsics(design.projector_model(), rng, 8.0, (0.03, -0.02, 0, 0, 0))
     return VirtualHead(
         cameras=cameras,

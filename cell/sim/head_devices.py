@@ -34,7 +34,8 @@ class VirtualProjector(Projector):
         for i, frame in enumerate(frames):
             if frame.shape != (height, width) or frame.dtype != np.uint8:
                 raise ValueError(
-                    f"{self.name}: frame {i} must be ({height}, {width}) uint8, got {frame.shape} {frame.dtype}"
+                    f"{self.name}: frame {i} must be ({height}, {width}) uint8, "
+                    f"got {frame.shape} {frame.dtype}"
                 )
         self._world.load_frames(frames)
 

@@ -3,11 +3,21 @@ them, and takes them down (implements :class:`cell.backends.Stagehand`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import cast
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cell.calibrate.artefacts import CharucoSpec, PatchChartSpec, colorchecker_spec
-from cell.sim.artefacts import PatchChart, ball_bar, charuco_board, flat_plane, sphere
+from cell.sim.artefacts import (
+    ArtefactSurface,
+    PatchChart,
+    ball_bar,
+    charuco_board,
+    flat_plane,
+    sphere,
+)
 from cell.sim.truth import SimTruth
 
 CHART_MOUNTING_EULER_DEG = (0.8, -0.6, 1.2)
@@ -44,7 +54,10 @@ class VirtualStagehand:
     def place_verification_artefact(self, kind: str, T_head_artefact: np.ndarray) -> str:
         """Put a VDI/VDE 2634-2 artefact (``sphere``, ``ball-bar`` or ``plane``, with its
         certified dimensions) at ``T_head_artefact`` from where the head really is; its name."""
-        make = {"sphere": sphere, "ball-bar": ball_bar, "plane": flat_plane}[kind]
+        make = cast(
+            dict[str, Callable[[np.ndarray], ArtefactSurface]],
+            {"sphere": sphere, "ball-bar": ball_bar, "plane": flat_plane},
+        )[kind]
         surface = make(self._truth.rig_pose().T_room_head @ T_head_artefact)
         self._truth.room.place(surface)
         return surface.name

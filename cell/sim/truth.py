@@ -58,8 +58,9 @@ class SimTruth:
     def surface_lab(self, points: np.ndarray) -> np.ndarray:
         """True documentary CIELab (D65, 2 deg) (n, 3) of the surface at room points (n, 3)
         that lie on a decorated section; NaN elsewhere. The body colour, specular reflection
-        excluded (docs/decisions/0009): the pigments' mixed spectral reflectance times the
-        finish's diffuse scale (1 for paint and lacquer, small for gilding)."""
+        excluded (docs/decisions/0009-documentary-colour.md): the pigments' mixed spectral
+        reflectance times the finish's diffuse scale (1 for paint and lacquer, small for
+        gilding)."""
         from cell.sim.room.pigments import mixture_lab
 
         lab = np.full((len(points), 3), np.nan)

@@ -93,6 +93,7 @@ class VirtualWorld:
                     self.sensor, self.camera_shapes[camera], serial
                 )
             pattern = self._patterns[camera]
+            assert pattern is not None  # set just above
         frame, lit = self.projector_frame, self.lit
         mode, table, fine, level, radiance = (
             0,

@@ -1,1 +1,2 @@
-"""cell.site.model."""
+"""Site files: the room's walls, ceilings and sections, platform positions, lift heights and head
+settings, read from TOML and checked field by field."""

@@ -1,11 +1,6 @@
-"""Site files: the room's walls and sections, platform positions, lift heights, head settings.
-
-A site file is TOML (``sites/*.toml``, schema 1). Frames: the ``room`` frame is the site's
-own (z up); a wall is a rectangle ``origin_mm + s * u_axis + t * v_axis`` with
-``0 <= s <= width_mm``, ``0 <= t <= height_mm``, its normal ``u_axis x v_axis`` pointing into
-the room. A section is a rectangle of a wall in those (s, t) wall coordinates. A platform
-position stands ``distance_mm`` in front of the wall at ``along_mm``; the ``platform`` frame has
-x along the wall, y towards the wall, z up, its origin on the floor under the arm base.
+"""Site files as data: the room's walls and sections, platform positions, lift heights, head
+settings. A site file is TOML (``sites/*.toml``, schema 1: docs/site-files.md); the ``room`` frame
+is the site's own, z up.
 """
 
 from __future__ import annotations
@@ -20,7 +15,7 @@ from cell.site.schema import UnknownSiteName
 SCHEMA_VERSION = 1
 DEFAULT_LIFT_HEIGHTS_MM = (500.0, 1500.0, 2500.0)
 MAX_LIFT_MM = 5500.0
-"""The extended lift set-up's top (DESIGN.md), for ceilings."""
+"""The extended lift set-up's top (docs/design.md "The cell"), for ceilings."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +33,8 @@ class PlatformSpot:
 
 @dataclass(frozen=True)
 class Section:
+    """A rectangle of a wall: ``u_mm`` and ``v_mm`` (start, end) in its (s, t) wall coordinates."""
+
     name: str
     wall: str
     u_mm: tuple[float, float]
@@ -55,6 +52,10 @@ class Section:
 
 @dataclass(frozen=True)
 class Wall:
+    """A wall (or ceiling) rectangle ``origin_mm + s * u_axis + t * v_axis``, room frame, with
+    ``0 <= s <= width_mm``, ``0 <= t <= height_mm``; its normal ``u_axis x v_axis`` points into
+    the room."""
+
     name: str
     origin_mm: np.ndarray
     u_axis: np.ndarray
@@ -85,7 +86,9 @@ class Wall:
         return T
 
     def T_room_platform(self, spot: PlatformSpot) -> np.ndarray:
-        """(4, 4) nominal platform frame at ``spot`` to room (floor at room z = 0)."""
+        """(4, 4) nominal platform frame at ``spot`` to room (floor at room z = 0): its origin on
+        the floor under the arm base, z up, y towards the wall (x along it), or for a ceiling's
+        ``floor_mm`` spot y along ``heading_deg``."""
         if spot.floor_mm is not None:
             heading = np.radians(spot.heading_deg)
             forward = np.array([np.cos(heading), np.sin(heading), 0.0])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -84,7 +85,8 @@ def _parse_wall(fields: Fields, kind: str = "wall") -> Wall:
     ):
         raise fields.error(
             "v_axis",
-            "a ceiling's u_axis and v_axis must be horizontal, with u x v pointing down into the room "
+            "a ceiling's u_axis and v_axis must be horizontal, with u x v pointing down into the "
+            "room "
             f"(got u {u_axis.tolist()}, v {v_axis.tolist()}: swap or negate v_axis)",
         )
     width, height = fields.number("width_mm", low=1.0), fields.number("height_mm", low=1.0)
@@ -133,7 +135,7 @@ def _parse_spot(fields: Fields, wall: Wall) -> PlatformSpot:
 def _parse_floor_spot(fields: Fields, wall: Wall) -> PlatformSpot:
     spot = PlatformSpot(
         fields.text("name"),
-        floor_mm=tuple(fields.numbers("floor_mm", 2)),  # type: ignore[arg-type]
+        floor_mm=cast(tuple[float, float], fields.numbers("floor_mm", 2)),
         heading_deg=fields.number("heading_deg", 90.0, low=-360.0, high=360.0),
     )
     fields.reject_unknown()
@@ -167,7 +169,8 @@ def _colour_exposures(fields: Fields, default: tuple[float, ...]) -> tuple[float
     if not exposures or list(exposures) != sorted(set(exposures)) or max(exposures) > 10000.0:
         raise fields.error(
             "colour_exposures_ms",
-            f"must be distinct exposures in ms, shortest first, each <= 10000; got {list(exposures)}",
+            f"must be distinct exposures in ms, shortest first, each <= 10000; got "
+            f"{list(exposures)}",
         )
     return exposures
 

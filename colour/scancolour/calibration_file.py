@@ -1,9 +1,6 @@
 """The colour calibration: one model per camera and light, saved as a versioned file with an
-id, beside the head calibration it was measured with.
-
-Besides the models the file keeps what they were fitted from (each patch's corrected camera
-RGB and reference XYZ) and the selection report, so a model can be refitted or audited
-decades later without the chart.
+id beside the head calibration it was measured with. It keeps what the models were fitted
+from, so a model can be refitted or audited decades later without the chart.
 """
 
 from __future__ import annotations
@@ -12,7 +9,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -35,7 +32,9 @@ def _report_to_dict(report: FitReport) -> dict[str, Any]:
 
 
 def _report_from_dict(d: dict[str, Any]) -> FitReport:
-    return FitReport(**{k: (float("nan") if v is None else v) for k, v in d.items()})
+    return FitReport(
+        **cast("dict[str, Any]", {k: (float("nan") if v is None else v) for k, v in d.items()})
+    )
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,5 @@
-"""One CIELab per point from the images of several lights.
-
-Each light gives its own CIELab of a point (its camera-light model applied to the image
-corrected for the light the point received). A specular highlight makes one image too
-bright, a shadow one too dark, so lightness is the median after dropping the brightest and
-the darkest image; a* and b* come from the images kept by that lightness ranking (a
-highlight carries the light's colour, a shadow the ambient's), as their median or mean.
-With fewer than three usable images nothing can be rejected and all of them are used.
+"""One CIELab per point from the images of several lights: lightness the median after
+dropping the brightest and the darkest image, a* and b* from the images that ranking kept.
 """
 
 from __future__ import annotations
@@ -46,6 +40,13 @@ def combine_lab(
     lab: (n, k, 3) CIELab of each point in each of k images; usable: (n, k) bool, False
     for images dropped before (barely lit, saturated, no model). ``ab_statistic``: how the
     kept images' a* and b* are combined, "median" or "mean". Inputs are not modified.
+
+    Each light gives its own CIELab of a point (its camera-light model applied to the image
+    corrected for the light the point received). A specular highlight makes one image too
+    bright, a shadow one too dark, so lightness is the median after dropping the brightest
+    and the darkest image; a* and b* come from the images kept by that lightness ranking (a
+    highlight carries the light's colour, a shadow the ambient's). With fewer than three
+    usable images nothing can be rejected and all of them are used.
     """
     if ab_statistic not in AB_STATISTICS:
         raise ValueError(f"ab_statistic must be one of {AB_STATISTICS}, not {ab_statistic!r}")

@@ -1,11 +1,6 @@
-"""Display colour: averaging between overlapping measurements, for viewing only.
-
-The same surface point measured twice gets two slightly different colours (camera noise,
-other lights kept). A viewer may show their average so that seams between measurements do
-not distract. That average is *not* a measurement: it mixes points of several
-measurements, so it is returned as a :class:`DisplayColour`, never as a plain array, and
-nothing in scancell writes it into a measurement's data or its PLY file. Documentary colour
-is the per-measurement CIELab of :mod:`scancolour.point_colour_reference`.
+"""Display colour: averaging between overlapping measurements, for viewing only. The average
+is not a measurement: it is returned as a :class:`DisplayColour`, never as a plain array, and
+nothing in scancell writes it into a measurement's data or its PLY file.
 """
 
 from __future__ import annotations
@@ -23,7 +18,12 @@ DISPLAY_ONLY_NOTE = "display only: averaged between measurements, not documentar
 class DisplayColour:
     """Per measurement, CIELab (n_i, 3) float32 averaged over every measurement's points
     within ``radius_mm`` (read-only arrays). ``note`` says what it is; keep it with any
-    export."""
+    export.
+
+    The same surface point measured twice gets two slightly different colours (camera noise,
+    other lights kept); a viewer may show their average so that seams between measurements
+    do not distract. It mixes points of several measurements: documentary colour is the
+    per-measurement CIELab of :mod:`scancolour.point_colour_reference`."""
 
     lab: tuple[np.ndarray, ...]
     radius_mm: float

@@ -1,13 +1,6 @@
-"""How much of a measuring light reaches each point: the geometry behind the per-point colour
-correction. Head frame of one measurement, mm.
-
-A light is a small panel at ``position_mm`` facing along ``axis``; its emission falls off as
-``cos(angle off the axis) ** emission_exponent`` (1: a Lambertian panel), with the inverse
-square of the distance, and a surface receives it in proportion to the cosine of incidence.
-:func:`relative_irradiance` gives that irradiance relative to the light's reference: a
-surface facing the light on its axis at ``reference_distance_mm``. Dividing camera RGB by it
-turns every image into "as if lit from the reference", so one colour model per camera and
-light holds at every point of the measurement volume.
+"""How much of a measuring light reaches each point, in the head frame of one measurement, mm.
+Dividing camera RGB by :func:`relative_irradiance` makes every image "as if lit from the
+reference", so one colour model per camera and light holds throughout the measurement volume.
 """
 
 from __future__ import annotations
@@ -23,6 +16,10 @@ class LightGeometry:
 
     ``position_mm`` (3,); ``axis`` (3,) unit vector it faces along; ``emission_exponent``
     of its fall-off off the axis; ``reference_distance_mm`` the distance of its reference.
+    A light is a small panel at ``position_mm`` facing along ``axis``; its emission falls off
+    as ``cos(angle off the axis) ** emission_exponent`` (1: a Lambertian panel), with the
+    inverse square of the distance, and a surface receives it in proportion to the cosine of
+    incidence.
     """
 
     name: str
@@ -35,7 +32,8 @@ class LightGeometry:
         length = float(np.linalg.norm(self.axis))
         if not np.isfinite(length) or abs(length - 1.0) > 1e-6:
             raise ValueError(
-                f"light {self.name}: axis must be a unit vector, got {self.axis} (length {length:.6g})"
+                f"light {self.name}: axis must be a unit vector, "
+                f"got {self.axis} (length {length:.6g})"
             )
         if self.emission_exponent < 0 or self.reference_distance_mm <= 0:
             raise ValueError(
@@ -59,7 +57,8 @@ class LightGeometry:
 def relative_irradiance(
     points: np.ndarray, normals: np.ndarray, light: LightGeometry
 ) -> np.ndarray:
-    """(n,) float64 irradiance at each point relative to the light's reference.
+    """(n,) float64 irradiance at each point relative to the light's reference: a surface
+    facing the light on its axis at ``reference_distance_mm``.
 
     points: (n, 3) head frame, mm; normals: (n, 3) unit surface normals on the side the
     camera sees (a surface facing away from the light gets 0). NaN rows give NaN.

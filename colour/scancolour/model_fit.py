@@ -1,23 +1,24 @@
 """Fitting and applying one colour model; the thresholds of fitting and of selection.
 
-Conventions, the same for every function of :mod:`scancolour.models`: ``rgb`` is (n, 3)
-float64 linear camera RGB with the dark offset removed; ``xyz`` is (n, 3) float64 CIE XYZ on
-the 0-1 scale (a perfect white diffuser has Y = 1; colour-science's ``sd_to_XYZ`` returns
-0-100, divide by 100); ``illuminant_xy`` is the (2,) chromaticity of that white, used for
-CIELab. Inputs are never modified.
+Conventions for :mod:`scancolour.models`: ``rgb`` (n, 3) float64 linear camera RGB, dark
+removed; ``xyz`` (n, 3) float64 CIE XYZ on the 0-1 scale (white Y = 1; colour-science's
+``sd_to_XYZ`` gives 0-100); ``illuminant_xy`` (2,) that white's chromaticity. Inputs are
+never modified.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 import colour
 from scancolour import logger
 from scancolour.model_forms import ModelForm, expand
+
+_T = TypeVar("_T")
 
 # --- Thresholds, all in one place -------------------------------------------------------------
 # A candidate form is fitted only if terms <= n_patches - MIN_DEGREES_OF_FREEDOM; others are
@@ -120,7 +121,7 @@ class ColourModel:
         return cls(form, matrix, xy, observer)
 
 
-def _parsed(field: str, parse: Any) -> Any:
+def _parsed(field: str, parse: Callable[[], _T]) -> _T:
     try:
         return parse()
     except (TypeError, ValueError, KeyError) as exc:
@@ -147,7 +148,8 @@ def checked_patches(rgb: Any, xyz: Any, min_patches: int) -> tuple[np.ndarray, n
             )
     if len(rgb) != len(xyz):
         raise ValueError(
-            f"rgb has {len(rgb)} patches but xyz has {len(xyz)}; pass the same patches in the same order"
+            f"rgb has {len(rgb)} patches but xyz has {len(xyz)}; "
+            "pass the same patches in the same order"
         )
     if len(rgb) < min_patches:
         raise ValueError(

@@ -1,20 +1,5 @@
-"""The forms a colour model can take, and their design matrices.
-
-Four kinds, after Hardeberg (2001), Cheung et al. (2004) and Finlayson et al. (2015):
-
-``"linear"`` (degree 1 only)
-    A 3x3 matrix on linear RGB, no constant: 3 terms. Black maps to black (the dark offset
-    is removed before the model) and the model scales with exposure.
-``"polynomial"`` (degree 1, 2 or 3)
-    Cheung 2004 terms *with* a constant term: 4, 10 or 20 terms (degree 3 is the full cubic,
-    :func:`colour.characterisation.matrix_augmented_Cheung2004` with 20 terms). Not exposure
-    invariant.
-``"root-polynomial"`` (degree 1 to 4)
-    Finlayson 2015 root-polynomial terms, no constant: 3, 6, 13 or 22 terms. Every term is of
-    degree one in RGB, so ``apply(k * rgb) == k * apply(rgb)``.
-``"cube-root-lab"`` (degree 1, 2 or 3)
-    Hardeberg's best variant: the Cheung terms (with constant, 4, 10 or 20 terms) of
-    cube-root RGB, predicting CIELab rather than XYZ.
+"""The forms a colour model can take (:class:`ModelForm`: four kinds, after Hardeberg (2001),
+Cheung et al. (2004) and Finlayson et al. (2015)), and their design matrices.
 """
 
 from __future__ import annotations
@@ -44,7 +29,22 @@ KINDS: tuple[str, ...] = ("linear", "polynomial", "root-polynomial", "cube-root-
 
 @dataclass(frozen=True)
 class ModelForm:
-    """The shape of a colour model: its ``kind`` (see the module docstring) and ``degree``."""
+    """The shape of a colour model: its ``kind`` and ``degree``.
+
+    ``"linear"`` (degree 1 only)
+        A 3x3 matrix on linear RGB, no constant: 3 terms. Black maps to black (the dark
+        offset is removed before the model) and the model scales with exposure.
+    ``"polynomial"`` (degree 1, 2 or 3)
+        Cheung 2004 terms *with* a constant term: 4, 10 or 20 terms (degree 3 is the full
+        cubic, :func:`colour.characterisation.matrix_augmented_Cheung2004` with 20 terms).
+        Not exposure invariant.
+    ``"root-polynomial"`` (degree 1 to 4)
+        Finlayson 2015 root-polynomial terms, no constant: 3, 6, 13 or 22 terms. Every term
+        is of degree one in RGB, so ``apply(k * rgb) == k * apply(rgb)``.
+    ``"cube-root-lab"`` (degree 1, 2 or 3)
+        Hardeberg's best variant: the Cheung terms (with constant, 4, 10 or 20 terms) of
+        cube-root RGB, predicting CIELab rather than XYZ.
+    """
 
     kind: str
     degree: int

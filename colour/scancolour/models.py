@@ -1,14 +1,7 @@
-"""Colour models from linear camera RGB to CIE XYZ, chosen by leave-one-out dE2000.
-
-A camera photographs a colour chart under one light; for that camera-light pair we fit a
-model (a :class:`~scancolour.model_forms.ModelForm`) from RGB to XYZ of the chart under the
-stated illuminant and observer, or from cube-root RGB to CIELab (Hardeberg 2001). The form is
-chosen by leave-one-out dE2000 on the chart, not by training error: a 20-term cubic on 24
-patches fits the chart almost exactly and everything else badly.
-
-This module is the public face: forms come from :mod:`scancolour.model_forms`, fitting,
-applying and the thresholds (one documented block) from :mod:`scancolour.model_fit`, whose
-docstring states the array conventions. Inputs are never modified.
+"""Colour models from linear camera RGB to CIE XYZ, chosen by leave-one-out dE2000 on the
+chart, not by training error: a 20-term cubic on 24 patches fits the chart almost exactly and
+everything else badly. The public face of :mod:`scancolour.model_forms` and
+:mod:`scancolour.model_fit` (whose docstring states the array conventions).
 """
 
 from __future__ import annotations
@@ -88,7 +81,7 @@ def _report(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray) -
         reason = (
             f"{form.terms} terms > {len(rgb)} patches - {MIN_DEGREES_OF_FREEDOM} degrees of freedom"
         )
-        return FitReport(form.name, form.terms, *([float("nan")] * 4), skipped=reason)
+        return FitReport(form.name, form.terms, *([float("nan")] * 4), skipped=reason)  # type: ignore[misc, arg-type]  # mypy cannot count the list: four dE2000 values
     train = delta_e2000(
         fit_checked(rgb, xyz, form, xy, DEFAULT_OBSERVER).apply(rgb), xyz, illuminant_xy=xy
     )
@@ -120,7 +113,11 @@ def select_colour_model(
 ) -> tuple[ColourModel, tuple[FitReport, ...]]:
     """Fit every form with terms <= n - MIN_DEGREES_OF_FREEDOM, pick the lowest leave-one-out
     mean dE2000 (within LOO_TIE_DE2000: fewer terms), refit it on all n >= MIN_PATCHES patches.
-    Returns the model and one report per form, in the order of ``forms``."""
+    Returns the model and one report per form, in the order of ``forms``.
+
+    A camera photographs a colour chart under one light; for that camera-light pair this fits
+    a model from RGB to XYZ of the chart under the stated illuminant and observer, or from
+    cube-root RGB to CIELab (Hardeberg 2001). Inputs are never modified."""
     rgb, xyz = checked_patches(rgb, xyz, MIN_PATCHES)
     xy = checked_xy(illuminant_xy)
     reports = tuple(_report(rgb, xyz, form, xy) for form in forms)

@@ -1,11 +1,6 @@
-"""Per-point colour in one compiled pass (:mod:`scancolour.point_colour_kernels`): the same result as
-:func:`scancolour.point_colour_reference.point_colour` fed by :func:`scancolour.lighting.relative_irradiance`
-and :func:`scancolour.lighting.mirror_angle_deg`, without its (n, k) working arrays.
-
-Every colour model form is a sum of monomials r^a g^b b^c with rational exponents (a
-constant, integer powers, roots of products, powers of cube roots); each form's exponent
-table is derived from :func:`scancolour.model_forms.expand` itself and checked against it,
-so the kernel can never drift from the forms the models were fitted with.
+"""Per-point colour in one compiled pass (:mod:`scancolour.point_colour_kernels`): the same
+result as :func:`scancolour.point_colour_reference.point_colour` fed by
+:mod:`scancolour.lighting`, without its (n, k) working arrays.
 """
 
 from __future__ import annotations
@@ -74,7 +69,12 @@ def exponent_table(form: ModelForm) -> tuple[np.ndarray, int]:
     """(terms, 3) int64 numerators and their common denominator: term t of ``expand`` is
     r^(e[t,0]/d) g^(e[t,1]/d) b^(e[t,2]/d) for positive rgb. Solved from ``expand`` at a few
     positive colours, rounded to small fractions and checked at others (ValueError if a
-    form is not such a monomial table)."""
+    form is not such a monomial table).
+
+    Every colour model form is a sum of monomials r^a g^b b^c with rational exponents (a
+    constant, integer powers, roots of products, powers of cube roots); derived from
+    :func:`scancolour.model_forms.expand` itself and checked against it, the table keeps the
+    kernel from ever drifting from the forms the models were fitted with."""
     rng = np.random.default_rng(1)
     rgb = rng.uniform(0.3, 3.0, (8, 3))
     exponents = np.linalg.lstsq(np.log(rgb), np.log(expand(rgb, form)), rcond=None)[
@@ -92,7 +92,8 @@ def exponent_table(form: ModelForm) -> tuple[np.ndarray, int]:
         monomials(check, numerators, denominator), expand(check, form), rtol=1e-12, atol=0.0
     ):
         raise ValueError(
-            f"model form {form.name}: its terms are not monomials with exponents of denominator <= {MAX_DENOMINATOR}"
+            f"model form {form.name}: its terms are not monomials "
+            f"with exponents of denominator <= {MAX_DENOMINATOR}"
         )
     numerators.flags.writeable = False
     return numerators, denominator
@@ -123,7 +124,7 @@ def _root_steps(denominator: int) -> tuple[int, int, int]:
 
 def _model_tables(
     models: Sequence[ColourModel], illuminant_xy: np.ndarray
-) -> tuple[np.ndarray, ...]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Models packed for the kernel: exponents (k, T, 3) int64 (T the most terms); per model
     (terms, top power, square roots, cube roots, other root, what it predicts) (k, 6) int64;
     matrices (k, T, 3) zero-padded; each model's white XYZ (k, 3)."""
@@ -155,7 +156,7 @@ def _model_tables(
 
 def _light_tables(
     lights: Sequence[LightGeometry], chart_irradiance: Sequence[float]
-) -> tuple[np.ndarray, ...]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (k, 3), axes (k, 3) and (emission exponent, reference distance mm, chart
     irradiance) (k, 3), float64."""
     return (
@@ -187,7 +188,8 @@ def _image_tuples(images: Sequence[Any]) -> dict[str, Any]:
         or any(r.shape != raws[0].shape or r.dtype != raws[0].dtype for r in raws)
     ):
         raise ValueError(
-            f"every light's raw frames must be (E, h, w) int16 or int32 of one shape; got {sorted({(r.shape, str(r.dtype)) for r in raws})}"
+            "every light's raw frames must be (E, h, w) int16 or int32 of one shape; "
+            f"got {sorted({(r.shape, str(r.dtype)) for r in raws})}"
         )
     if any(
         not np.array_equal(image.cell_channels, images[0].cell_channels)
@@ -244,7 +246,7 @@ def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     x, y = (
         pixels[:, 0],
         pixels[:, 1],
-    )  # column by column: numpy reduces (n, 2) along axis 0 sixteen times slower
+    )  # column by column: numpy reduces (n, 2) along axis 0 far slower
     if len(pixels) and (x.min() < 0 or y.min() < 0 or x.max() >= shape[-1] or y.max() >= shape[-2]):
         raise ValueError(f"pixels must lie inside the {shape[-1]} x {shape[-2]} images")
     return pixels
@@ -252,7 +254,7 @@ def _checked_pixels(pixels: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 def _check_out(out: PointColour, n: int, k: int, keep_signals: bool) -> None:
     """ValueError unless ``out`` holds C-contiguous arrays of the result's shapes and types."""
-    wanted = [
+    wanted: list[tuple[np.ndarray | None, tuple[int, ...], type[np.generic]]] = [
         (out.xyz, (n, 3), np.float32),
         (out.lab, (n, 3), np.float32),
         (out.images, (n,), np.uint8),
@@ -266,7 +268,8 @@ def _check_out(out: PointColour, n: int, k: int, keep_signals: bool) -> None:
             or not array.flags.c_contiguous
         ):
             raise ValueError(
-                f"out arrays must be C-contiguous {', '.join(f'{s} {d.__name__}' for _, s, d in wanted)}"
+                "out arrays must be C-contiguous "
+                f"{', '.join(f'{s} {d.__name__}' for _, s, d in wanted)}"
             )
 
 
@@ -290,8 +293,8 @@ def colour_points(
     points: (n, 3) head frame mm; normals: (n, 3) unit (a row with a NaN: the direction from
     the point to the head origin); pixels: (n, 2) integer (x, y) in the camera's images;
     images: k per-light exposure stacks of that camera, each less the ambient frame (objects
-    with ``.raw``, ``.chroma``, ``.exposures_ms``, ``.cell_channels`` and ``.saturated_dn``, as headdriver's
-    ExposureStack, read as its ``rgb_at`` reads them); lights: k geometries, head
+    with ``.raw``, ``.chroma``, ``.exposures_ms``, ``.cell_channels`` and ``.saturated_dn``, as
+    headdriver's ExposureStack, read as its ``rgb_at`` reads them); lights: k geometries, head
     frame; camera_centre_mm: (3,) head frame; chart_irradiance: (k,) each light's relative
     irradiance on the calibration chart; models: k, each light's model for this camera.
 
@@ -305,7 +308,8 @@ def colour_points(
         raise ValueError(f"ab_statistic must be 'median' or 'mean', not {settings.ab_statistic!r}")
     if not len(images) == len(lights) == len(chart_irradiance) == len(models) > 0:
         raise ValueError(
-            f"need one light, chart irradiance and model per image; got {len(images)}, {len(lights)}, "
+            "need one light, chart irradiance and model per image; "
+            f"got {len(images)}, {len(lights)}, "
             f"{len(chart_irradiance)}, {len(models)}"
         )
     points, normals = (
@@ -319,7 +323,8 @@ def colour_points(
         or len(pixels) != len(points)
     ):
         raise ValueError(
-            f"points and normals must be (n, 3) and pixels (n, 2); got {points.shape}, {normals.shape}, {np.shape(pixels)}"
+            "points and normals must be (n, 3) and pixels (n, 2); "
+            f"got {points.shape}, {normals.shape}, {np.shape(pixels)}"
         )
     arrays = _image_tuples(images)
     pixels = _checked_pixels(pixels, arrays["raws"][0].shape)
@@ -333,7 +338,8 @@ def colour_points(
         )
     _check_out(out, n, k, keep_signals)
     signal = out.image_signal if keep_signals else np.empty((0, k), np.float32)
-    colour_points_kernel(
+    assert signal is not None  # with keep_signals, _check_out has checked it is an array
+    colour_points_kernel(  # type: ignore[call-arg]  # mypy maps *arrays onto every parameter left
         points,
         normals,
         pixels,

@@ -1,13 +1,13 @@
-"""Compiled per-point colour: lighting, usable images, colour models, CIELab and the
-combination of k lights' images (numba; docs/decisions/0003-numba-for-pixel-loops.md).
-:mod:`scancolour.point_colour` packs the arguments; :func:`scancolour.point_colour_reference.point_colour`
-is the numpy reference.
-
-Points are taken in blocks; within a block the arithmetic runs light by light over arrays of
-the block's points (loops the compiler turns into SIMD), the choices per point in between.
+"""Compiled per-point colour (numba; docs/decisions/0003-numba-for-pixel-loops.md): lighting,
+usable images, colour models, CIELab and the combination of k lights' images, in blocks of
+points. :mod:`scancolour.point_colour` packs the arguments;
+:func:`scancolour.point_colour_reference.point_colour` is the numpy reference.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -15,7 +15,16 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+if TYPE_CHECKING:
+    from numba.core.base import BaseContext
+    from numba.core.typing.context import BaseContext as TypingContext
+    from numba.core.typing.templates import Signature
+
+    _Codegen = Callable[[BaseContext, Any, Signature, Sequence[Any]], Any]
+    """An intrinsic's code generation: (target context, llvmlite IR builder, signature,
+    argument values) -> the result's IR value."""
+
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]  # type: ignore[attr-defined]  # numba.config defines its options at run time
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}  # never nnan / ninf: NaN tests must hold
 BLOCK = 256
@@ -36,27 +45,37 @@ _EPSILON, _KAPPA_116, _F_EPSILON = 216.0 / 24389.0, 841.0 / 108.0, 24.0 / 116.0
 
 
 @intrinsic
-def _bits(typingctx, value):  # type: ignore[no-untyped-def]
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+def _bits(typingctx: TypingContext, value: types.Type) -> tuple[Signature, _Codegen]:
+    """The bits of a float64 as a uint64 (compiled code only)."""
+
+    def codegen(
+        context: BaseContext, builder: ir.IRBuilder, signature: Signature, args: Sequence[Any]
+    ) -> Any:
         return builder.bitcast(args[0], ir.IntType(64))
 
     return types.uint64(types.float64), codegen
 
 
 @intrinsic
-def _double(typingctx, value):  # type: ignore[no-untyped-def]
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+def _double(typingctx: TypingContext, value: types.Type) -> tuple[Signature, _Codegen]:
+    """The float64 of a uint64's bits (compiled code only)."""
+
+    def codegen(
+        context: BaseContext, builder: ir.IRBuilder, signature: Signature, args: Sequence[Any]
+    ) -> Any:
         return builder.bitcast(args[0], ir.DoubleType())
 
     return types.float64(types.uint64), codegen
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _refined_cbrt(x):  # pragma: no cover - compiled
+def _refined_cbrt(x: float) -> float:  # pragma: no cover - compiled
     """Cube root of a positive normal x within 0.7 ulp, by multiplications only (SIMD):
     y = x ** (-1/3) guessed from the bits, two fourth-order steps, x y^2 and a Newton step."""
-    third = (_bits(x) >> np.uint64(32)) * np.uint64(0xAAAAAAAB) >> np.uint64(
-        33
+    third = (
+        (_bits(x) >> np.uint64(32))  # type: ignore[call-arg, arg-type]  # numba stub counts typingctx as an argument
+        * np.uint64(0xAAAAAAAB)
+        >> np.uint64(33)
     )  # high word // 3, as SIMD does it
     y = _double((_RCBRT_MAGIC - third) << np.uint64(32))
     for _ in range(2):
@@ -68,7 +87,9 @@ def _refined_cbrt(x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _cube_roots(source, m, target):  # pragma: no cover - compiled
+def _cube_roots(
+    source: np.ndarray, m: int, target: np.ndarray
+) -> None:  # pragma: no cover - compiled
     """target[:m] = cbrt(source[:m]) (distinct arrays); np.cbrt where x is not positive normal."""
     rare = 0
     for i in range(m):
@@ -81,25 +102,29 @@ def _cube_roots(source, m, target):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _f(t):  # pragma: no cover - compiled
+def _f(t: float) -> float:  # pragma: no cover - compiled
     """CIE 1976 intermediate function of a ratio to the white (colour-science's form), for
     t below _CBRT_HIGH (other t: :func:`_xyz_to_lab` redoes them with np.cbrt)."""
     return _refined_cbrt(t) if t > _EPSILON else _KAPPA_116 * t + 16.0 / 116.0
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _finv(f, white):  # pragma: no cover - compiled
+def _finv(f: float, white: float) -> float:  # pragma: no cover - compiled
     return white * f * f * f if f > _F_EPSILON else white * (f - 16.0 / 116.0) * (1.0 / _KAPPA_116)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _lab_to_xyz(lightness, a, b, white):  # pragma: no cover - compiled
+def _lab_to_xyz(
+    lightness: float, a: float, b: float, white: np.ndarray
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
     fy = (lightness + 16.0) / 116.0
     return _finv(a / 500.0 + fy, white[0]), _finv(fy, white[1]), _finv(fy - b / 200.0, white[2])
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _xyz_to_lab(xyz, m, inverse_white, lab):  # pragma: no cover - compiled
+def _xyz_to_lab(
+    xyz: np.ndarray, m: int, inverse_white: np.ndarray, lab: np.ndarray
+) -> None:  # pragma: no cover - compiled
     """lab (3, B) from xyz (3, B) for the first m points (colour-science's XYZ_to_Lab)."""
     rare = 0
     for i in range(m):
@@ -124,8 +149,18 @@ def _xyz_to_lab(xyz, m, inverse_white, lab):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _model_lab(
-    rgb, m, exponents, model, matrix, model_white, inverse_white, powers, xyz, ratio, lab
-):  # pragma: no cover
+    rgb: np.ndarray,
+    m: int,
+    exponents: np.ndarray,
+    model: np.ndarray,
+    matrix: np.ndarray,
+    model_white: np.ndarray,
+    inverse_white: np.ndarray,
+    powers: np.ndarray,
+    xyz: np.ndarray,
+    ratio: np.ndarray,
+    lab: np.ndarray,
+) -> None:  # pragma: no cover
     """lab (3, B) of one model at the first m of corrected rgb (3, B) > 0: each term a product
     of integer powers of the channels' roots. model: (terms, top power, square roots, cube
     roots, other root, output); powers (3, top + 1, B) with powers[:, 0] = 1; xyz, ratio (3, B)."""
@@ -168,8 +203,15 @@ def _model_lab(
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _load_points(
-    points, normals, pixels, camera_centre, start, m, geometry, where
-):  # pragma: no cover - compiled
+    points: np.ndarray,
+    normals: np.ndarray,
+    pixels: np.ndarray,
+    camera_centre: np.ndarray,
+    start: int,
+    m: int,
+    geometry: np.ndarray,
+    where: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """geometry (9, B): points, normals (towards the head origin where unknown) and unit
     directions to the camera of points start..start + m, float64; where (2, B): x, y."""
     for i in range(m):
@@ -202,8 +244,16 @@ def _load_points(
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _light_at_points(
-    geometry, m, position, axis, exponent, reference, irradiance, cosine2, factor
-):  # pragma: no cover
+    geometry: np.ndarray,
+    m: int,
+    position: np.ndarray,
+    axis: np.ndarray,
+    exponent: float,
+    reference: float,
+    irradiance: np.ndarray,
+    cosine2: np.ndarray,
+    factor: np.ndarray,
+) -> None:  # pragma: no cover
     """irradiance (B,): scancolour.lighting.relative_irradiance of one light; cosine2 (B,):
     the squared cosine of scancolour.lighting.mirror_angle_deg (at most 1); factor scratch."""
     for i in range(m):
@@ -230,12 +280,14 @@ def _light_at_points(
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _mirrored(index, size):  # pragma: no cover - compiled
+def _mirrored(index: int, size: int) -> int:  # pragma: no cover - compiled
     return -index if index < 0 else (2 * (size - 1) - index if index >= size else index)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _neighbours(y, x, h, w):  # pragma: no cover - compiled
+def _neighbours(
+    y: int, x: int, h: int, w: int
+) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
     """The rows above and below and the columns left and right of (y, x) in an h x w frame,
     mirrored at its edges without repeating the edge pixel."""
     if 0 < y < h - 1 and 0 < x < w - 1:
@@ -244,7 +296,9 @@ def _neighbours(y, x, h, w):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - compiled
+def _pixel_rgb(
+    raw: np.ndarray, e: int, y: int, x: int, channels: np.ndarray, saturated_dn: int
+) -> tuple[float, float, float, bool]:  # pragma: no cover - compiled
     """headdriver.colour_images.pixel_rgb at one pixel of raw[e] (e, h, w): (r, g, b, whether
     a value of the 3 x 3 neighbourhood saturated)."""
     up, down, left, right = _neighbours(y, x, raw.shape[1], raw.shape[2])
@@ -284,7 +338,9 @@ def _pixel_rgb(raw, e, y, x, channels, saturated_dn):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
+def _pixel_green(
+    raw: np.ndarray, e: int, y: int, x: int, channels: np.ndarray
+) -> float:  # pragma: no cover - compiled
     """Green of :func:`_pixel_rgb` (the same sum) at one pixel of raw[e] (e, h, w)."""
     if channels[y & 1, x & 1] == 1:
         return np.float64(raw[e, y, x])
@@ -298,7 +354,7 @@ def _pixel_green(raw, e, y, x, channels):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _reach(channels):  # pragma: no cover - compiled
+def _reach(channels: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """(2, 2, 3, 2) float64: for a pixel of each parity (y, x) and each colour c, how much
     of the neighbouring cells' mean of c it takes along y and along x: how far the pixel lies
     from where c is seen in its cell (green: the cell's centre), in cells."""
@@ -319,7 +375,15 @@ def _reach(channels):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _between(own, along, across, corner, c, wy, wx):  # pragma: no cover - compiled
+def _between(
+    own: np.ndarray,
+    along: np.ndarray,
+    across: np.ndarray,
+    corner: np.ndarray,
+    c: int,
+    wy: float,
+    wx: float,
+) -> float:  # pragma: no cover - compiled
     """Colour c of four cells' means (3,), bilinear: the neighbour along x weighs wx, along y wy."""
     return (1.0 - wy) * ((1.0 - wx) * np.float64(own[c]) + wx * np.float64(along[c])) + wy * (
         (1.0 - wx) * np.float64(across[c]) + wx * np.float64(corner[c])
@@ -327,10 +391,12 @@ def _between(own, along, across, corner, c, wy, wx):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _chroma_at(chroma, e, y, x, reach):  # pragma: no cover - compiled
-    """headdriver.colour_images.chroma_at at one pixel of chroma[e] (e, h2, w2, 3): (r, g, b); reach: :func:`_reach`.
-    Whether a cell is NaN is read from the cells themselves: the caller's fast-math lets LLVM
-    fold a NaN test of a sum away."""
+def _chroma_at(
+    chroma: np.ndarray, e: int, y: int, x: int, reach: np.ndarray
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """headdriver.colour_images.chroma_at at one pixel of chroma[e] (e, h2, w2, 3): (r, g, b);
+    reach: :func:`_reach`. Whether a cell is NaN is read from the cells themselves: the
+    caller's fast-math lets LLVM fold a NaN test of a sum away."""
     row, column = y >> 1, x >> 1
     row_beside = min(max(row + (1 if y & 1 else -1), 0), chroma.shape[1] - 1)
     column_beside = min(max(column + (1 if x & 1 else -1), 0), chroma.shape[2] - 1)
@@ -354,32 +420,33 @@ def _chroma_at(chroma, e, y, x, reach):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _light_images(
-    m,
-    where,
-    raw,
-    chroma,
-    exposure_scale,
-    pooled,
-    channels,
-    reach,
-    saturated_dn,
-    chart,
-    settings,
-    irradiance,
-    cosine2,
-    exposure,
-    lit,
-    outside,
-    rgb,
-    keep_signals,
-    signal,
-):  # pragma: no cover
+    m: int,
+    where: np.ndarray,
+    raw: np.ndarray,
+    chroma: np.ndarray,
+    exposure_scale: np.ndarray,
+    pooled: int,
+    channels: np.ndarray,
+    reach: np.ndarray,
+    saturated_dn: int,
+    chart: float,
+    settings: np.ndarray,
+    irradiance: np.ndarray,
+    cosine2: np.ndarray,
+    exposure: np.ndarray,
+    lit: np.ndarray,
+    outside: np.ndarray,
+    rgb: np.ndarray,
+    keep_signals: bool,
+    signal: np.ndarray,
+) -> None:  # pragma: no cover
     """For one light at the block's points: lit (B,) (unsaturated at some exposure, lit well
     enough, signal in every channel), outside (B,) (lit, outside the specular cone), rgb
     (3, B) corrected for the irradiance (headdriver ExposureStack.rgb_at: the longest exposure
     unsaturated, in DN of the first; red and blue from the window's chroma where pooled and
     the window held no saturated value) and, with keep_signals, signal (B,); exposure (B,)
-    scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled), reach: :func:`_reach` of channels."""
+    scratch. raw (E, h, w), chroma (E, h2, w2, 3) float32 (read only if pooled), reach:
+    :func:`_reach` of channels."""
     exposures, min_ratio, cos_cone2, cone_deg = (
         exposure_scale.shape[0],
         settings[0],
@@ -426,7 +493,14 @@ def _light_images(
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _keep_farthest(lit, outside, cosine2, m, min_images, count):  # pragma: no cover - compiled
+def _keep_farthest(
+    lit: np.ndarray,
+    outside: np.ndarray,
+    cosine2: np.ndarray,
+    m: int,
+    min_images: int,
+    count: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Where fewer than min_images of a block point's images are outside the specular cone,
     keep (in outside (k, B)) its min_images lit images farthest from the mirror direction
     (ties: the first). count (B,) scratch."""
@@ -453,7 +527,7 @@ def _keep_farthest(lit, outside, cosine2, m, min_images, count):  # pragma: no c
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _median(values, count):  # pragma: no cover - compiled
+def _median(values: np.ndarray, count: int) -> float:  # pragma: no cover - compiled
     """Median of values[:count]: of three or four by minima and maxima (no branches), of
     more by sorting them in place by insertion."""
     if count == 3:
@@ -477,8 +551,16 @@ def _median(values, count):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _combine(
-    lab, usable, m, ab_mean, count, ends, total, values, out
-):  # pragma: no cover - compiled
+    lab: np.ndarray,
+    usable: np.ndarray,
+    m: int,
+    ab_mean: bool,
+    count: np.ndarray,
+    ends: np.ndarray,
+    total: np.ndarray,
+    values: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """scancolour.combine.combine_lab of the block's points: out (3, B) from lab (k, 3, B)
     where usable (k, B) (a finite per-image CIELab); count (B,) how many were. With three or
     more the darkest and brightest (by L*, ties in image order: the first lowest, the last
@@ -518,44 +600,49 @@ def _combine(
 
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True, error_model="numpy")
 def colour_points_kernel(
-    points,
-    normals,
-    pixels,
-    raws,
-    chromas,
-    exposure_scale,
-    pooled,
-    channels,
-    saturated_dn,
-    camera_centre,
-    light_position,
-    light_axis,
-    light_scalars,
-    settings,
-    exponents,
-    models,
-    matrices,
-    model_whites,
-    white,
-    out_xyz,
-    out_lab,
-    out_images,
-    keep_signals,
-    out_signal,
-):  # pragma: no cover
-    """Per-point colour of n points of one camera under k lights (scancolour.point_colour.colour_points).
+    points: np.ndarray,
+    normals: np.ndarray,
+    pixels: np.ndarray,
+    raws: tuple[np.ndarray, ...],
+    chromas: tuple[np.ndarray, ...],
+    exposure_scale: np.ndarray,
+    pooled: int,
+    channels: np.ndarray,
+    saturated_dn: int,
+    camera_centre: np.ndarray,
+    light_position: np.ndarray,
+    light_axis: np.ndarray,
+    light_scalars: np.ndarray,
+    settings: np.ndarray,
+    exponents: np.ndarray,
+    models: np.ndarray,
+    matrices: np.ndarray,
+    model_whites: np.ndarray,
+    white: np.ndarray,
+    out_xyz: np.ndarray,
+    out_lab: np.ndarray,
+    out_images: np.ndarray,
+    keep_signals: bool,
+    out_signal: np.ndarray,
+) -> None:  # pragma: no cover
+    """Per-point colour of n points of one camera under k lights
+    (scancolour.point_colour.colour_points).
 
     points, normals: (n, 3) head frame mm (a NaN normal: towards the head origin); pixels (n, 2)
     (x, y). raws: k arrays (E, h, w) int, each light's raw frame less the ambient frame at E
     exposures (saturated_dn where saturated); chromas: k arrays (E, ceil(h / 2), ceil(w / 2),
     3) float32, the mean R, G, B of the window around each Bayer cell (NaN: the window held a
     saturated value; read only if pooled); exposure_scale (E,) the first exposure over each;
-    pooled POOLED_NONE, POOLED or POOLED_COVERING; channels (2, 2) the channel at each parity of (y, x). camera_centre (3,);
-    lights: positions and axes (k, 3), (emission exponent, reference mm, chart irradiance)
-    (k, 3); settings: (min ratio, squared cos and deg of the specular cone, min images, 1 for
-    the mean of a* b*); models: exponents (k, T, 3), ints (k, 6), matrices (k, T, 3), own
-    whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3) float32 (NaN: no usable image),
-    out_images (n,) and, with keep_signals, out_signal (n, k).
+    pooled POOLED_NONE, POOLED or POOLED_COVERING; channels (2, 2) the channel at each parity
+    of (y, x). camera_centre (3,); lights: positions and axes (k, 3), (emission exponent,
+    reference mm, chart irradiance) (k, 3); settings: (min ratio, squared cos and deg of the
+    specular cone, min images, 1 for the mean of a* b*); models: exponents (k, T, 3), ints (k,
+    6), matrices (k, T, 3), own whites (k, 3); white (3,) XYZ. Writes out_xyz, out_lab (n, 3)
+    float32 (NaN: no usable image), out_images (n,) and, with keep_signals, out_signal (n, k).
+
+    Points are taken in blocks; within a block the arithmetic runs light by light over arrays
+    of the block's points (loops the compiler turns into SIMD), the choices per point in
+    between.
     """
     n, k = points.shape[0], light_position.shape[0]
     blocks = (n + BLOCK - 1) // BLOCK

@@ -1,10 +1,6 @@
-"""Per-point colour: each light's image corrected for the light the point received, turned
-into XYZ and CIELab by that camera-light pair's model, and the lights combined.
-
-An image is dropped for a point where it saturated or where its light barely reaches the
-point (its irradiance there below ``min_irradiance_ratio`` of what it gave on the chart it
-was calibrated on): scaling a faint signal up would only scale its noise. Documentary data:
-nothing here smooths or averages between points or measurements.
+"""Per-point colour, the numpy reference: each light's image corrected for the light the point
+received, turned into XYZ and CIELab by that camera-light pair's model, and the lights
+combined. Documentary data: nothing here smooths or averages between points or measurements.
 """
 
 from __future__ import annotations
@@ -27,7 +23,10 @@ def usable_images(
     settings: ColourSettings,
 ) -> np.ndarray:
     """(n, k) bool: unsaturated, lit well enough, with signal in every channel, and outside
-    the specular cone (or among the ``min_images`` farthest from it)."""
+    the specular cone (or among the ``min_images`` farthest from it). An image is dropped for
+    a point where its light barely reaches the point (its irradiance there below
+    ``min_irradiance_ratio`` of what it gave on the chart it was calibrated on): scaling a
+    faint signal up would only scale its noise."""
     lit = ~saturated & (irradiance_ratio >= settings.min_irradiance_ratio) & (rgb > 0).all(axis=2)
     outside = lit & (mirror_deg >= settings.specular_cone_deg)
     short = outside.sum(axis=1) < settings.min_images
@@ -63,8 +62,9 @@ def point_colour(
     rgb: (n, k, 3) linear camera RGB of the light alone (ambient removed); saturated: (n, k)
     bool; irradiance: (n, k) each light's relative irradiance at each point
     (:func:`scancolour.lighting.relative_irradiance`); mirror_deg: (n, k) each light's
-    mirror angle (:func:`scancolour.lighting.mirror_angle_deg`); chart_irradiance: (k,) the same on
-    the chart the models were fitted on; models: (k,) each light's model for this camera;
+    mirror angle (:func:`scancolour.lighting.mirror_angle_deg`); chart_irradiance: (k,) the
+    same on the chart the models were fitted on; models: (k,) each light's model for this
+    camera;
     ``keep_signals``: also return each image's corrected signal (to inspect highlights).
     """
     rgb, irradiance = np.asarray(rgb, dtype=np.float64), np.asarray(irradiance, dtype=np.float64)

@@ -1,11 +1,6 @@
 """CIELab to 8-bit sRGB, for exchange formats that hold only RGB (E57 viewers) and for the
-alignment's texture feature; the documentary colour stays the CIELab (:mod:`scancolour.point_colour_reference`).
-
-The conversion is CIE 1976 L*a*b* -> XYZ (relative to the given white), chromatic adaptation
-to D65 and the sRGB primaries (one 3 x 3 matrix, taken from colour-science's own
-``XYZ_to_sRGB``), clipping, and the IEC 61966-2-1 encoding, written out in numpy: the same
-figures as colour-science's path to 1e-14, four times faster (0.17 against 0.71 s for a
-million points), which matters for a day's 25 million points.
+alignment's texture feature; the documentary colour stays the CIELab
+(:mod:`scancolour.point_colour_reference`).
 """
 
 from __future__ import annotations
@@ -24,7 +19,8 @@ _EPSILON = 6.0 / 29.0  # CIE 1976: where the cube root gives way to the linear s
 
 @lru_cache(maxsize=8)
 def _xyz_to_linear_srgb(illuminant_xy: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The white's XYZ (3,) for Y = 1 and the (3, 3) matrix from XYZ relative to it to linear sRGB."""
+    """The white's XYZ (3,) for Y = 1 and the (3, 3) matrix from XYZ relative to it to linear
+    sRGB."""
     xy = np.asarray(illuminant_xy, dtype=np.float64)
     matrix = colour.XYZ_to_RGB(
         np.eye(3), colourspace="sRGB", illuminant=xy, apply_cctf_encoding=False
@@ -35,8 +31,13 @@ def _xyz_to_linear_srgb(illuminant_xy: tuple[float, float]) -> tuple[np.ndarray,
 def lab_to_srgb(lab: np.ndarray, *, illuminant_xy: np.ndarray = D65_2DEG_XY) -> np.ndarray:
     """(n, 3) sRGB in [0, 1] (IEC 61966-2-1, D65, gamma-encoded) of ``lab`` (n, 3) CIELab
     relative to ``illuminant_xy`` (chromatically adapted to D65 where it differs, CAT02), in
-    ``lab``'s float type (float32 stays float32, twice as fast; anything else float64);
-    out-of-gamut colours clipped, NaN rows NaN. ``lab`` is not modified."""
+    ``lab``'s float type (float32 stays float32, which is faster; anything else float64);
+    out-of-gamut colours clipped, NaN rows NaN. ``lab`` is not modified.
+
+    CIE 1976 L*a*b* -> XYZ (relative to the given white), chromatic adaptation to D65 and the
+    sRGB primaries (one 3 x 3 matrix, taken from colour-science's own ``XYZ_to_sRGB``),
+    clipping, and the IEC 61966-2-1 encoding, written out in numpy: colour-science's figures
+    to rounding, several times faster, which matters for a day's 25 million points."""
     lab = np.asarray(lab)
     lab = lab.astype(lab.dtype if lab.dtype == np.float32 else np.float64, copy=False)
     white, matrix = (

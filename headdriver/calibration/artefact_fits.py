@@ -14,11 +14,12 @@ from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
 OUTLIER_SHARE = 0.003
+"""The share of points VDI/VDE 2634-2 allows leaving out as outliers for the form figures."""
 RANSAC_SAMPLE = 50_000
+"""Points the RANSAC searches score candidates on; the winner is refit on all its inliers."""
 MIN_TRIALS = 50
 INLIER_TOLERANCE_MM = 0.3
 """Distance from a candidate surface within which a point counts as on it."""
-"""Points the RANSAC searches score candidates on; the winner is refit on all its inliers."""
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ trust-region least squares). Frames: head (= projector); board poses are ``T_hea
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
@@ -13,7 +14,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 from scipy.spatial.transform import Rotation
 
-from headdriver.camera_model import CameraModel
+from headdriver.camera_model import CameraModel, Distortion
 
 INTRINSICS = 9  # fx, fy, cx, cy, k1, k2, p1, p2, k3
 UNDISTORT = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-12)
@@ -47,8 +48,9 @@ def _pack_model(model: CameraModel) -> np.ndarray:
 
 
 def _unpack_model(values: np.ndarray, like: CameraModel) -> CameraModel:
+    fx, fy, cx, cy = map(float, values[:4])
     return CameraModel(
-        like.width, like.height, *map(float, values[:4]), tuple(map(float, values[4:9]))
+        like.width, like.height, fx, fy, cx, cy, cast(Distortion, tuple(map(float, values[4:9])))
     )
 
 
@@ -111,6 +113,7 @@ class HeadBundle:
         return intrinsics, cams, boards
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
+        """Corner reprojection misfits, then dense projector-coordinate misfits, px."""
         return np.concatenate([self._corner_residuals(x), self._dense_residuals(x)])
 
     def _dense_residuals(self, x: np.ndarray) -> np.ndarray:
@@ -127,7 +130,7 @@ class HeadBundle:
                 if rows.size == 0:
                     continue
                 K, dist = _matrix(intrinsics[c]), intrinsics[c][4:9]
-                xy = cv2.undistortPointsIter(
+                xy = cv2.undistortPointsIter(  # type: ignore[call-overload]  # cv2 stubs lack None for R, P
                     dense.pixels[rows].reshape(-1, 1, 2), K, dist, None, None, UNDISTORT
                 ).reshape(-1, 2)
                 T_head_cam = np.linalg.inv(_unpack_pose(cams[c]))
@@ -159,6 +162,7 @@ class HeadBundle:
         return out.ravel()
 
     def sparsity(self) -> lil_matrix:
+        """The Jacobian's pattern: which parameters each residual depends on."""
         obs, dense = self.observations, self.dense
         corners = len(obs.device)
         pattern = lil_matrix((2 * (corners + len(dense.camera)), len(self.x0)), dtype=np.int8)
@@ -179,7 +183,9 @@ class HeadBundle:
                 pattern[k, start : start + POSE] = 1
         return pattern
 
-    def solve(self) -> tuple[tuple[CameraModel, ...], tuple[np.ndarray, np.ndarray], float]:
+    def solve(
+        self,
+    ) -> tuple[tuple[CameraModel, CameraModel, CameraModel], tuple[np.ndarray, np.ndarray], float]:
         """Refined (cam0, cam1, projector), (T_head_cam0, T_head_cam1), RMS px."""
         result = least_squares(
             self.residuals,
@@ -192,10 +198,15 @@ class HeadBundle:
             max_nfev=60,
         )
         intrinsics, cams, _ = self._split(result.x)
-        models = tuple(
-            _unpack_model(values, like)
-            for values, like in zip(intrinsics, self.devices, strict=True)
+        models = cast(
+            "tuple[CameraModel, CameraModel, CameraModel]",
+            tuple(
+                _unpack_model(values, like)
+                for values, like in zip(intrinsics, self.devices, strict=True)
+            ),
         )
-        T_head_cams = tuple(np.linalg.inv(_unpack_pose(c)) for c in cams)
+        T_head_cams = cast(
+            "tuple[np.ndarray, np.ndarray]", tuple(np.linalg.inv(_unpack_pose(c)) for c in cams)
+        )
         rms = float(np.sqrt(np.mean(self._corner_residuals(result.x) ** 2)))
         return models, T_head_cams, rms

@@ -1,9 +1,5 @@
-"""The head calibration: both cameras and the projector, and where the cameras sit.
-
-Frames: ``head`` is the projector's frame (origin at its optical centre); ``T_head_cam[i]``
-maps camera i's frame to it. Models are stored at a resolution; a capture taken at another
-resolution (the virtual cell's reduced scales) uses :meth:`HeadCalibration.for_sensor`.
-Saved as versioned JSON with an id that every scan records.
+"""The head calibration: both cameras and the projector, and where the cameras sit in the
+``head`` frame (the projector's). Saved as versioned JSON with an id that every scan records.
 """
 
 from __future__ import annotations
@@ -11,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -27,7 +24,12 @@ class CalibrationFileError(ValueError):
 
 @dataclass(frozen=True)
 class HeadCalibration:
-    """Intrinsics and extrinsics of one head; ``report`` holds per-device residuals."""
+    """Intrinsics and extrinsics of one head; ``report`` holds per-device residuals.
+
+    ``head`` is the projector's frame (origin at its optical centre); ``T_head_cams[i]``
+    (4, 4) mm maps camera i's frame to it. Models are stored at the resolution they were
+    calibrated at (:meth:`for_sensor` gives them at another).
+    """
 
     id: str
     cameras: tuple[CameraModel, CameraModel]
@@ -39,14 +41,17 @@ class HeadCalibration:
     _resampled: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def for_sensor(self, camera: int, width: int, height: int) -> CameraModel:
-        """Camera ``camera``'s model for images of ``width`` x ``height``."""
+        """Camera ``camera``'s model for images of ``width`` x ``height``: a capture taken at
+        another resolution than the calibration's (the virtual cell's reduced scales) uses the
+        same optics resampled; one that is not a uniform scaling is refused."""
         model = self.cameras[camera]
         if (model.width, model.height) == (width, height):
             return model
         if abs(width / model.width - height / model.height) > 2.0 / min(width, height):
             raise CalibrationFileError(
-                f"calibration {self.id}: camera {camera} is {model.width}x{model.height}; images of "
-                f"{width}x{height} are not a uniform scaling of it. Calibrate at this resolution."
+                f"calibration {self.id}: camera {camera} is {model.width}x{model.height}; "
+                f"images of {width}x{height} are not a uniform scaling of it. "
+                "Calibrate at this resolution."
             )
         key = (camera, width, height)
         if key not in self._resampled:
@@ -54,6 +59,7 @@ class HeadCalibration:
         return self._resampled[key]
 
     def save(self, path: Path | str) -> Path:
+        """Write the calibration to ``path`` (atomically); returns the path."""
         path = Path(path)
         document = {
             "format": FORMAT_NAME,
@@ -69,6 +75,8 @@ class HeadCalibration:
 
     @classmethod
     def load(cls, path: Path | str) -> HeadCalibration:
+        """The calibration :meth:`save` wrote to ``path``; CalibrationFileError if it is
+        missing, of another format or version, or damaged."""
         path = Path(path)
         document = read_json(
             path,
@@ -83,8 +91,14 @@ class HeadCalibration:
             )
         return cls(
             document["id"],
-            tuple(CameraModel.from_dict(c) for c in document["cameras"]),
-            tuple(np.array(T, dtype=np.float64) for T in document["T_head_cams"]),
+            cast(
+                "tuple[CameraModel, CameraModel]",
+                tuple(CameraModel.from_dict(c) for c in document["cameras"]),
+            ),
+            cast(
+                "tuple[np.ndarray, np.ndarray]",
+                tuple(np.array(T, dtype=np.float64) for T in document["T_head_cams"]),
+            ),
             CameraModel.from_dict(document["projector"]),
             document.get("report", {}),
             tuple(document.get("camera_serials", ())),
@@ -95,8 +109,10 @@ class HeadCalibration:
         known = all(s and s != "unknown" for s in serials)
         if self.camera_serials and known and tuple(serials) != self.camera_serials:
             raise CalibrationFileError(
-                f"calibration {self.id} was made with cameras {', '.join(self.camera_serials)}, but these images come "
-                f"from {', '.join(serials)}: use this head's calibration, or run `cell calibrate head` for it"
+                f"calibration {self.id} was made with cameras "
+                f"{', '.join(self.camera_serials)}, but these images come "
+                f"from {', '.join(serials)}: use this head's calibration, "
+                "or run `cell calibrate head` for it"
             )
 
 

@@ -1,18 +1,12 @@
 """Calibrating the head from board views: cameras, projector (as an inverse camera) and the
-cameras' poses in the projector's frame, from the images alone.
-
-Each view gives, per camera, the board's corners in the image and, from the decoded fringes,
-the same corners in projector coordinates. Each device's intrinsics and Brown distortion come
-from OpenCV's calibrateCamera; each camera's pose from stereoCalibrate against the projector
-with those intrinsics fixed; then all of it, with every board pose, is refined jointly
-(headdriver.calibration.bundle_adjustment), also against decoded board pixels: each one's camera ray
-must meet the board plane where the projector put its decoded coordinates.
+cameras' poses in the projector's frame, from the images alone (:func:`calibrate_head`).
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
@@ -20,7 +14,7 @@ import numpy as np
 from headdriver.calibration.board_points import CornerSet, DenseSamples
 from headdriver.calibration.bundle_adjustment import DenseObservations, HeadBundle, Observations
 from headdriver.calibration.file import HeadCalibration, new_calibration_id
-from headdriver.camera_model import CameraModel
+from headdriver.camera_model import CameraModel, Distortion
 
 logger = logging.getLogger("scancell.headdriver")
 MIN_VIEWS = 6
@@ -51,7 +45,7 @@ def _model(K: np.ndarray, dist: np.ndarray, size: tuple[int, int]) -> CameraMode
         float(K[1, 1]),
         float(K[0, 2]),
         float(K[1, 2]),
-        tuple(float(x) for x in d[:5]),
+        cast(Distortion, tuple(float(x) for x in d[:5])),
     )
 
 
@@ -63,8 +57,10 @@ def _calibrate_device(
 ) -> tuple[CameraModel, float]:
     if len(object_points) < MIN_VIEWS:
         raise CalibrationError(
-            f"{name}: only {len(object_points)} usable views (need {MIN_VIEWS} with at least {MIN_CORNERS} corners each); "
-            "add views with the board in sight, or use more pixels (on the virtual cell: --scale 0.2 or more)"
+            f"{name}: only {len(object_points)} usable views "
+            f"(need {MIN_VIEWS} with at least {MIN_CORNERS} corners each); "
+            "add views with the board in sight, "
+            "or use more pixels (on the virtual cell: --scale 0.2 or more)"
         )
     rms, K, dist, _, _ = cv2.calibrateCamera(
         [o.astype(np.float32) for o in object_points],
@@ -103,7 +99,16 @@ def calibrate_head(
     camera_sizes: tuple[tuple[int, int], ...],
     projector_size: tuple[int, int],
 ) -> HeadCalibration:
-    """The head calibration from ``views``; report: reprojection RMS per device and pair."""
+    """The head calibration from ``views``; report: reprojection RMS per device and pair.
+
+    Each view gives, per camera, the board's corners in the image and, from the decoded
+    fringes, the same corners in projector coordinates. Each device's intrinsics and Brown
+    distortion come from OpenCV's calibrateCamera; each camera's pose from stereoCalibrate
+    against the projector with those intrinsics fixed; then all of it, with every board pose,
+    is refined jointly (:mod:`headdriver.calibration.bundle_adjustment`), also against decoded
+    board pixels: each one's camera ray must meet the board plane where the projector put its
+    decoded coordinates.
+    """
     report: dict = {"views": len(views)}
     cameras = []
     for c, size in enumerate(camera_sizes):
@@ -128,18 +133,18 @@ def calibrate_head(
         extrinsics.append(T)
         report[f"cam{c}_projector_stereo_rms_px"] = rms
     bundle = HeadBundle(
-        (*cameras, projector),
-        tuple(extrinsics),
+        cast("tuple[CameraModel, CameraModel, CameraModel]", (*cameras, projector)),
+        cast("tuple[np.ndarray, np.ndarray]", tuple(extrinsics)),
         _initial_board_poses(views, board, cameras, extrinsics),
         _observations(views, projector_sets, board),
         _dense_observations(views),
     )
-    (cam0, cam1, projector), extrinsics, rms = bundle.solve()
+    (cam0, cam1, projector), T_head_cams, rms = bundle.solve()
     report["bundle_rms_px"] = rms
     logger.info(
         "joint refinement: RMS %.3f px over %d observations", rms, len(bundle.observations.device)
     )
-    return HeadCalibration(new_calibration_id(), (cam0, cam1), tuple(extrinsics), projector, report)
+    return HeadCalibration(new_calibration_id(), (cam0, cam1), T_head_cams, projector, report)
 
 
 def _initial_board_poses(

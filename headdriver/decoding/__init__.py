@@ -1,1 +1,2 @@
-"""headdriver.decoding."""
+"""Decoding a raw capture into a scan: phase and Gray code, HDR choice, phase filter,
+triangulation (camera-projector and stereo) and point lists."""

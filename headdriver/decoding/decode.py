@@ -1,6 +1,7 @@
-"""Decoding a raw capture into a scan: per exposure phase and Gray code, HDR choice, phase
-discontinuity filter, triangulation of each camera with the projector and then, where the
-other camera sees the same spot, camera to camera through equal phase; normals, quality."""
+"""Decoding a raw capture into a scan (:func:`decode_capture`): per exposure phase and Gray
+code, HDR choice, phase discontinuity filter, triangulation of each camera with the projector
+and then, where the other camera sees the same spot, camera to camera through equal phase;
+normals, quality."""
 
 from __future__ import annotations
 
@@ -41,21 +42,18 @@ class DecodeSettings:
     camera with the projector only). ``stereo_max_shift_mm``: a stereo depth this far along
     the ray from the camera-projector point is a false match and the pixel is dropped.
     ``max_sigma_mm``: points whose predicted depth uncertainty (1 sigma) exceeds this are
-    dropped (grazing views, very dark or barely lit spots); at 0.05 mm, the head's accuracy
-    specification, the demo section keeps about 99.4 % of its points.
+    dropped (grazing views, very dark or barely lit spots); it is the head's accuracy
+    specification.
     ``max_sigma_projector_mm``: the stricter limit for camera-projector points when stereo
-    is on. Those are spots only one camera sees from this pose (steep relief, rims): a loss
-    that depends on the view, so overlapping measurements see them from elsewhere, while a
-    dark pigment is dark from every pose. On a sphere their rim points, at 60-70 deg, widened
-    the probing form from 0.028 mm (stereo points) to 0.059 mm with no limit and to 0.052 mm
-    at 0.03 mm; at 0.02 mm it is 0.046 mm, and the demo section keeps 99.0 % of the points
-    it keeps at 0.03 mm.
+    is on (docs/decisions/0007). Those are spots only one camera sees from this pose (steep
+    relief, rims): a loss that depends on the view, so overlapping measurements see them from
+    elsewhere, while a dark pigment is dark from every pose. Their rim points widen the
+    probing form on a sphere; the limit was set by it (``cell verify`` measures it).
     ``normal_baseline_mm``: a point's normal is taken across about this much of the surface
-    (grid neighbours up to 8 pixels either side). From direct neighbours at full
-    resolution (0.18 mm apart) the point noise tilts normals by about 8 degrees (median),
-    more than lacquer's 5-degree highlight lobe that the colour's specular cone is computed
-    from; across 0.72 mm (4 pixels) it is about 2 degrees, while relief of a millimetre and
-    more keeps its shape (docs/decisions/0011).
+    (grid neighbours up to 8 pixels either side). From direct neighbours at full resolution
+    the point noise tilts normals by more than lacquer's highlight lobe, which the colour's
+    specular cone is computed from; across this baseline the tilt is far smaller, while
+    relief of a millimetre and more keeps its shape (docs/decisions/0011).
     """
 
     min_modulation_to_noise: float = 5.0
@@ -80,9 +78,9 @@ class CameraMaps:
     """Per-pixel results (h, w) for one camera: projector column (px, NaN: none), chosen
     modulation and mean (DN), chosen exposure index (-1: none), how many pixels each exposure
     alone would pass (unsaturated, above the noise test) and per pixel a bit per exposure that
-    does (``usable``),
-    the filtered mask, points (h, w, 3) head frame, predicted sigma (mm), the sigma
-    of the projector column (px) and whether the point came from the two cameras (``stereo``)."""
+    does (``usable``), the filtered mask, points (h, w, 3) head frame, predicted sigma (mm),
+    the sigma of the projector column (px) and whether the point came from the two cameras
+    (``stereo``)."""
 
     position: np.ndarray
     modulation: np.ndarray
@@ -177,7 +175,10 @@ def decode_pixels(
     exposures, frames = len(images), len(images[0])
     h, w = images[0][0].shape
     out = PixelDecode(
-        *(np.empty((h, w), np.float32) for _ in range(4)),
+        np.empty((h, w), np.float32),
+        np.empty((h, w), np.float32),
+        np.empty((h, w), np.float32),
+        np.empty((h, w), np.float32),
         np.empty((h, w), np.int8),
         np.empty((h, w), np.uint8),
     )
@@ -334,7 +335,7 @@ def scan_from_maps(
     return Scan(points, normals, modulation, sigma, camera, pixel, metadata=metadata)
 
 
-def _sigma_limit(maps: CameraMaps, settings: DecodeSettings) -> np.ndarray | float:
+def _sigma_limit(maps: CameraMaps, settings: DecodeSettings) -> np.ndarray | np.float32:
     """Per pixel, the largest predicted sigma (mm) a point may have to be kept."""
     if settings.triangulation != "stereo":
         return np.float32(settings.max_sigma_mm)

@@ -6,13 +6,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]  # type: ignore[attr-defined]  # numba.config sets its attributes at run time
 
 TWO_PI = 2.0 * np.pi
 
 
 @numba.njit(cache=True, inline="always")
-def _gray_to_binary(code):  # pragma: no cover - compiled
+def _gray_to_binary(code: int) -> int:  # pragma: no cover - compiled
     value = code
     shift = code >> 1
     while shift:
@@ -22,7 +22,7 @@ def _gray_to_binary(code):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _codes_agree(k1, k2, phi):  # pragma: no cover - compiled
+def _codes_agree(k1: int, k2: int, phi: float) -> bool:  # pragma: no cover - compiled
     """The period code k1 (edges at phase 0) and the half-period code k2 (edges at phase pi)
     agree with each other and the phase: k2 = k1 in the period's first half and k1 + 1 in its
     second; within pi/4 of either code's edges both values are accepted."""
@@ -36,8 +36,16 @@ def _codes_agree(k1, k2, phi):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, inline="always")
 def _fringe_sums(
-    stack, e, phase, cos_shift, sin_shift, black_level, saturation_dn, y, x
-):  # pragma: no cover
+    stack: np.ndarray,
+    e: int,
+    phase: np.ndarray,
+    cos_shift: np.ndarray,
+    sin_shift: np.ndarray,
+    black_level: float,
+    saturation_dn: int,
+    y: int,
+    x: int,
+) -> tuple[float, float, float, bool]:  # pragma: no cover
     """(sin sum, cos sum, mean above black, saturated) of the phase frames of exposure e."""
     s, c, total, saturated = 0.0, 0.0, 0.0, False
     for n in range(phase.shape[0]):
@@ -51,7 +59,9 @@ def _fringe_sums(
 
 
 @numba.njit(cache=True, inline="always")
-def _bit(stack, e, frame, inverse, threshold, y, x):  # pragma: no cover - compiled
+def _bit(
+    stack: np.ndarray, e: int, frame: int, inverse: int, threshold: float, y: int, x: int
+) -> int:  # pragma: no cover - compiled
     """1 where the frame is brighter than its inverse (or than ``threshold``)."""
     if inverse >= 0:
         return 1 if stack[e, frame, y, x] > stack[e, inverse, y, x] else 0
@@ -60,20 +70,20 @@ def _bit(stack, e, frame, inverse, threshold, y, x):  # pragma: no cover - compi
 
 @numba.njit(cache=True, inline="always")
 def _period_index(
-    stack,
-    e,
-    gray,
-    gray_inverse,
-    complement,
-    complement_inverse,
-    white,
-    black,
-    mean_dn,
-    phi,
-    saturation_dn,
-    y,
-    x,
-):  # pragma: no cover - compiled
+    stack: np.ndarray,
+    e: int,
+    gray: np.ndarray,
+    gray_inverse: np.ndarray,
+    complement: int,
+    complement_inverse: int,
+    white: int,
+    black: int,
+    mean_dn: float,
+    phi: float,
+    saturation_dn: int,
+    y: int,
+    x: int,
+) -> int:  # pragma: no cover - compiled
     """The period index of a pixel at exposure e, or -1 (saturated code frames, or codes that
     disagree). With the complementary bit the index comes from whichever code has no edge
     near the pixel's phase, so period edges never jump."""
@@ -109,31 +119,31 @@ def _period_index(
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
 def decode_hdr(
-    stack,
-    phase,
-    cos_shift,
-    sin_shift,
-    gray,
-    gray_inverse,
-    complement,
-    complement_inverse,
-    white,
-    black,
-    period,
-    projector_length,
-    edge_margin,
-    black_level,
-    saturation_dn,
-    shot_dn,
-    read_dn,
-    min_ratio,
-    out_x,
-    out_modulation,
-    out_mean,
-    out_exposure,
-    usable,
-    out_sigma_px,
-):  # pragma: no cover
+    stack: np.ndarray,
+    phase: np.ndarray,
+    cos_shift: np.ndarray,
+    sin_shift: np.ndarray,
+    gray: np.ndarray,
+    gray_inverse: np.ndarray,
+    complement: int,
+    complement_inverse: int,
+    white: int,
+    black: int,
+    period: float,
+    projector_length: float,
+    edge_margin: float,
+    black_level: float,
+    saturation_dn: int,
+    shot_dn: float,
+    read_dn: float,
+    min_ratio: float,
+    out_x: np.ndarray,
+    out_modulation: np.ndarray,
+    out_mean: np.ndarray,
+    out_exposure: np.ndarray,
+    usable: np.ndarray,
+    out_sigma_px: np.ndarray,
+) -> None:  # pragma: no cover
     """Decode every pixel of one camera from ``stack`` (exposures, frames, h, w) uint16.
 
     HDR: among the exposures where the pixel is unsaturated and its fringe modulation B is at
@@ -216,8 +226,8 @@ PAIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
 @numba.njit(parallel=True, cache=True)
 def discontinuity_filter(
-    position, threshold_px, max_differing, out_valid
-):  # pragma: no cover - compiled
+    position: np.ndarray, threshold_px: float, max_differing: int, out_valid: np.ndarray
+) -> None:  # pragma: no cover - compiled
     """Mask pixels whose projector coordinate differs by more than ``threshold_px`` from what
     more than ``max_differing`` of their four opposite-neighbour pairs predict (the pair's
     mean: exact on any smooth slope, at any sampling): the scattered points of glossy edges,

@@ -1,8 +1,5 @@
-"""Per-pixel statistics of an N-step phase-shifted fringe sequence.
-
-For frames ``I_n = A + B cos(phi - 2 pi n / N)``: mean intensity A, modulation B, wrapped
-phase phi, and the residual of the per-pixel sinusoid fit, which (with N - 3 degrees of
-freedom, N > 3) estimates the intensity noise sigma_I from the data alone.
+"""Per-pixel statistics of an N-step phase-shifted fringe sequence: mean, modulation, wrapped
+phase, and the intensity noise estimated from the data alone (:func:`fringe_statistics`).
 """
 
 from __future__ import annotations
@@ -26,7 +23,10 @@ class FringeStatistics:
 def fringe_statistics(frames: np.ndarray, *, black_level: float = 0.0) -> FringeStatistics:
     """Statistics of ``frames`` (N, h, w) (any real dtype) taken at shifts 2 pi n / N.
 
-    ``black_level`` is subtracted from the mean. Inputs are not modified.
+    For frames ``I_n = A + B cos(phi - 2 pi n / N)``: mean intensity A, modulation B, wrapped
+    phase phi, and the residual of the per-pixel sinusoid fit, which (with N - 3 degrees of
+    freedom, N > 3) estimates the intensity noise sigma_I. ``black_level`` is subtracted from
+    the mean. Inputs are not modified.
     """
     steps = frames.shape[0]
     if steps < 3:

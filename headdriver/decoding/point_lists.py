@@ -11,7 +11,9 @@ MAX_NORMAL_STEP_PX = 8
 
 
 @numba.njit(cache=True, inline="always")
-def _normal_step(points, y, x, baseline_mm):  # pragma: no cover - compiled
+def _normal_step(
+    points: np.ndarray, y: int, x: int, baseline_mm: float
+) -> int:  # pragma: no cover - compiled
     """Pixels either side that span about ``baseline_mm`` at (y, x), from the local point
     spacing along the row (1 where it is unknown)."""
     h, w, _ = points.shape
@@ -27,7 +29,9 @@ def _normal_step(points, y, x, baseline_mm):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _stencil_normal(points, y, x, s, camera_centre):  # pragma: no cover - compiled
+def _stencil_normal(
+    points: np.ndarray, y: int, x: int, s: int, camera_centre: np.ndarray
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """Unit normal at pixel (y, x) from its grid neighbours s pixels away, facing
     ``camera_centre``; NaN where one is missing or off the grid."""
     h, w, _ = points.shape
@@ -57,7 +61,9 @@ def _stencil_normal(points, y, x, s, camera_centre):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True, inline="always")
-def _grid_normal(points, y, x, camera_centre, baseline_mm):  # pragma: no cover - compiled
+def _grid_normal(
+    points: np.ndarray, y: int, x: int, camera_centre: np.ndarray, baseline_mm: float
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """Unit normal at pixel (y, x) over about ``baseline_mm`` of the surface (the widest
     stencil up to that whose four neighbours exist), facing ``camera_centre``; NaN where even
     the direct neighbours are missing."""
@@ -70,21 +76,21 @@ def _grid_normal(points, y, x, camera_centre, baseline_mm):  # pragma: no cover 
 
 @numba.njit(parallel=True, cache=True)
 def compact_pixels(
-    valid,
-    points,
-    camera_centre,
-    normal_baseline_mm,
-    modulation,
-    sigma,
-    camera_index,
-    first_rows,
-    out_points,
-    out_normals,
-    out_modulation,
-    out_sigma,
-    out_camera,
-    out_pixel,
-):  # pragma: no cover - compiled
+    valid: np.ndarray,
+    points: np.ndarray,
+    camera_centre: np.ndarray,
+    normal_baseline_mm: float,
+    modulation: np.ndarray,
+    sigma: np.ndarray,
+    camera_index: int,
+    first_rows: np.ndarray,
+    out_points: np.ndarray,
+    out_normals: np.ndarray,
+    out_modulation: np.ndarray,
+    out_sigma: np.ndarray,
+    out_camera: np.ndarray,
+    out_pixel: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Copy the valid pixels of one camera into the point lists: image row y starts at list
     row ``first_rows[y]``. ``points`` (h, w, 3) head frame (NaN where not measured); normals
     from the grid over about ``normal_baseline_mm`` (facing ``camera_centre`` (3,));

@@ -1,15 +1,7 @@
-"""Camera-to-camera triangulation through equal phase. Head frame, mm.
+"""Camera-to-camera triangulation through equal phase (docs/decisions/0007), head frame, mm.
 
-Each pixel of camera A keeps its own ray; the depth along it is where camera B sees the same
-projector column (absolute phase) as the pixel does. The projector only labels the surface:
-its intrinsics, distortion, gamma and pixel structure drop out, and the depth rests on the
-two cameras' calibration (ChArUco corners, well determined) and on the phase noise of both.
-
-The search starts from the camera-projector point and runs Newton's method along A's ray on
-B's bilinearly interpolated column map (all four neighbours must be decoded). A pixel whose
-partner is missing (B cannot see the spot, or its phase there was filtered) keeps the
-camera-projector point; one whose equal-phase depth lies more than ``max_shift_mm`` from it
-is a false match and is dropped.
+Each pixel of camera A keeps its own ray; its depth is where camera B sees the same projector
+column. The projector only labels the surface: its optics drop out of the depth.
 """
 
 from __future__ import annotations
@@ -23,7 +15,8 @@ from headdriver.camera_model import CameraModel
 
 STEREO_ITERATIONS = 6
 CONVERGED_PX = 1e-3
-"""Projector columns: |B's column - A's column| at the last step (the noise is ~1e-2 px)."""
+"""Projector columns: |B's column - A's column| at the last step, well below the columns'
+noise."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +34,20 @@ class StereoResult:
 
 
 @numba.njit(cache=True, inline="always")
-def _project(X, Y, Z, fx, fy, cx, cy, k1, k2, p1, p2, k3):  # pragma: no cover - compiled
+def _project(
+    X: float,
+    Y: float,
+    Z: float,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    k1: float,
+    k2: float,
+    p1: float,
+    p2: float,
+    k3: float,
+) -> tuple[float, float]:  # pragma: no cover - compiled
     x, y = X / Z, Y / Z
     r2 = x * x + y * y
     radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
@@ -51,8 +57,11 @@ def _project(X, Y, Z, fx, fy, cx, cy, k1, k2, p1, p2, k3):  # pragma: no cover -
 
 
 @numba.njit(cache=True, inline="always")
-def _sample(position, noise, u, v):  # pragma: no cover - compiled
-    """Bilinear column, its gradient (du, dv) and noise sigma at (u, v); NaN if a corner is missing."""
+def _sample(
+    position: np.ndarray, noise: np.ndarray, u: float, v: float
+) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
+    """Bilinear column, its gradient (du, dv) and noise sigma at (u, v); NaN if a corner is
+    missing."""
     h, w = position.shape
     i, j = int(np.floor(u)), int(np.floor(v))
     if i < 0 or j < 0 or i >= w - 1 or j >= h - 1:
@@ -76,21 +85,21 @@ def _sample(position, noise, u, v):  # pragma: no cover - compiled
 
 @numba.njit(parallel=True, cache=True)
 def stereo_depths(
-    position_a,
-    noise_a,
-    points,
-    rays,
-    R_a,
-    t_a,
-    position_b,
-    noise_b,
-    R_b,
-    t_b,
-    intrinsics_b,
-    max_shift_mm,
-    sigma_mm,
-    state,
-):  # pragma: no cover - compiled
+    position_a: np.ndarray,
+    noise_a: np.ndarray,
+    points: np.ndarray,
+    rays: np.ndarray,
+    R_a: np.ndarray,
+    t_a: np.ndarray,
+    position_b: np.ndarray,
+    noise_b: np.ndarray,
+    R_b: np.ndarray,
+    t_b: np.ndarray,
+    intrinsics_b: np.ndarray,
+    max_shift_mm: float,
+    sigma_mm: np.ndarray,
+    state: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Per pixel of A with a finite guess in ``points`` (h, w, 3) head frame, replaced in
     place by the result (NaN for a false match) and, where matched, its ``sigma_mm`` (the
     depth per column of mismatch times the two columns' noise ``noise_a`` and B's
@@ -167,6 +176,15 @@ def stereo_triangulate(
     out: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> StereoResult:
     """Camera A's points through equal phase with camera B.
+
+    The depth along A's ray is where B sees the same projector column (absolute phase) as the
+    pixel does. The projector's intrinsics, distortion, gamma and pixel structure drop out:
+    the depth rests on the two cameras' calibration (ChArUco corners, well determined) and on
+    the phase noise of both. The search starts from the camera-projector point and runs
+    Newton's method along A's ray on B's bilinearly interpolated column map (all four
+    neighbours must be decoded). A pixel whose partner is missing (B cannot see the spot, or
+    its phase there was filtered) keeps the camera-projector point; one whose equal-phase
+    depth lies more than ``max_shift_mm`` from it is a false match and is dropped.
 
     position_a, position_b: (h, w) float32 projector columns (NaN: none); guess_a (h, w, 3)
     float32 head frame, A's camera-projector points; noise_a, noise_b (h, w) float32 sigma

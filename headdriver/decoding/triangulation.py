@@ -9,11 +9,26 @@ import numpy as np
 from headdriver.camera_model import CameraModel
 
 NEWTON_ITERATIONS = 3
-"""From the distortion-free plane, Newton along the ray converges to < 1e-9 px in 3 steps."""
+"""Newton steps along the ray from the distortion-free plane: enough to converge far below the
+phase noise (the tests check it against the reference's Newton)."""
 
 
 @numba.njit(cache=True, inline="always")
-def _projector_u(X, Y, Z, dX, dY, dZ, fx, cx, k1, k2, p1, p2, k3):  # pragma: no cover - compiled
+def _projector_u(
+    X: float,
+    Y: float,
+    Z: float,
+    dX: float,
+    dY: float,
+    dZ: float,
+    fx: float,
+    cx: float,
+    k1: float,
+    k2: float,
+    p1: float,
+    p2: float,
+    k3: float,
+) -> tuple[float, float]:  # pragma: no cover - compiled
     """Projector column (px) of head-frame point (X, Y, Z), Brown-Conrady distortion, and its
     derivative along the direction (dX, dY, dZ)."""
     xn, yn = X / Z, Y / Z
@@ -29,8 +44,21 @@ def _projector_u(X, Y, Z, dX, dY, dZ, fx, cx, k1, k2, p1, p2, k3):  # pragma: no
 
 @numba.njit(parallel=True, cache=True)
 def triangulate_columns(
-    position, valid, rays, R, t, fx, cx, k1, k2, p1, p2, k3, points, sensitivity
-):  # pragma: no cover
+    position: np.ndarray,
+    valid: np.ndarray,
+    rays: np.ndarray,
+    R: np.ndarray,
+    t: np.ndarray,
+    fx: float,
+    cx: float,
+    k1: float,
+    k2: float,
+    p1: float,
+    p2: float,
+    k3: float,
+    points: np.ndarray,
+    sensitivity: np.ndarray,
+) -> None:  # pragma: no cover
     """Points (h, w, 3) float32 (NaN where not valid) where each pixel's ray meets the
     projector column ``position`` (h, w) px; ``sensitivity`` (h, w): mm moved along the ray
     per projector pixel (for the uncertainty). ``rays`` (h*w, 3): unit rays, camera frame;

@@ -18,7 +18,8 @@ from relief import painted_panel
 
 
 def _panel(x0: float, x1: float, seed: int) -> tuple[Cloud, np.ndarray, np.ndarray, np.ndarray]:
-    """The painted panel (relief.painted_panel) over [x0, x1] mm: its cloud, CIELab, camera and pixel."""
+    """The painted panel (relief.painted_panel) over [x0, x1] mm: its cloud, CIELab, camera and
+    pixel."""
     points, normals, lab, pixel = painted_panel(x0, x1, seed=seed)
     return Cloud(points, normals), lab, np.zeros(len(points), np.uint8), pixel
 
@@ -46,7 +47,8 @@ def panels() -> tuple[Cloud, Cloud, np.ndarray]:
 
 
 def _plain_point_to_plane(source: Cloud, target: Cloud) -> np.ndarray:
-    """Open3D's point-to-plane ICP as it is (not held to the geometry), at the detailed stage's radius."""
+    """Open3D's point-to-plane ICP as it is (not held to the geometry), at the detailed stage's
+    radius."""
     registration = o3d.pipelines.registration
     fit = registration.registration_icp(
         to_open3d(source, None),
@@ -70,7 +72,8 @@ def test_geometry_alone_slides_and_the_data_layer_registers(panels) -> None:
     geometric_mm = _in_plane_error_mm(geometric.T_target_source, T_off, overlap)
     textured_mm = _in_plane_error_mm(textured.T_target_source, T_off, overlap)
     print(
-        f"flat panel: start {start_mm:.3f} mm, plain geometric ICP {plain_mm:.3f} mm, held geometric {geometric_mm:.3f} mm, "
+        f"flat panel: start {start_mm:.3f} mm, plain geometric ICP {plain_mm:.3f} mm, held "
+        f"geometric {geometric_mm:.3f} mm, "
         f"data layer {textured_mm:.4f} mm"
     )
     assert (
@@ -82,7 +85,8 @@ def test_geometry_alone_slides_and_the_data_layer_registers(panels) -> None:
         start_mm,
         plain_mm,
     )  # nothing holds it along the plane: 0.84 of the 0.86 mm stay
-    # held to its geometry, ICP leaves the plane's three free motions where they were: no drift, no gain
+    # held to its geometry, ICP leaves the plane's three free motions where they were: no drift, no
+    # gain
     assert geometric.stages[-1].weak_directions == 3 and abs(geometric_mm - start_mm) < 0.05, (
         start_mm,
         geometric_mm,

@@ -40,7 +40,8 @@ def test_an_edge_over_levels_finds_what_one_over_the_whole_does() -> None:
     overlap = relief(95.0, 145.0).points
     errors = [rms_error_mm(e.T_j_i, T_off, overlap) for e in (whole, thinned)]
     print(
-        f"edge over the whole measurements {errors[0]:.4f} mm, over their thinned levels {errors[1]:.4f} mm"
+        f"edge over the whole measurements {errors[0]:.4f} mm, over their thinned levels "
+        f"{errors[1]:.4f} mm"
     )
     assert max(errors) <= 0.01 and not thinned.result.flagged
     assert rms_error_mm(thinned.T_j_i @ np.linalg.inv(whole.T_j_i), np.eye(4), overlap) <= 0.005

@@ -78,7 +78,8 @@ def test_a_flat_pair_gives_the_graph_only_the_motions_it_holds() -> None:
         float(np.sqrt(np.mean(d[:, 2] ** 2))) for d in (before, moved_by)
     )
     print(
-        f"flat pair: off the wall {off_wall_before:.4f} -> {off_wall_after:.4f} mm, along it {np.mean(moved_by[:, 0]):.4f} mm"
+        f"flat pair: off the wall {off_wall_before:.4f} -> {off_wall_after:.4f} mm, along it "
+        f"{np.mean(moved_by[:, 0]):.4f} mm"
     )
     assert (
         off_wall_after < 0.1 * off_wall_before

@@ -25,7 +25,8 @@ def _texture(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _panel(x0: float, x1: float, seed: int, T: np.ndarray | None = None) -> Cloud:
-    """A textured plane z = 0 over [x0, x1] x [0, 40] mm on a 0.15 mm grid (0.005 mm noise), moved by ``T``."""
+    """A textured plane z = 0 over [x0, x1] x [0, 40] mm on a 0.15 mm grid (0.005 mm noise), moved
+    by ``T``."""
     T = np.eye(4) if T is None else T
     x, y = (v.ravel() for v in np.meshgrid(np.arange(x0, x1, 0.15), np.arange(0.0, 40.0, 0.15)))
     points = np.column_stack([x, y, np.random.default_rng(seed).normal(0.0, 0.005, len(x))])
@@ -42,7 +43,8 @@ def misaligned() -> tuple[Cloud, Cloud, np.ndarray]:
 
 
 def _apart_mm(T: np.ndarray, points: np.ndarray) -> tuple[float, float]:
-    """(RMS in the plane, RMS off it) mm of ``points`` (n, 3) moved by ``T`` from where they were."""
+    """(RMS in the plane, RMS off it) mm of ``points`` (n, 3) moved by ``T`` from where they
+    were."""
     moved = points @ T[:3, :3].T + T[:3, 3] - points
     return float(np.sqrt(np.mean(np.sum(moved[:, :2] ** 2, axis=1)))), float(
         np.sqrt(np.mean(moved[:, 2] ** 2))
@@ -70,7 +72,8 @@ def test_the_texture_settles_the_plane_and_leaves_the_rest(misaligned) -> None:
     in_plane_before, off_before = _apart_mm(truth, overlap)
     in_plane_after, off_after = _apart_mm(truth @ np.linalg.inv(fit.T_target_source), overlap)
     print(
-        f"texture stage: in the plane {in_plane_before:.4f} -> {in_plane_after:.4f} mm, off it {off_before:.4f} -> {off_after:.4f} mm"
+        f"texture stage: in the plane {in_plane_before:.4f} -> {in_plane_after:.4f} mm, off it "
+        f"{off_before:.4f} -> {off_after:.4f} mm"
     )
     assert in_plane_before > 0.1 and in_plane_after <= 0.005
     assert off_after == pytest.approx(
@@ -108,7 +111,8 @@ def test_a_texture_that_does_not_match_agrees_poorly(misaligned) -> None:
 
 
 def _striped(x0: float, x1: float, seed: int, noise: float = 0.0) -> Cloud:
-    """:func:`_panel`'s plane with stripes along y instead (period 3 mm), ``noise`` (sd) added to the feature."""
+    """:func:`_panel`'s plane with stripes along y instead (period 3 mm), ``noise`` (sd) added to
+    the feature."""
     panel = _panel(x0, x1, seed)
     stripes = 0.5 + 0.3 * np.sin(2 * np.pi * panel.points[:, 0] / 3.0)
     return Cloud(

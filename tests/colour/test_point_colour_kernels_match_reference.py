@@ -1,6 +1,7 @@
 """The compiled per-point colour gives what the numpy reference gives (headdriver's
 ExposureStack.rgb_at, lighting, mirror angles and point_colour) on a seeded synthetic scene of
-raw Bayer frames (saturated pixels, channels without signal, unknown normals, a light that barely reaches,
+raw Bayer frames (saturated pixels, channels without signal, unknown normals, a light that barely
+reaches,
 highlights), for models of every kind, with pooled chroma and with exposure stacks; and every
 form's exponent table reproduces its design matrix."""
 
@@ -48,7 +49,9 @@ def _light(
     return LightGeometry(name, position, tuple(axis), exponent, 500.0)
 
 
-LIGHTS = (  # four on the head around the cameras, two on a column; the last one rakes the wall and barely reaches much of it
+# Four on the head around the cameras, two on a column; the last one rakes the wall and barely
+# reaches much of it.
+LIGHTS = (
     _light("head-left-top", (-150.0, -100.0, 0.0), (0.0, 0.0, 500.0), 1.0),
     _light("head-right-top", (150.0, -100.0, 0.0), (0.0, 0.0, 500.0), 1.0),
     _light("head-left-bottom", (-150.0, 100.0, 0.0), (0.0, 0.0, 500.0), 2.0),
@@ -199,7 +202,8 @@ def _assert_same(got: PointColour, expected: PointColour) -> None:
     )
     np.testing.assert_array_equal(got.images, expected.images)
     np.testing.assert_allclose(got.lab, expected.lab, rtol=0, atol=1e-4)
-    # two float32 ulps: the kernel's fast-math division (arcp) may round a ratio differently from numpy's
+    # two float32 ulps: the kernel's fast-math division (arcp) may round a ratio differently from
+    # numpy's
     np.testing.assert_allclose(
         got.xyz, expected.xyz, rtol=2 * float(np.finfo(np.float32).eps), atol=1e-9
     )
@@ -389,7 +393,8 @@ def test_the_compiled_cube_root_is_within_an_ulp() -> None:
         max(_ulps_from_cube_root(y, v) for y, v in zip(roots, positive, strict=True)) < 0.7
     )  # glibc's np.cbrt: up to ~2.6
     negative = -positive[positive > 0]
-    # not positive normal: libm's cbrt as compiled (it may differ from numpy's own by an ulp, machine to machine)
+    # not positive normal: libm's cbrt as compiled (it may differ from numpy's own by an ulp,
+    # machine to machine)
     assert (
         max(
             _ulps_from_cube_root(y, v)

@@ -61,7 +61,8 @@ def test_corrected_patch_colours_agree_between_the_two_head_lights(calibrated) -
     )  # the lights differ in strength and spectrum, not in where they reach
     spread = ratio.std(axis=0) / ratio.mean(axis=0)
     assert spread.max() < 0.02, (
-        f"corrected colours differ between the lights by up to {spread.max():.1%} from patch to patch"
+        f"corrected colours differ between the lights by up to {spread.max():.1%} from patch to "
+        f"patch"
     )
 
 

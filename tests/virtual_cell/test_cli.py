@@ -137,7 +137,8 @@ def test_demo_writes_its_report(demo_output) -> None:
     assert sorted(run["virtual_cell_T_room_head"]) == sorted(
         f.name for f in measurements(tmp_path / "archive")
     )
-    # the nightly alignment of the run's day: new nodes beside the originals, the model with the aligned poses
+    # the nightly alignment of the run's day: new nodes beside the originals, the model with the
+    # aligned poses
     align = report["stages"]["align"]
     aligned = {
         p.parent.name: read_record(p.parent)

@@ -1,9 +1,5 @@
-"""The calibration board seen from the head: its corners' reprojection and its pose per view.
-
-A view is one robot pose with the board's ChArUco corners found in each camera. The board's
-pose in the head frame (``T_head_board``) comes from both cameras at once: a planar pose in
-the camera that saw most corners, then refined over the reprojection error in both, with the
-head calibration's intrinsics and ``T_head_cams`` held fixed. Millimetres, pixels.
+"""The calibration board seen from the head: its corners' reprojection and its pose per view (a
+view: one robot pose with the board's ChArUco corners found in each camera). Millimetres, pixels.
 """
 
 from __future__ import annotations
@@ -62,7 +58,8 @@ def reprojection(
 
 
 def board_corners_mm(board: cv2.aruco.CharucoBoard) -> np.ndarray:
-    """(k, 3) float64 the board's chessboard corners in its frame (float64: FACTS.md)."""
+    """(k, 3) float64 the board's chessboard corners in its frame (float64 for ``solvePnP``:
+    docs/library-traps.md "OpenCV (4.14)")."""
     return np.asarray(board.getChessboardCorners(), dtype=np.float64)
 
 
@@ -91,7 +88,9 @@ def board_in_head(
     view: HandEyeView, optics: HeadOptics, board: cv2.aruco.CharucoBoard, *, min_corners: int
 ) -> np.ndarray | None:
     """``T_head_board`` (4, 4) of one view from both cameras, or None where no camera saw
-    ``min_corners`` corners."""
+    ``min_corners`` corners: a planar pose in the camera that saw most corners, then refined
+    over the reprojection error in both, the head calibration's intrinsics and ``T_head_cams``
+    held fixed."""
     counts = [len(found) for found in view.corners]
     best = int(np.argmax(counts))
     if counts[best] < min_corners:

@@ -88,7 +88,8 @@ class HandEyeCalibration:
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise CalibrationFileError(
-                f"{path}: damaged hand-eye calibration ({exc!r}); restore it from a copy or calibrate again"
+                f"{path}: damaged hand-eye calibration ({exc!r}); restore it from a copy or "
+                f"calibrate again"
             ) from None
         _check_rigid(path, calibration.T_flange_head)
         return calibration
@@ -102,5 +103,6 @@ def _check_rigid(path: Path, T: np.ndarray) -> None:
         or not np.allclose(T[3], [0, 0, 0, 1])
     ):
         raise CalibrationFileError(
-            f"{path}: T_flange_head is not a rigid 4 x 4 transform; restore the file or calibrate again"
+            f"{path}: T_flange_head is not a rigid 4 x 4 transform; restore the file or calibrate "
+            f"again"
         )

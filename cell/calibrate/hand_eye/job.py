@@ -1,12 +1,5 @@
-"""`cell calibrate hand-eye`: the head's pose on the flange, from views of the ChArUco board.
-
-The board stands in front of the section (as for the head calibration); the arm takes the
-head through :func:`cell.calibrate.hand_eye.poses.hand_eye_plan`, every pose checked for reach, joint
-limits and clearance (a refused pose is tried again less tilted, then skipped; either is
-reported, nothing is forced). At each, both
-cameras take one image with the projector white; the board's corners are found in them and
-paired with the arm's reported ``T_base_flange``. :func:`cell.calibrate.hand_eye.solve.solve_hand_eye`
-does the rest. Only images and reported poses are used.
+"""`cell calibrate hand-eye`: the head's pose on the flange, from views of the ChArUco board. Only
+images and reported poses are used; a refused pose is tried less tilted, then skipped, and reported.
 """
 
 from __future__ import annotations
@@ -14,6 +7,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
+import cv2
 import numpy as np
 
 from cell.calibrate.artefacts import CharucoSpec
@@ -41,7 +35,7 @@ TILT_FALLBACK = (1.0, 0.8, 0.6)
 """Fractions of a planned pose's tilt tried in turn when the pose is refused (reach, clearance)."""
 
 
-def board_corners(capture: RawCapture, board) -> tuple[CornerSet, ...]:  # type: ignore[no-untyped-def]
+def board_corners(capture: RawCapture, board: cv2.aruco.CharucoBoard) -> tuple[CornerSet, ...]:
     """The board's corners in each camera's white frame of ``capture``."""
     found = []
     for record in capture.metadata["cameras"]:
@@ -112,7 +106,8 @@ def take_board_views(
             continue
         if factor != 1.0:
             notes.append(
-                f"pose {k + 1} taken at {100 * factor:.0f}% of its tilt (the planned one was refused)"
+                f"pose {k + 1} taken at {100 * factor:.0f}% of its tilt (the planned one was "
+                f"refused)"
             )
         views.append(
             HandEyeView(
@@ -139,7 +134,13 @@ def calibrate_hand_eye_job(
 ) -> HandEyeCalibration:
     """Take the views and solve. ``place_board(T_room_board)`` puts the board up (the virtual
     cell places it; on hardware the operator mounts it there and it must not move until the
-    last pose)."""
+    last pose).
+
+    The board stands in front of the section (as for the head calibration); the arm takes the
+    head through :func:`cell.calibrate.hand_eye.poses.hand_eye_plan`, every pose checked for
+    reach, joint limits and clearance. At each, both cameras take one image with the projector
+    white; the board's corners found in them are paired with the arm's reported
+    ``T_base_flange``, and :func:`cell.calibrate.hand_eye.solve.solve_hand_eye` does the rest."""
     station = Station.first_of(site, section)
     set_up(devices, station)
     T_room_board = target_frame(station, spec.size_mm)

@@ -1,11 +1,6 @@
-"""Whether a set of robot poses can determine a hand-eye transform at all.
-
-OpenCV's ``calibrateHandEye`` returns a wrong answer without complaint for motion that cannot
-determine it (rotation about one axis leaves the translation along that axis free; pure
-translation leaves the rotation free; too little rotation makes everything noise) and for
-poses in the wrong unit or inverted (../shared/FACTS.md). :func:`check_motion` refuses such
-sets with :class:`HandEyeError` before anything is solved. Every tolerance of the hand-eye
-calibration is in :class:`HandEyeLimits`.
+"""Whether a set of robot poses can determine a hand-eye transform at all: :func:`check_motion`
+refuses one that cannot, before anything is solved. Every tolerance of the hand-eye calibration
+is in :class:`HandEyeLimits`.
 """
 
 from __future__ import annotations
@@ -20,7 +15,8 @@ from cell.devices.ur_pose import MIN_FLANGE_DISTANCE_MM
 
 
 class HandEyeError(ValueError):
-    """A hand-eye calibration that cannot give a right answer; the message says why and what to change."""
+    """A hand-eye calibration that cannot give a right answer; the message says why and what to
+    change."""
 
 
 @dataclass(frozen=True)
@@ -81,8 +77,10 @@ def check_units(T_base_flanges: Sequence[np.ndarray], T_head_boards: Sequence[np
         ]
         if short:
             raise HandEyeError(
-                f"{name} of {len(short)} of {len(poses)} poses (first: pose {short[0] + 1}) is under {MIN_FLANGE_DISTANCE_MM:g} mm "
-                f"from its origin: metres, not millimetres (ur-rtde reports metres; convert with cell.devices.ur_pose at the "
+                f"{name} of {len(short)} of {len(poses)} poses (first: pose {short[0] + 1}) is "
+                f"under {MIN_FLANGE_DISTANCE_MM:g} mm "
+                f"from its origin: metres, not millimetres (ur-rtde reports metres; convert with "
+                f"cell.devices.ur_pose at the "
                 f"driver's edge), or a mix of both"
             )
 
@@ -93,33 +91,47 @@ def check_motion(
     limits: HandEyeLimits = DEFAULT_LIMITS,
 ) -> np.ndarray:
     """The rotation spans (3,) deg of a usable pose set; HandEyeError naming the problem for
-    too few poses, poses not in millimetres, pure translation or rotation about one axis only."""
+    too few poses, poses not in millimetres, pure translation or rotation about one axis only.
+
+    OpenCV's ``calibrateHandEye`` returns a wrong answer without complaint for such sets
+    (rotation about one axis leaves the translation along that axis free; pure translation
+    leaves the rotation free; too little rotation makes everything noise) and for poses in the
+    wrong unit or inverted (docs/library-traps.md "OpenCV (4.14)")."""
     if len(T_base_flanges) != len(T_head_boards):
         raise HandEyeError(
-            f"{len(T_base_flanges)} robot poses but {len(T_head_boards)} board poses: they must pair up"
+            f"{len(T_base_flanges)} robot poses but {len(T_head_boards)} board poses: they must "
+            f"pair up"
         )
     if len(T_base_flanges) < limits.min_poses:
         raise HandEyeError(
-            f"only {len(T_base_flanges)} usable poses (the board seen with at least {limits.min_corners} corners); "
-            f"need {limits.min_poses}. Check the board is up and lit, and that the poses were not refused"
+            f"only {len(T_base_flanges)} usable poses (the board seen with at least "
+            f"{limits.min_corners} corners); "
+            f"need {limits.min_poses}. Check the board is up and lit, and that the poses were not "
+            f"refused"
         )
     check_units(T_base_flanges, T_head_boards)
     spans = rotation_spans_deg(T_base_flanges)
     if spans[0] < limits.min_pure_rotation_deg:
         raise HandEyeError(
-            f"the poses differ by translation only (orientations within {spans[0]:.2f} deg): the head's "
+            f"the poses differ by translation only (orientations within {spans[0]:.2f} deg): the "
+            f"head's "
             "rotation on the flange cannot be found. Tilt the head about two axes between poses"
         )
     if spans[0] < limits.min_axis_span_deg:
         raise HandEyeError(
-            f"too little rotation: the orientations span only {spans[0]:.1f} deg (need {limits.min_axis_span_deg:g} "
-            "deg about each of two axes; small rotations turn the arm's error into millimetres of hand-eye "
-            "error). Tilt the head further between poses (the default plan tilts ±30 deg about two axes)"
+            f"too little rotation: the orientations span only {spans[0]:.1f} deg (need "
+            f"{limits.min_axis_span_deg:g} "
+            "deg about each of two axes; small rotations turn the arm's error into millimetres of "
+            "hand-eye "
+            "error). Tilt the head further between poses (the default plan tilts ±30 deg about two "
+            "axes)"
         )
     if spans[1] < limits.min_axis_span_deg:
         raise HandEyeError(
-            f"the poses rotate about one axis only (spans {spans[0]:.1f} and {spans[1]:.1f} deg about the two main axes; "
-            f"need {limits.min_axis_span_deg:g} deg about each of two): the offset along that axis cannot be found. "
+            f"the poses rotate about one axis only (spans {spans[0]:.1f} and {spans[1]:.1f} deg "
+            f"about the two main axes; "
+            f"need {limits.min_axis_span_deg:g} deg about each of two): the offset along that axis "
+            f"cannot be found. "
             "Add poses tilted about a second axis (the default plan tilts ±30 deg about two)"
         )
     return spans

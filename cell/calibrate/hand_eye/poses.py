@@ -1,7 +1,6 @@
-"""The poses the arm takes for hand-eye calibration: the head looking at the board's centre
-from tilted directions all round, with rolls about its axis (about three non-parallel axes,
-±30 deg or more about two of them), at working distances 0.95-1.05. Each pose is checked for
-reach and clearance like any other before the arm moves (:func:`cell.pose.positioning.move_head`).
+"""The poses the arm takes for hand-eye calibration: the head looking at the board's centre from
+tilted directions all round, with rolls about its axis. Each pose is checked for reach and
+clearance like any other before the arm moves (:func:`cell.pose.positioning.move_head`).
 """
 
 from __future__ import annotations
@@ -19,7 +18,10 @@ DEFAULT_POSES = 20
 
 def hand_eye_plan(count: int = DEFAULT_POSES) -> list[tuple[float, float, float, float]]:
     """(tilt about x, tilt about y, roll, distance factor) of ``count`` views for
-    :func:`cell.calibrate.views.head_looking_at`: the frontal view first, then tilted ones."""
+    :func:`cell.calibrate.views.head_looking_at`: the frontal view first, then tilted ones.
+
+    The rotations turn about three non-parallel axes, ±30 deg or more about two of them; the
+    working distances span 0.95-1.05 of the nominal."""
     if count < 1:
         raise ValueError(f"a hand-eye plan needs at least one pose, not {count}")
     views = [(0.0, 0.0, 0.0, 1.0)]

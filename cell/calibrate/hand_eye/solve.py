@@ -1,11 +1,5 @@
-"""Solving the hand-eye transform ``T_flange_head`` from robot poses and board views.
-
-Eye-in-hand, board fixed: for every view i, ``T_base_board = T_base_flange_i @ T_flange_head
-@ T_head_board_i``. The closed-form methods of OpenCV's ``calibrateHandEye`` (each named with
-``method=``; ../shared/FACTS.md) are cross-checked against each other; then ``T_flange_head``
-and ``T_base_board`` are refined together by non-linear least squares over the reprojection
-error of every corner in both cameras, the head calibration held fixed and each reported
-flange pose corrected within the arm's accuracy (docs/decisions/0013). Millimetres.
+"""Solving the hand-eye transform ``T_flange_head`` (eye-in-hand, board fixed) from robot poses and
+board views: OpenCV's closed-form methods cross-checked, then refined by least squares. Millimetres.
 """
 
 from __future__ import annotations
@@ -42,7 +36,8 @@ METHODS = {
 
 @dataclass(frozen=True)
 class HandEyeSolution:
-    """``T_flange_head`` and ``T_base_board`` (4, 4) mm; ``report``: residuals and checks (JSON-ready)."""
+    """``T_flange_head`` and ``T_base_board`` (4, 4) mm; ``report``: residuals and checks
+    (JSON-ready)."""
 
     T_flange_head: np.ndarray
     T_base_board: np.ndarray
@@ -71,6 +66,7 @@ def closed_form(
             [T[:3, 3] for T in T_head_boards],
             method=method,
         )
+        R = np.asarray(R, dtype=np.float64)
         X = np.eye(4)
         X[:3, :3], X[:3, 3] = R, t.ravel()
         if (
@@ -88,7 +84,8 @@ def consensus(results: dict[str, np.ndarray], limits: HandEyeLimits) -> tuple[st
     names = list(results)
     if len(names) < limits.min_agreeing_methods:
         raise HandEyeError(
-            f"only {len(names)} of the {len(METHODS)} closed-form hand-eye methods gave a rotation at all: the poses "
+            f"only {len(names)} of the {len(METHODS)} closed-form hand-eye methods gave a rotation "
+            f"at all: the poses "
             "and the board views are inconsistent (are the poses T_base_flange, not inverted?)"
         )
 
@@ -114,9 +111,12 @@ def consensus(results: dict[str, np.ndarray], limits: HandEyeLimits) -> tuple[st
     if len(agreeing) < limits.min_agreeing_methods:
         spread = {n: [round(v, 2) for v in difference(results[centre], results[n])] for n in names}
         raise HandEyeError(
-            f"the closed-form hand-eye methods disagree (mm, deg from {centre}: {spread}); only {len(agreeing)} "
-            f"agree within {limits.methods_agree_mm:g} mm and {limits.methods_agree_deg:g} deg. The poses or the "
-            "board detections are inconsistent: check the board did not move and the poses are T_base_flange"
+            f"the closed-form hand-eye methods disagree (mm, deg from {centre}: {spread}); only "
+            f"{len(agreeing)} "
+            f"agree within {limits.methods_agree_mm:g} mm and {limits.methods_agree_deg:g} deg. "
+            f"The poses or the "
+            "board detections are inconsistent: check the board did not move and the poses are "
+            "T_base_flange"
         )
     return centre, agreeing
 
@@ -267,7 +267,14 @@ def solve_hand_eye(
     arm: ArmAccuracy = ArmAccuracy(),
 ) -> HandEyeSolution:
     """``T_flange_head`` from ``views`` of a fixed ``board``; HandEyeError (naming the problem)
-    for a pose set that cannot determine it or data that do not fit one rigid set-up."""
+    for a pose set that cannot determine it or data that do not fit one rigid set-up.
+
+    For every view i, ``T_base_board = T_base_flange_i @ T_flange_head @ T_head_board_i``. The
+    closed-form :data:`METHODS` (each named with ``method=``: docs/library-traps.md "OpenCV
+    (4.14)") are cross-checked against each other; then ``T_flange_head`` and ``T_base_board``
+    are refined together over the reprojection error of every corner in both cameras, the head
+    calibration held fixed and each reported flange pose corrected within the arm's accuracy
+    (docs/decisions/0013)."""
     kept, T_head_boards = board_poses(views, optics, board, min_corners=limits.min_corners)
     T_base_flanges = [v.T_base_flange for v in kept]
     spans = check_motion(T_base_flanges, T_head_boards, limits)
@@ -301,8 +308,10 @@ def solve_hand_eye(
     )
     if spread > limits.max_board_spread_mm:
         raise HandEyeError(
-            f"the views do not fit one rigid set-up: the board's centre in the base frame spreads {spread:.2f} mm "
-            f"(RMS over the views; limit {limits.max_board_spread_mm:g} mm). The board moved, the head is loose "
+            f"the views do not fit one rigid set-up: the board's centre in the base frame spreads "
+            f"{spread:.2f} mm "
+            f"(RMS over the views; limit {limits.max_board_spread_mm:g} mm). The board moved, the "
+            f"head is loose "
             "on the flange, or the poses are not the reported T_base_flange (inverted?)"
         )
     return HandEyeSolution(X, B, report)

@@ -12,7 +12,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "calibrate",
         help="calibrate the head (ChArUco board), the head on the arm (hand-eye, the same board) "
         "or colour (ColorChecker)",
-        description="The head first, then hand-eye and colour through it. `cell calibrate WHAT --help` for each.",
+        description="The head first, then hand-eye and colour through it. `cell calibrate WHAT "
+        "--help` for each.",
     )
     kinds = parser.add_subparsers(dest="what", required=True, metavar="WHAT")
     for kind in (head, hand_eye, colour):

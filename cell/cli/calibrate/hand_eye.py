@@ -69,7 +69,11 @@ def run(args: argparse.Namespace) -> int:
             devices, site, head, section=args.section, poses=args.poses, place_board=place
         )
         out = calibration.save(args.out or args.calibration.with_name(DEFAULT_NAME))
-        figures = {"calibration": str(out), "id": calibration.id, "head_calibration_id": head.id}
+        figures: dict[str, object] = {
+            "calibration": str(out),
+            "id": calibration.id,
+            "head_calibration_id": head.id,
+        }
         if cell.stagehand is not None and cell.referee is not None:
             cell.stagehand.remove_artefact("charuco")
             translation_mm, rotation_deg = cell.referee.hand_eye_error(calibration.T_flange_head)

@@ -1,1 +1,2 @@
-"""cell.sim.decoration.wall_section."""
+"""Procedural decoration of the virtual room's wall sections: layout, relief, craquelure and
+paint (:class:`cell.sim.decoration.wall_section.Decoration`)."""

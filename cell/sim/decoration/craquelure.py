@@ -1,11 +1,5 @@
-"""Craquelure of aged lacquer: fine grooves along the edges of a jittered-grid Voronoi network.
-
-Groove profile across an edge: ``-depth * exp(-(e / s)^2)`` with ``e`` the distance to the
-nearest Voronoi edge (the bisector of the nearest site and a neighbour) and ``s`` set from the
-full width at half depth; it is cut to 0 beyond ``CUTOFF_SIGMAS * s`` (where it is < 1e-6 mm).
-Sites: one per grid cell (``cell_mm``), jittered within the central 80 % of the cell, so cells are
-about 3-8 mm across. Only the 3 x 3 neighbouring grid cells are searched (O(n)), in one
-compiled pass per point (numba).
+"""Craquelure of aged lacquer: fine grooves along the edges of a jittered-grid Voronoi network,
+height and gradient evaluated exactly in one compiled pass per point (numba).
 """
 
 from __future__ import annotations
@@ -21,7 +15,15 @@ grooves; there it is 7e-7 mm for 0.05 mm deep ones)."""
 
 
 class Craquelure:
-    """Crack network on ``panels`` (boxes); zero outside them, faded in over ``fade_mm``."""
+    """Crack network on ``panels`` (boxes); zero outside them, faded in over ``fade_mm``.
+
+    Groove profile across an edge: ``-depth * exp(-(e / s)^2)`` with ``e`` the distance to the
+    nearest Voronoi edge (the bisector of the nearest site and a neighbour) and ``s`` set from
+    the full width at half depth ``width_mm``; it is cut to 0 beyond ``CUTOFF_SIGMAS * s``
+    (where it is < 1e-6 mm). Sites: one per grid cell (``cell_mm``), jittered within the
+    central 80 % of the cell, so cells are about 3-8 mm across. Only the 3 x 3 neighbouring
+    grid cells are searched (O(n)).
+    """
 
     def __init__(
         self,
@@ -88,9 +90,22 @@ def _window(x: float, lo: float, hi: float, fade: float) -> tuple[float, float]:
 
 @numba.njit(parallel=True, fastmath=False, cache=True)
 def _grooves(
-    u, v, site_u, site_v, nx, cell, panels, depth, sigma, cutoff, fade, h, hu, hv
-):  # pragma: no cover
-    """Groove height and gradient of every point (see the module docstring)."""
+    u: np.ndarray,
+    v: np.ndarray,
+    site_u: np.ndarray,
+    site_v: np.ndarray,
+    nx: int,
+    cell: float,
+    panels: np.ndarray,
+    depth: float,
+    sigma: float,
+    cutoff: float,
+    fade: float,
+    h: np.ndarray,
+    hu: np.ndarray,
+    hv: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Groove height and gradient of every point into h, hu, hv (see :class:`Craquelure`)."""
     for i in numba.prange(u.size):
         p = -1
         for k in range(panels.shape[0]):

@@ -7,6 +7,7 @@ is worn through to the bole (matte, vermilion + ochre) in a few seeded patches.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +70,7 @@ class Painter:
         w = np.zeros((u.size, self.k))
         w[:, PIGMENT_INDEX["vermilion"]] = 1.0
         fin = np.full(u.size, FINISH_INDEX["lacquer"], dtype=np.uint8)
+        motif: BandMotifs | LacquerPanelMotifs
         for motif in self.bands:
             self._paint(u, v, motif.band, motif.weights, FINISH_INDEX["matte"], w, fin)
         for motif in self.panels:
@@ -82,7 +84,7 @@ class Painter:
         u: np.ndarray,
         v: np.ndarray,
         box: Box,
-        fn,
+        fn: Callable[[np.ndarray, np.ndarray, int], np.ndarray],
         finish: int,
         w: np.ndarray,
         fin: np.ndarray,

@@ -1,9 +1,5 @@
-"""Painted motifs: pigment weights on the lacquer panels (chinoiserie-like) and on the band.
-
-Weights are (n, k) float64 over the decoration's pigments, summing to 1; every motif is laid
-over what is below it with a soft mask (``w = w (1 - m) + m e_pigment``). Motif edges are
-tanh steps of an approximate signed distance (``f / |grad f|``) with width scale 0.15 mm,
-i.e. about 0.3 mm from 10 % to 90 %.
+"""Painted motifs of the lacquer panels (chinoiserie-like) and the painting helpers the band
+shares: pigment weights (n, k) float64 summing to 1, each motif laid over what is below it.
 """
 
 from __future__ import annotations
@@ -13,16 +9,18 @@ import numpy as np
 from cell.sim.decoration.shapes import Box, ValueNoise, smooth_step
 
 EDGE_MM = 0.15
-"""Width scale of painted edges (tanh), mm."""
+"""Width scale of painted edges (tanh), mm: about 0.3 mm from 10 % to 90 %."""
 
 
 def soft_mask(sd: np.ndarray) -> np.ndarray:
-    """Paint coverage for an approximate signed distance ``sd`` (mm, > 0 inside)."""
+    """Paint coverage for an approximate signed distance ``sd`` (mm, > 0 inside), such as
+    ``f / |grad f|``: a tanh step of width scale ``EDGE_MM``."""
     return smooth_step(sd, 0.0, EDGE_MM)
 
 
 def lay(weights: np.ndarray, mask: np.ndarray, pigment: int) -> np.ndarray:
-    """``weights`` (n, k) with ``pigment`` painted over at coverage ``mask`` (n,) (new array)."""
+    """``weights`` (n, k) with ``pigment`` painted over at coverage ``mask`` (n,) (new array):
+    ``w (1 - m) + m e_pigment``."""
     out = weights * (1.0 - mask)[:, None]
     out[:, pigment] += mask
     return out

@@ -1,8 +1,5 @@
-"""The carved, gilded central pilaster with its fluting and rosettes.
-
-Shaft: 54 mm wide, 3 mm high, steep sides, three shallow flutes (1.2 mm) between the
-rosettes. Rosette (radius 24 mm): a 2.5 mm disc, eight elliptical petals (5 mm, steep edges)
-and a central boss rising to 15 mm above the wall (the highest point of the section).
+"""The carved, gilded central pilaster with its fluting and rosettes, whose bosses are the
+highest point of the section (15 mm above the wall).
 """
 
 from __future__ import annotations
@@ -20,7 +17,11 @@ FLUTE_OFFSETS_MM = (-13.0, 0.0, 13.0)
 
 
 class Pilaster:
-    """Relief element (see :class:`cell.sim.decoration.relief.ReliefElement`)."""
+    """Relief element (see :class:`cell.sim.decoration.relief.ReliefElement`).
+
+    Shaft: 54 mm wide, 3 mm high, steep sides, three shallow flutes (1.2 mm) between the
+    rosettes.
+    """
 
     max_height_mm = 15.0
 
@@ -30,7 +31,7 @@ class Pilaster:
         self.v0, self.v1 = p.v0 + 2.0, p.v1 - 2.0
         self.rosette_v = layout.rosette_v
         m = TAIL_MARGIN_MM
-        self.boxes = (
+        self.boxes: tuple[Box, ...] = (
             Box(
                 self.uc - SHAFT_HALF_WIDTH_MM - m,
                 self.uc + SHAFT_HALF_WIDTH_MM + m,
@@ -74,7 +75,11 @@ class Pilaster:
 
 
 class Rosette:
-    """Carved rosette centred at (uc, vc); ``turn`` 1 rotates its petals by 22.5 degrees."""
+    """Carved rosette centred at (uc, vc); ``turn`` 1 rotates its petals by 22.5 degrees.
+
+    Radius 24 mm: a 2.5 mm disc, eight elliptical petals (5 mm, steep edges) and a central boss
+    rising to 15 mm above the wall.
+    """
 
     PETALS = 8
     PETAL_CENTRE_MM, PETAL_A_MM, PETAL_B_MM = 16.0, 9.0, 4.5

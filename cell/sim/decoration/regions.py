@@ -1,8 +1,5 @@
-"""A coarse lookup grid telling which elements' support boxes may contain a point.
-
-One gather per point replaces a bounding-box test per element: each grid cell (10 mm)
-holds a bit mask of the elements whose boxes touch it. Elements are then evaluated on the
-points carrying their bit only (a superset of their boxes, at most one cell larger).
+"""A coarse lookup grid telling which elements' support boxes may contain a point: one gather
+per point instead of a bounding-box test per element.
 """
 
 from __future__ import annotations
@@ -13,7 +10,12 @@ from cell.sim.decoration.shapes import Box
 
 
 class RegionIndex:
-    """Bit masks (up to 32 elements) over a grid covering ``section`` plus a margin."""
+    """Bit masks (up to 32 elements) over a grid covering ``section`` plus a margin.
+
+    Each grid cell (``cell_mm``) holds a bit mask of the elements whose boxes touch it.
+    Elements are then evaluated on the points carrying their bit only (a superset of their
+    boxes, at most one cell larger).
+    """
 
     def __init__(
         self, supports: list[tuple[Box, ...]], section: Box, cell_mm: float = 10.0
@@ -43,7 +45,8 @@ class RegionIndex:
         return i, j
 
     def codes(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Bit mask (n,) uint8 (uint32 past 8 elements) of the elements that may cover each point."""
+        """Bit mask (n,) uint8 (uint32 past 8 elements) of the elements that may cover each
+        point."""
         i = (u - self.origin[0]) * (1.0 / self.cell)
         j = (v - self.origin[1]) * (1.0 / self.cell)
         np.minimum(np.maximum(i, 0.0, out=i), self.nx - 1, out=i)
@@ -52,4 +55,4 @@ class RegionIndex:
 
     def members(self, codes: np.ndarray, bit: int) -> np.ndarray:
         """Indices (m,) intp of the points whose code has ``bit`` set."""
-        return np.flatnonzero((codes & self.dtype(1 << bit)) != 0)  # bool: 2.5x faster
+        return np.flatnonzero((codes & self.dtype(1 << bit)) != 0)  # a bool mask is faster

@@ -1,9 +1,5 @@
-"""Relief elements of the wall section: gilded frame, beaded mouldings, painted band, waviness.
-
-Each element has ``boxes`` (its support, margins included: outside them its height is below
-1e-6 mm), ``max_height_mm`` (an upper bound) and ``height(u, v)`` for points (n,) float64 ->
-(n,) float64, valid anywhere inside ``boxes``. Steep edges are tanh steps with width scales
->= 0.75 mm (see :mod:`cell.sim.decoration.shapes`).
+"""Relief elements of the wall section: gilded frame, beaded mouldings, painted band, waviness;
+each one a :class:`ReliefElement`.
 """
 
 from __future__ import annotations
@@ -30,7 +26,13 @@ TAIL_MARGIN_MM = 8.0
 
 
 class ReliefElement(Protocol):
-    """A relief element: its support ``boxes``, a height bound and ``height(u, v)``."""
+    """A relief element: its support ``boxes``, a height bound and ``height(u, v)``.
+
+    ``boxes``: its support, margins included (outside them its height is below 1e-6 mm);
+    ``max_height_mm``: an upper bound of its height; ``height(u, v)``: points (n,) float64 ->
+    (n,) float64, valid anywhere inside ``boxes``. Steep edges are tanh steps with width
+    scales >= ``MIN_RELIEF_EDGE_MM`` (:mod:`cell.sim.decoration.shapes`).
+    """
 
     boxes: tuple[Box, ...]
     max_height_mm: float
@@ -158,7 +160,7 @@ class BandRelief:
 
     def __init__(self, band: Box, seed: int) -> None:
         self.band = band
-        self.boxes = (band,)
+        self.boxes: tuple[Box, ...] = (band,)
         self.noise = ValueNoise(band, (25.0, 10.0), (1.0, 0.4), seed)
 
     def height(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:

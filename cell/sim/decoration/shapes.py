@@ -1,8 +1,7 @@
 """Smooth building blocks of the procedural decoration: steps, smooth minimum, boxes, noise.
 
-All functions take and return float64 arrays of one shape and never modify their inputs.
-Steep edges are smooth ``tanh`` steps; their width scale (``width``) should stay >= 0.75 mm
-for relief, so that a 0.2 mm bicubic-spline raster reproduces it within about a micrometre.
+Functions take and return float64 arrays of one shape and never modify their inputs (except
+:func:`fast_sin_turns`, which says so).
 """
 
 from __future__ import annotations
@@ -12,14 +11,16 @@ from dataclasses import dataclass
 import numpy as np
 
 MIN_RELIEF_EDGE_MM = 0.75
-"""Smallest width scale of a relief edge (tanh steps): keeps the relief band-limited."""
+"""Smallest width scale (``width``) of a relief edge (tanh steps): keeps the relief
+band-limited, so that a 0.2 mm bicubic-spline raster reproduces it within about a micrometre
+(tests/cell/sim/decoration/test_decoration.py checks it)."""
 
 
 def smooth_step(x: np.ndarray, centre: float, width: float) -> np.ndarray:
     """0 -> 1 step ``0.5 (1 + tanh((x - centre) / width))``, shape of ``x``, float64.
 
     Computed as the logistic ``1 / (1 + exp(-2 (x - centre) / width))``: numpy's float64
-    exp is vectorised, its tanh is about 4x slower.
+    exp is vectorised, its tanh is not and is several times slower.
     """
     with np.errstate(over="ignore"):  # exp -> inf gives the correct limit 0
         return 1.0 / (1.0 + np.exp((x - centre) * (-2.0 / width)))
@@ -112,7 +113,7 @@ class ValueNoise:
     def value_grad(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(value, d/du, d/dv), each (n,) float64."""
         parts = [o.value_grad(u, v, grad=True) for o in self._octaves]
-        return tuple(self._norm * sum(p[i] for p in parts) for i in range(3))  # type: ignore[return-value]
+        return tuple(self._norm * sum(p[i] for p in parts) for i in range(3))
 
 
 class _Octave:
@@ -156,7 +157,7 @@ class _Octave:
 def fast_sin_turns(turns: np.ndarray) -> np.ndarray:
     """sin(2 pi turns) (n,) float64 to about 1e-7 absolute; ``turns`` is overwritten (pass a
     temporary). The phase is reduced to [-0.5, 0.5] turns in float64, the sine taken in
-    float32 (numpy's float64 sin is not vectorised here, about 7x slower)."""
+    float32 (numpy's float64 sin is not vectorised here, and is several times slower)."""
     np.subtract(turns, np.rint(turns), out=turns)
     r32 = turns.astype(np.float32)
     r32 *= np.float32(2.0 * np.pi)

@@ -1,12 +1,7 @@
 """Procedural decoration of one wall section of the virtual room: relief, cracks, materials.
 
-Section coordinates: u to the right (0..width), v up (0..height), height h along the wall
-normal towards the room, all in mm. The surface the simulator treats as exact is
-``height = macro_height + crack_height``. ``macro_height`` is smooth (edges are tanh steps
-with width scale >= 0.75 mm, so a 0.2 mm bicubic-spline raster reproduces it to about a
-micrometre); ``crack_height`` carries the fine craquelure of the lacquer panels (0.1 mm
-wide, 0.05 mm deep grooves) with its analytic gradient, for renderers to add on top of a
-rasterised macro relief. See :mod:`cell.sim.decoration.layout` for where everything is.
+The surface the simulator treats as exact is ``height = macro_height + crack_height`` of
+:class:`Decoration`.
 """
 
 from __future__ import annotations
@@ -30,7 +25,7 @@ from cell.sim.room.pigments import Finish, Pigment, historic_finishes, historic_
 __all__ = ["Decoration", "MaterialSample"]
 
 CHUNK = 1 << 18
-"""Points per evaluation chunk: keeps temporaries in cache (about 2x faster than whole arrays)."""
+"""Points per evaluation chunk: keeps temporaries in cache (faster than whole arrays)."""
 GRADIENT_STEP_MM = 1e-3
 """Central-difference step of :meth:`Decoration.macro_gradient` (error about 1e-6)."""
 
@@ -50,7 +45,16 @@ def _points(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Decoration:
-    """One decorated wall section. Use :meth:`demo_cabinet` to build one."""
+    """One decorated wall section. Use :meth:`demo_cabinet` to build one.
+
+    Section coordinates: u to the right (0..width), v up (0..height), height h along the wall
+    normal towards the room, all in mm (:mod:`cell.sim.decoration.layout` says where each
+    element lies). ``macro_height`` is smooth (edges are tanh steps with width scale
+    >= 0.75 mm, so a 0.2 mm bicubic-spline raster reproduces it to about a micrometre);
+    ``crack_height`` carries the fine craquelure of the lacquer panels (0.1 mm wide,
+    0.05 mm deep grooves) with its analytic gradient, for renderers to add on top of a
+    rasterised macro relief.
+    """
 
     def __init__(self, layout: CabinetLayout, seed: int) -> None:
         self.seed, self.layout = int(seed), layout

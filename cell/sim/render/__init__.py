@@ -1,1 +1,2 @@
-"""cell.sim.render."""
+"""The virtual cell's renderer: ray casting, shading, projector and sensor models that turn
+a pose into raw camera frames."""

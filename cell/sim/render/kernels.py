@@ -1,17 +1,21 @@
 """Compiled per-pixel loops of the renderer (numba, parallel over pixels).
 
-numpy would need tens of passes over memory per source and pixel; these do one.
-Compiled once per machine (``cache=True``); the first call after an install takes seconds.
+numpy would need tens of passes over memory per source and pixel; these do one
+(docs/decisions/0003-numba-for-pixel-loops.md). Compiled once per machine (``cache=True``);
+the first call after an install takes seconds.
 """
 
 from __future__ import annotations
+
+from typing import Any, cast
 
 import numba
 import numpy as np
 
 # OpenMP first: the two cameras render in two Python threads at once, which numba's
 # fallback "workqueue" layer does not allow (the old TBB some wheels carry is skipped).
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+# numba.config sets its options at import time through globals(), unseen by mypy: hence Any.
+cast(Any, numba.config).THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 MIN_COS_VIEW = 0.05
 LOBE_CUTOFF = 25.0
@@ -25,27 +29,27 @@ FACING_SAFE = 2
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
 def shade_source(
-    points,
-    normals,
-    to_view,
-    channel,
-    weights,
-    finish,
-    diffuse_table,
-    f0_table,
-    white,
-    diffuse_scale,
-    glossy,
-    roughness,
-    safe,
-    plane_normal,
-    position,
-    axis,
-    emission_exponent,
-    scale,
-    out,
-    state,
-):  # pragma: no cover - compiled
+    points: np.ndarray,
+    normals: np.ndarray,
+    to_view: np.ndarray,
+    channel: np.ndarray,
+    weights: np.ndarray,
+    finish: np.ndarray,
+    diffuse_table: np.ndarray,
+    f0_table: np.ndarray,
+    white: np.ndarray,
+    diffuse_scale: np.ndarray,
+    glossy: np.ndarray,
+    roughness: np.ndarray,
+    safe: np.ndarray,
+    plane_normal: np.ndarray,
+    position: np.ndarray,
+    axis: np.ndarray,
+    emission_exponent: np.float32,
+    scale: np.float32,
+    out: np.ndarray,
+    state: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Electrons per ms ``out`` (n,) from a point source at ``position``, before shadows.
 
     points, normals, to_view (n, 3) float32; channel (n,) int8 Bayer channel; weights (n, k)
@@ -97,7 +101,14 @@ def shade_source(
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def shadow_rays(points, normals, rows, target, offset, rays):  # pragma: no cover - compiled
+def shadow_rays(
+    points: np.ndarray,
+    normals: np.ndarray,
+    rows: np.ndarray,
+    target: np.ndarray,
+    offset: np.float32,
+    rays: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Fill ``rays`` (m, 6) float32 from points ``rows`` (lifted by ``offset`` along their
     normals) towards ``target`` (3,), direction unnormalised (t = 1 at the target)."""
     for j in numba.prange(rows.shape[0]):
@@ -109,7 +120,21 @@ def shadow_rays(points, normals, rows, target, offset, rays):  # pragma: no cove
 
 
 @numba.njit(fastmath=True, cache=True, inline="always")
-def _specular(lx, ly, lz, nx, ny, nz, vx, vy, vz, cos_i, roughness, f0, white):  # pragma: no cover
+def _specular(
+    lx: float,
+    ly: float,
+    lz: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    cos_i: float,
+    roughness: float,
+    f0: float,
+    white: float,
+) -> float:  # pragma: no cover - compiled
     """pi * D_beckmann / (4 cos_i cos_o) * Fresnel-Schlick response."""
     hx, hy, hz = lx + vx, ly + vy, lz + vz
     hn = 1.0 / np.sqrt(hx * hx + hy * hy + hz * hz)
@@ -127,7 +152,7 @@ def _specular(lx, ly, lz, nx, ny, nz, vx, vy, vz, cos_i, roughness, f0, white): 
 
 
 @numba.njit(cache=True, inline="always")
-def _mix64(z):  # pragma: no cover - compiled
+def _mix64(z: np.uint64) -> np.uint64:  # pragma: no cover - compiled
     """splitmix64's finaliser: a well-mixed 64-bit hash of z."""
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
@@ -135,7 +160,7 @@ def _mix64(z):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _inverse_normal_cdf(p):  # pragma: no cover - compiled
+def _inverse_normal_cdf(p: float) -> float:  # pragma: no cover - compiled
     """Standard normal quantile of p in (0, 1): P. J. Acklam's rational approximation
     (relative error < 1.2e-9); no transcendental function in the central 95 %."""
     if p < 0.02425 or p > 0.97575:
@@ -198,7 +223,7 @@ def _inverse_normal_cdf(p):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _normal_pair(key, index):  # pragma: no cover - compiled
+def _normal_pair(key: np.uint64, index: int) -> tuple[float, float]:  # pragma: no cover - compiled
     """Two independent standard normals for counter ``index`` of stream ``key``."""
     bits = _mix64(key + np.uint64(index) * np.uint64(0x9E3779B97F4A7C15))
     u1 = ((bits >> np.uint64(32)) + 0.5) * (1.0 / 4294967296.0)
@@ -207,7 +232,9 @@ def _normal_pair(key, index):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _stripe_radiance(table, fine, level):  # pragma: no cover - compiled
+def _stripe_radiance(
+    table: np.ndarray, fine: float, level: float
+) -> float:  # pragma: no cover - compiled
     """Bilinear lookup of a blurred stripe table (levels, n) at (level, fine); 0 outside."""
     n = table.shape[1]
     if not (0.0 <= fine <= n - 1.0):
@@ -222,10 +249,19 @@ def _stripe_radiance(table, fine, level):  # pragma: no cover - compiled
 
 @numba.njit(fastmath=True, cache=True, inline="always")
 def _digitise(
-    signal_e, gain, offset_e, dark_e, read_noise_e, full_well_e, dn_per_e, black_dn, max_dn, normal
-):  # pragma: no cover
+    signal_e: float,
+    gain: float,
+    offset_e: float,
+    dark_e: np.float32,
+    read_noise_e: np.float32,
+    full_well_e: np.float32,
+    dn_per_e: np.float32,
+    black_dn: np.float32,
+    max_dn: np.float32,
+    normal: float,
+) -> np.uint16:  # pragma: no cover - compiled
     """One pixel through the sensor: PRNU, DSNU, dark signal, noise, clipping, ADC."""
-    e = signal_e * gain + offset_e + dark_e
+    e: float | np.floating = signal_e * gain + offset_e + dark_e
     if e < 0.0:
         e = 0.0
     e += np.sqrt(e + read_noise_e * read_noise_e) * normal
@@ -237,27 +273,27 @@ def _digitise(
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
 def expose_view(
-    mode,
-    table,
-    fine,
-    level,
-    radiance,
-    projector_e,
-    ambient_e,
-    light_e,
-    light_on,
-    exposure_ms,
-    gain,
-    offset_e,
-    dark_e,
-    read_noise_e,
-    full_well_e,
-    dn_per_e,
-    black_dn,
-    max_dn,
-    key,
-    out,
-):  # pragma: no cover
+    mode: int,
+    table: np.ndarray,
+    fine: np.ndarray,
+    level: np.ndarray,
+    radiance: np.ndarray,
+    projector_e: np.ndarray,
+    ambient_e: np.ndarray,
+    light_e: np.ndarray,
+    light_on: bool,
+    exposure_ms: np.float32,
+    gain: np.ndarray,
+    offset_e: np.ndarray,
+    dark_e: np.float32,
+    read_noise_e: np.float32,
+    full_well_e: np.float32,
+    dn_per_e: np.float32,
+    black_dn: np.float32,
+    max_dn: np.float32,
+    key: np.uint64,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """One raw frame ``out`` (h, w) uint16 of one camera view, in a single pass.
 
     Mean electrons: ``exposure_ms * (projector_e * R + ambient_e + light_on * light_e)`` where
@@ -295,7 +331,7 @@ def expose_view(
 
 
 @numba.njit(fastmath=True, cache=True, inline="always")
-def _keys(x):  # pragma: no cover - compiled
+def _keys(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     """Keys' cubic convolution kernel (a = -0.5) and its derivative at x."""
     ax = abs(x)
     s = 1.0 if x >= 0 else -1.0
@@ -307,7 +343,9 @@ def _keys(x):  # pragma: no cover - compiled
 
 
 @numba.njit(fastmath=True, cache=True)
-def bicubic(raster, x, y):  # pragma: no cover - compiled
+def bicubic(
+    raster: np.ndarray, x: float, y: float
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """Value and derivatives (d/dx, d/dy, per raster cell) of ``raster`` (h, w) at (x, y)."""
     h, w = raster.shape
     ix, iy = int(np.floor(x)), int(np.floor(y))
@@ -326,8 +364,17 @@ def bicubic(raster, x, y):  # pragma: no cover - compiled
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
 def relief_newton(
-    origin, directions, t, raster, u0, v0, step, tolerance, iterations, gradient
-):  # pragma: no cover
+    origin: np.ndarray,
+    directions: np.ndarray,
+    t: np.ndarray,
+    raster: np.ndarray,
+    u0: float,
+    v0: float,
+    step: float,
+    tolerance: float,
+    iterations: int,
+    gradient: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Move ray parameters ``t`` (n,) onto the bicubic relief ``raster`` by Newton's method.
 
     ``origin`` (3,) and ``directions`` (n, 3) are in the section frame (u, v, w), float64.
@@ -359,8 +406,21 @@ def relief_newton(
 
 @numba.njit(parallel=True, fastmath=False, cache=True)
 def project_points(
-    points, R, t, fx, fy, cx, cy, k1, k2, p1, p2, k3, pixels, depth
-):  # pragma: no cover
+    points: np.ndarray,
+    R: np.ndarray,
+    t: np.ndarray,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    k1: float,
+    k2: float,
+    p1: float,
+    p2: float,
+    k3: float,
+    pixels: np.ndarray,
+    depth: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """Pixels (n, 2) and depth (n,) of room points (n, 3) float64 in a camera ``x = R p + t``
     with OpenCV's Brown-Conrady distortion (the same model as CameraModel.project)."""
     for i in numba.prange(points.shape[0]):

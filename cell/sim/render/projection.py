@@ -1,16 +1,6 @@
 """What the virtual projector puts on the scene: its 8-bit frames through gamma, pixel
-footprint and depth-dependent defocus, sampled at continuous projector coordinates.
-
-What a camera pixel records is also blurred by the camera's own lens and pixel area
-(``CAMERA_PSF_PX``, in camera pixels). Mapped into the projector through the local
-camera-to-projector Jacobian, that blur adds in quadrature to the defocus, separately along
-each stripe axis; without it the projector's pixel grid would print a ripple into the phase
-that no real camera sees.
-
-Stripe patterns (constant along one axis) take an exact fast path: the 1D profile of
-box-shaped pixels is blurred by a ladder of Gaussian defocus levels (analytically, in the
-Fourier domain) at 1/16 px, and each camera pixel looks it up at its projector coordinate and
-blur (linear in both). Any other image is blurred at a few levels and interpolated in 2D.
+footprint and depth-dependent defocus, with the camera's own blur, sampled at continuous
+projector coordinates.
 """
 
 from __future__ import annotations
@@ -47,9 +37,10 @@ def stripe_axis(image: np.ndarray) -> str | None:
 
 
 def blurred_profiles(profile: np.ndarray) -> np.ndarray:
-    """(levels, (n + 2 PAD_PX) * 16) float32: box pixels blurred by each of SIGMA_LEVELS_PX.
+    """(levels, (n + 2 PAD_PX) * OVERSAMPLE) float32: box pixels blurred by each of
+    SIGMA_LEVELS_PX (analytically, in the Fourier domain).
 
-    Sample k sits at projector coordinate ``(k + 0.5) / 16 - 0.5 - PAD_PX``.
+    Sample k sits at projector coordinate ``(k + 0.5) / OVERSAMPLE - 0.5 - PAD_PX``.
     """
     padded = np.concatenate([np.zeros(PAD_PX), profile, np.zeros(PAD_PX)])
     fine = np.repeat(padded, OVERSAMPLE)
@@ -90,7 +81,7 @@ def camera_psf_in_projector_px(
         spread.append(np.hypot(gx, gy))
     smooth = cv2.erode(lit.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     smooth &= (spread[0] < 4 * nominal) & (spread[1] < 4 * nominal)
-    return tuple(CAMERA_PSF_PX * np.where(smooth, g, nominal) for g in spread)  # type: ignore[return-value]
+    return tuple(CAMERA_PSF_PX * np.where(smooth, g, nominal) for g in spread)
 
 
 def _level(sigma_px: np.ndarray) -> np.ndarray:
@@ -104,7 +95,14 @@ def pixel_projection(
     u_px: np.ndarray, v_px: np.ndarray, sigma_px: np.ndarray, lit: np.ndarray, nominal: float
 ) -> PixelProjection:
     """Lookup coordinates from projector coordinates (h, w), defocus sigma (h, w) and the
-    nominal projector px per camera pixel; ``lit`` False: no light."""
+    nominal projector px per camera pixel; ``lit`` False: no light.
+
+    What a camera pixel records is also blurred by the camera's own lens and pixel area
+    (``CAMERA_PSF_PX``, in camera pixels). Mapped into the projector through the local
+    camera-to-projector Jacobian, that blur adds in quadrature to the defocus, separately
+    along each stripe axis; without it the projector's pixel grid would print a ripple into
+    the phase that no real camera sees.
+    """
     psf_x, psf_y = camera_psf_in_projector_px(u_px, v_px, lit, nominal)
     sigma_x, sigma_y = np.hypot(sigma_px, psf_x), np.hypot(sigma_px, psf_y)
 
@@ -127,7 +125,14 @@ def pixel_projection(
 
 class FrameRadiance:
     """Relative radiance (0..1) of one projector frame, blurred: a stripe ``table`` (levels, n)
-    looked up along ``axis``, or, for other images, :meth:`sample_general`."""
+    looked up along ``axis``, or, for other images, :meth:`sample_general`.
+
+    Stripe patterns (constant along one axis) take an exact fast path: the 1D profile of
+    box-shaped pixels is blurred by a ladder of Gaussian defocus levels at 1/OVERSAMPLE px
+    (:func:`blurred_profiles`), and each camera pixel looks it up at its projector coordinate
+    and blur (linear in both). Any other image is blurred at a few levels and interpolated in
+    2D.
+    """
 
     def __init__(self, image: np.ndarray, optics: ProjectorOptics) -> None:
         if image.dtype != np.uint8 or image.ndim != 2:

@@ -1,15 +1,6 @@
 """Spectral radiometry of the virtual cell: sources, the camera's colour filters, and the
-per-material responses every pixel is shaded with.
-
-Sensitivities: colour-science's measured 'Nikon 5100 (NPL)' camera (R, G, B), each channel
-scaled to a peak of 1. Sources: white LEDs from colour-science's illuminant data; the six
-measuring lights are blends of LED-B4 (5109 K) and LED-B5 (6598 K) near 5650 K, each panel a
-slightly different blend, as real panels differ; the projector is LED-B4; the room's dimmed
-ambient light is a warm LED-B1.
-
-Responses are normalised so that 1.0 means "what an 18 % grey Lambertian surface gives in the
-green channel": a source's strength is then stated as electrons per millisecond on that
-reference (see :class:`SourceSpec`), which is how the exposure levels below were set.
+per-material responses every pixel is shaded with, relative to an 18 % grey in green
+(:data:`REFERENCE_GREY`).
 """
 
 from __future__ import annotations
@@ -22,17 +13,27 @@ import colour
 from cell.sim.room.spectral import SPECTRAL_SHAPE, resampled
 
 REFERENCE_GREY = 0.18
+"""Responses are normalised so that 1.0 means "what an 18 % grey Lambertian surface gives in
+the green channel": a source's strength is then stated as electrons per millisecond on that
+reference (:class:`SourceSpec`), which is how the exposure levels of
+:mod:`cell.sim.render.sources` are set."""
 
 
 def camera_sensitivities() -> np.ndarray:
-    """(3, 81) float64, R, G, B rows on SPECTRAL_SHAPE, each peaking at 1."""
+    """(3, 81) float64, R, G, B rows on SPECTRAL_SHAPE, each peaking at 1: colour-science's
+    measured 'Nikon 5100 (NPL)' camera."""
     msds = colour.MSDS_CAMERA_SENSITIVITIES["Nikon 5100 (NPL)"].copy().align(SPECTRAL_SHAPE)
     values = np.asarray(msds.values, dtype=np.float64).T
     return values / values.max(axis=1, keepdims=True)
 
 
 def led_spectrum(mix_b5: float) -> np.ndarray:
-    """(81,) a white LED blending LED-B4 and LED-B5 by ``mix_b5`` (0..1), unit peak."""
+    """(81,) a white LED blending LED-B4 and LED-B5 by ``mix_b5`` (0..1), unit peak.
+
+    LED-B4 (5109 K) and LED-B5 (6598 K) are colour-science's illuminants; the six measuring
+    lights are blends near 5650 K, each panel a slightly different blend, as real panels
+    differ, and the projector is LED-B4 (:mod:`cell.sim.render.sources`).
+    """
     b4 = resampled(colour.SDS_ILLUMINANTS["LED-B4"])
     b5 = resampled(colour.SDS_ILLUMINANTS["LED-B5"])
     spd = (1 - mix_b5) * b4 / b4.max() + mix_b5 * b5 / b5.max()

@@ -78,7 +78,8 @@ class SceneSnapshot:
         self._geometry_to_index: dict[int, int] = {}
         for index, item in enumerate(self.prepared):
             geometry = self._scene.add_triangles(
-                o3d.core.Tensor(item.vertices), o3d.core.Tensor(item.faces)
+                o3d.core.Tensor(item.vertices),  # type: ignore[call-overload]  # open3d stubs: no dtype/device defaults
+                o3d.core.Tensor(item.faces),  # type: ignore[call-overload]  # open3d stubs: no dtype/device defaults
             )
             self._geometry_to_index[int(geometry)] = index
 
@@ -125,11 +126,12 @@ class SceneSnapshot:
     def _mesh_hits(
         self, origin: np.ndarray, directions: np.ndarray, rows: np.ndarray, start: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Mesh ray parameters from ``origin`` and geometry ids of rays ``rows`` starting at ``start``."""
+        """Mesh ray parameters from ``origin`` and geometry ids of rays ``rows`` starting at
+        ``start``."""
         rays = np.empty((len(rows), 6), dtype=np.float32)
         rays[:, :3] = origin + start[:, None] * directions[rows]
         rays[:, 3:] = directions[rows]
-        answer = self._scene.cast_rays(o3d.core.Tensor(rays))
+        answer = self._scene.cast_rays(o3d.core.Tensor(rays))  # type: ignore[call-overload]  # open3d stubs: no dtype/device defaults
         return start + answer["t_hit"].numpy().astype(np.float64), answer["geometry_ids"].numpy()
 
     @property
@@ -147,5 +149,9 @@ class SceneSnapshot:
         shadow_rays(
             points, normals, rows, target.astype(np.float32), np.float32(SHADOW_OFFSET_MM), rays
         )
-        blocked = self._scene.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=0.999)
+        blocked = self._scene.test_occlusions(
+            o3d.core.Tensor(rays),  # type: ignore[call-overload]  # open3d stubs: no dtype/device defaults
+            tnear=0.0,
+            tfar=0.999,
+        )
         return blocked.numpy().astype(bool)

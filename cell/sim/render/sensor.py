@@ -1,15 +1,5 @@
-"""The virtual camera sensor: electrons to 12-bit numbers, with realistic noise.
-
-Values and their source: the design's cameras are 9 MP, 3.69 um-pixel, 12-bit global-shutter
-colour sensors (the Sony ICX814 class). EMVA 1288 data sheets of such cameras give a
-saturation capacity of roughly 12-16 ke- and a temporal dark noise of roughly 8-12 e-; we take
-15 ke- and 10 e-. FACTS.md: a 10-20 ke- full well gives a fringe modulation to noise ratio
-B / sigma_I of roughly 20-90. Photo-response non-uniformity 0.5 % and dark-signal
-non-uniformity 2 e- (typical EMVA values) are fixed per sensor serial. Shot noise is
-Poisson, drawn as a Gaussian of variance equal to the signal (accurate above ~20 e-), plus
-the read noise (shot and read noise drawn together as one Gaussian); the well clips at its
-capacity, the ADC adds the black level and clips at its largest code. The per-pixel work is
-done by :func:`cell.sim.render.kernels.expose_view`.
+"""The virtual camera sensor: electrons to 12-bit numbers, with realistic noise, by values
+from EMVA 1288 data sheets of the design's camera class (:class:`SensorModel`).
 """
 
 from __future__ import annotations
@@ -22,6 +12,20 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SensorModel:
+    """A 12-bit camera sensor's design values, and where they come from.
+
+    The design's cameras are 9 MP, 3.69 um-pixel, 12-bit global-shutter colour sensors (the
+    Sony ICX814 class). EMVA 1288 data sheets of such cameras give a saturation capacity of
+    roughly 12-16 ke- and a temporal dark noise of roughly 8-12 e-; we take 15 ke- and 10 e-
+    (docs/library-traps.md: a 10-20 ke- full well gives a fringe modulation to noise ratio
+    B / sigma_I of roughly 20-90). Photo-response non-uniformity 0.5 % and dark-signal
+    non-uniformity 2 e- (typical EMVA values) are fixed per sensor serial
+    (:func:`fixed_pattern`). Shot noise is Poisson, drawn as a Gaussian of variance equal to
+    the signal (accurate above ~20 e-), together with the read noise as one Gaussian; the well
+    clips at its capacity, the ADC adds the black level and clips at its largest code
+    (:func:`cell.sim.render.kernels.expose_view` does the per-pixel work).
+    """
+
     full_well_e: float = 15000.0
     read_noise_e: float = 10.0
     bit_depth: int = 12

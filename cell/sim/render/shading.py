@@ -1,22 +1,19 @@
 """Shading of every camera pixel by every source: Lambertian pigment layer plus a Beckmann
 specular lobe with Schlick's Fresnel term, inverse-square fall-off, emission profile and
 shadows. Inter-reflections are not modelled.
-
-The result for each source is the photo-electrons per millisecond the pixel collects (in its
-own Bayer channel) when the source is fully on; frames are then sums of these maps. The
-per-pixel work is the compiled loop :func:`cell.sim.render.kernels.shade_source`; shadow rays are
-cast only where a surface cannot rule a shadow out.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
 from cell.sim.render.kernels import FACING_NEEDS_RAY, FACING_UNSEEN, shade_source
 from cell.sim.render.radiometry import SourceSpec, response_table
 from cell.sim.render.scene import Hits, SceneSnapshot
+from cell.sim.room.surfaces import ShadowSafe
 
 
 @dataclass(frozen=True)
@@ -68,7 +65,12 @@ def _group(
     finishes = surface.finishes
     shiny = np.array([f.specular_reflectance.max() > 0 for f in finishes])
     use_safe = prepared.shadow_safe is not None and snapshot.only_local_occluders
-    safe = prepared.shadow_safe(points) if use_safe else np.zeros(len(rows), dtype=bool)
+    # use_safe implies shadow_safe is not None.
+    safe = (
+        cast(ShadowSafe, prepared.shadow_safe)(points)
+        if use_safe
+        else np.zeros(len(rows), dtype=bool)
+    )
     plane_normal = prepared.plane_normal if prepared.plane_normal is not None else np.zeros(3)
     return SurfaceGroup(
         rows,
@@ -90,7 +92,13 @@ def _group(
 
 class ViewShader:
     """Shades the pixels of one camera view; ``channel`` (n,) int8 is each pixel's Bayer
-    channel, ``pixel_angle`` the angle (rad) one pixel subtends."""
+    channel, ``pixel_angle`` the angle (rad) one pixel subtends.
+
+    The result for each source is the photo-electrons per millisecond each pixel collects (in
+    its own Bayer channel) when the source is fully on; frames are then sums of these maps.
+    The per-pixel work is the compiled loop :func:`cell.sim.render.kernels.shade_source`;
+    shadow rays are cast only where a surface cannot rule a shadow out.
+    """
 
     def __init__(
         self,

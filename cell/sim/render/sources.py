@@ -1,13 +1,5 @@
-"""The light sources of the virtual cell and how bright they are (design exposure levels).
-
-Levels are set on the 18 % grey reference of :mod:`cell.sim.render.radiometry`, green channel:
-- projector white at 500 mm: 22.5 e-/ms, i.e. 30 % of the 15 ke- full well at the nominal
-  200 ms exposure; a mid-grey matte surface then shows B / sigma_I of about 47 there
-  (40-52 by Bayer channel; tests/cell/sim/render/test_render_physics.py measures it), about 20 at 50 ms
-  and 70 at 500 ms, where white pigments saturate;
-- each measuring light on its axis at its reference distance: 12 e-/ms (12 % of full well at
-  150 ms, so that white pigments stay below saturation in the colour images);
-- the room's dimmed ambient light: 0.2 e-/ms (1 % of the projector).
+"""The light sources of the virtual cell and how bright they are: design exposure levels, in
+electrons per ms on the 18 % grey reference of :mod:`cell.sim.render.radiometry`, green channel.
 """
 
 from __future__ import annotations
@@ -18,8 +10,15 @@ from cell.design import COLUMN_LIGHTS, HEAD_LIGHTS
 from cell.sim.render.radiometry import SourceSpec, led_spectrum, named_spectrum
 
 PROJECTOR_E_PER_MS = 22.5
+"""Projector white at 500 mm: 30 % of the 15 ke- full well at the nominal 200 ms exposure. A
+mid-grey matte surface then shows a fringe modulation-to-noise ratio B / sigma_I in the
+design's 20-60 range (tests/cell/sim/render/test_render_physics.py checks it); white pigments
+saturate at a 500 ms exposure."""
 LIGHT_E_PER_MS = 12.0
+"""Each measuring light on its axis at its reference distance: 12 % of full well at 150 ms, so
+that white pigments stay below saturation in the colour images."""
 AMBIENT_E_PER_MS = 0.2
+"""The room's dimmed ambient light: about 1 % of the projector."""
 HEAD_LIGHT_DISTANCE_MM = 520.0
 COLUMN_LIGHT_DISTANCE_MM = 2100.0
 LIGHT_MIX_B5 = {  # each panel's own blend of LED-B4 and LED-B5 (about 5500-5900 K)
@@ -51,6 +50,7 @@ def light_sources() -> dict[str, SourceSpec]:
 
 
 def ambient_source() -> SourceSpec:
+    """The room's dimmed ambient light: a warm LED-B1."""
     return SourceSpec("ambient", named_spectrum("LED-B1"), AMBIENT_E_PER_MS, 1.0)
 
 

@@ -48,6 +48,8 @@ class LightMaps(Mapping[str, np.ndarray]):
     """Each light's map, shaded the first time it is asked for (a measurement without colour
     images never shades the six lights). Thread-safe."""
 
+    _maps: dict[str, np.ndarray]
+
     def __init__(self, shade: Callable[[str], np.ndarray], names: Iterable[str]) -> None:
         self._shade, self._names, self._maps = shade, tuple(names), {}
         self._lock = threading.Lock()

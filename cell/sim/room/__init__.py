@@ -1,1 +1,2 @@
-"""cell.sim.room.virtual_room."""
+"""The virtual room: its surfaces (plain walls, decorated sections), pigments and finishes,
+built from a site file."""

@@ -1,11 +1,5 @@
 """Pigments and surface finishes of the virtual room, with their CIELab colours.
 
-Pigment reflectances are real measured spectra: for each historic pigment the patch of
-colour-science's RAW to ACES v1 training set (190 measured reflectances,
-``colour.characterisation.read_training_data_rawtoaces_v1``) nearest in CIELab (D65, 2 deg)
-to a target colour. The ColorChecker and the CIE 2017 colour-fidelity samples are *not* used
-here: they are reserved for calibration and held-out tests.
-
 Mixing is linear in reflectance by definition in this simulator: a point whose pigment weights
 are ``w`` (summing to 1) has the reflectance ``w @ R`` (no Kubelka-Munk).
 """
@@ -134,6 +128,12 @@ def nearest_patch(target_lab: tuple[float, float, float]) -> tuple[str, float]:
 @functools.lru_cache(maxsize=1)
 def historic_pigments() -> tuple[Pigment, ...]:
     """The six pigments, in the order of :data:`PIGMENT_TARGETS_LAB`.
+
+    Their reflectances are real measured spectra: for each historic pigment the patch of
+    colour-science's RAW to ACES v1 training set (190 measured reflectances,
+    ``colour.characterisation.read_training_data_rawtoaces_v1``) nearest in CIELab (D65,
+    2 deg) to its target colour. The ColorChecker and the CIE 2017 colour-fidelity samples
+    are *not* used here: they are reserved for calibration and held-out tests.
 
     The darkest neutral patch (patch1, L about 14.4) already matches black lacquer, so no
     scaling is applied.

@@ -1,10 +1,5 @@
-"""An adaptive, crack-free triangle mesh of a height raster.
-
-The raster is cut into blocks of BLOCK cells; each block is triangulated with the largest
-stride (1, 2, 4, ... BLOCK) whose piecewise-linear surface stays within ``tolerance_mm`` of
-the raster in that block, so flat panels get few triangles and steep carving gets many. Where
-a finer block meets a coarser one, the finer block's border vertices are moved onto the
-coarser block's edge, so the mesh has no cracks.
+"""An adaptive, crack-free triangle mesh of a height raster (:func:`adaptive_mesh`): flat
+panels get few triangles and steep carving gets many.
 """
 
 from __future__ import annotations
@@ -86,6 +81,10 @@ def adaptive_mesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (m, 3) (u, v, h) and faces (k, 3) uint32 for ``height`` (len(v), len(u)).
 
+    The raster is cut into blocks of BLOCK cells; each block is triangulated with the largest
+    stride (1, 2, 4, ... BLOCK) whose piecewise-linear surface stays within ``tolerance_mm``
+    of the raster in that block. Where a finer block meets a coarser one, the finer block's
+    border vertices are moved onto the coarser block's edge, so the mesh has no cracks.
     The raster is cropped to whole blocks (the caller pads it to cover what it needs).
     """
     strides = block_strides(height, tolerance_mm)

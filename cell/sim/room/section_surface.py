@@ -1,10 +1,5 @@
-"""A decorated wall section as a ray-traceable surface.
-
-For each view the macro relief of the part in view is rasterised (0.2-0.4 mm cells) and
-meshed adaptively for Open3D (:mod:`cell.sim.room.relief_mesh`). Mesh hits are moved onto the bicubic relief by
-Newton's method along the ray (compiled, :func:`cell.sim.render.kernels.relief_newton`), polished
-with the exact relief wherever the surface is not flat, and the fine craquelure is added
-exactly. Rendered points lie within about a micrometre of ``decoration.height``.
+"""A decorated wall section as a ray-traceable surface: mesh hits are refined onto the exact
+relief, so rendered points lie within about a micrometre of ``decoration.height``.
 """
 
 from __future__ import annotations
@@ -23,7 +18,7 @@ VIEW_MARGIN_MM = 20.0
 can shadow it from the cell's sources (all more than 50 deg above the wall: 15 mm x cot 50 deg)."""
 MESH_TOLERANCE_MM = 0.03
 """How far the ray-casting mesh may stand off the raster relief: well inside the shadow rays'
-0.15 mm start offset (a regular mesh at 0.8 mm was off by up to 0.8 mm on steep carving)."""
+0.15 mm start offset (a regular mesh would stand far off on steep carving; hence adaptive)."""
 TOLERANCE_MM = 2e-6
 RASTER_ITERATIONS = 10
 POLISH_SLOPES = (0.05, 1.0)
@@ -32,7 +27,14 @@ SHADOW_SAFE_MARGIN_MM = 0.05
 
 
 class DecoratedSection(PlanarPatch):
-    """A wall section whose surface is ``decoration.height(u, v)`` above its plane."""
+    """A wall section whose surface is ``decoration.height(u, v)`` above its plane.
+
+    For each view the macro relief of the part in view is rasterised (0.2-0.4 mm cells) and
+    meshed adaptively for Open3D (:mod:`cell.sim.room.relief_mesh`). Mesh hits are moved onto
+    the bicubic relief by Newton's method along the ray (compiled,
+    :func:`cell.sim.render.kernels.relief_newton`), polished with the exact relief wherever
+    the surface is not flat, and the fine craquelure is added exactly.
+    """
 
     def __init__(self, name: str, T_room_section: np.ndarray, decoration: Decoration) -> None:
         super().__init__(name, T_room_section, decoration.size_mm)

@@ -1,4 +1,5 @@
-"""The virtual room built from a site file: plain walls and ceilings, decorated sections, artefacts."""
+"""The virtual room built from a site file: plain walls and ceilings, decorated sections and
+artefacts."""
 
 from __future__ import annotations
 
@@ -43,14 +44,15 @@ def _decoration(site: Site, wall: Wall, section: Section) -> Decoration | None:
     if section.decoration not in DECORATIONS:
         known = ", ".join(sorted(DECORATIONS))
         raise ValueError(
-            f"{site.path}: section {section.name!r}: decoration {section.decoration!r} is unknown (known: {known})"
+            f"{site.path}: section {section.name!r}: decoration {section.decoration!r} "
+            f"is unknown (known: {known})"
         )
     width, height = section.size_mm
     decoration = DECORATIONS[section.decoration](section.seed, width_mm=width, height_mm=height)
     if decoration.relief_envelope_mm > section.relief_mm:
         raise ValueError(
-            f"{site.path}: section {section.name!r}: relief_mm = {section.relief_mm} but the decoration "
-            f"stands out {decoration.relief_envelope_mm:.1f} mm; raise relief_mm"
+            f"{site.path}: section {section.name!r}: relief_mm = {section.relief_mm} "
+            f"but the decoration stands out {decoration.relief_envelope_mm:.1f} mm; raise relief_mm"
         )
     return decoration
 

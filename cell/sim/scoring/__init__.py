@@ -1,1 +1,2 @@
-"""cell.sim.scoring.measurement."""
+"""Scoring what the cell believes against the virtual truth: poses, relief and alignment (for
+reports, benchmarks and tests only)."""

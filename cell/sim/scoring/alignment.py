@@ -4,11 +4,15 @@ apart overlapping measurements put the same surface points, against where they t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from alignment.constraint import motion_about
 from cell.sim.scoring.measurement import surface_rows, transform_error
+
+if TYPE_CHECKING:
+    from cell.sim.room.surfaces import Surface
 
 
 def _overlap_apart(
@@ -17,7 +21,8 @@ def _overlap_apart(
     T_true: list[np.ndarray],
     corrections: list[np.ndarray],
 ) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
-    """Per overlapping pair (i < j): (i, j, which of i's points lie in j's true box, (m, 3) how far apart the two put them)."""
+    """Per overlapping pair (i < j): (i, j, which of i's points lie in j's true box, (m, 3) how
+    far apart the two put them)."""
     true_room = [p @ T[:3, :3].T + T[:3, 3] for p, T in zip(points_head, T_true, strict=True)]
     pairs = []
     for i in range(len(points_head)):
@@ -104,12 +109,13 @@ def _split_by_direction(
 SCORED_POINTS = 2_000
 """Points of each measurement (with a normal, a seeded sample) that alignment is scored on."""
 DATUM_POINTS = 20_000
-"""Points of each measurement :func:`head_datum` is fitted on: with 2,000 the turn about the
-head's axis wandered by a thousandth of a degree between samples of the demo's day."""
+"""Points of each measurement :func:`head_datum` is fitted on: ten times SCORED_POINTS, so that
+the fitted turn about the head's axis does not wander with the sample drawn."""
 
 
 def _samples(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(scored points, their normals, datum points) (m, 3) float64, head frame, of the measurement in ``folder``."""
+    """(scored points, their normals, datum points) (m, 3) float64, head frame, of the
+    measurement in ``folder``."""
     from cell.archive.store import POINTS
     from headdriver.scan import Scan
 
@@ -130,21 +136,25 @@ def _samples(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def scored_sample(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     """(points, normals) (m, 3) float64, head frame: the seeded sample of at most
-    SCORED_POINTS points with a normal of the measurement in ``folder`` that alignment is scored on."""
+    SCORED_POINTS points with a normal of the measurement in ``folder`` that alignment is
+    scored on."""
     return _samples(folder)[:2]
 
 
 def head_datum(
-    surface, points_head: list[np.ndarray], T_room_head: list[np.ndarray], iterations: int = 4
-) -> np.ndarray:  # type: ignore[no-untyped-def]
+    surface: Surface,
+    points_head: list[np.ndarray],
+    T_room_head: list[np.ndarray],
+    iterations: int = 4,
+) -> np.ndarray:
     """T_head_calibrated (4, 4): where the head frame of the measurements' calibration lies in
     the true head's frame, the one rigid motion that best puts every measurement's points
     (``points_head`` (n_k, 3) each, in the head frame of its calibration) on the true
     ``surface`` from its head's true pose ``T_room_head`` (4, 4 each) (Gauss-Newton on
-    point-to-surface distance, :func:`cell.sim.scoring.measurement.surface_rows`). An estimated head
-    calibration has such a datum (the demo's: 0.027 mm along the head's axis and 0.006 deg),
-    which the hand-eye calibration takes up; the virtual head's own calibration has none.
-    Views from many directions hold all six of its motions."""
+    point-to-surface distance, :func:`cell.sim.scoring.measurement.surface_rows`). An
+    estimated head calibration has such a datum, which the hand-eye calibration takes up; the
+    virtual head's own calibration has none. Views from many directions hold all six of its
+    motions."""
     centre, T = np.mean([p.mean(axis=0) for p in points_head], axis=0), np.eye(4)
     for _ in range(iterations):
         parts = [
@@ -191,7 +201,9 @@ def _rms(values: list[float]) -> float:
     return round(float(np.sqrt(np.mean(np.square(values)))), 4) if values else float("nan")
 
 
-def score_alignment(aligned: dict, true_T_room_head: dict[str, list], surface=None) -> dict:  # type: ignore[no-untyped-def]
+def score_alignment(
+    aligned: dict, true_T_room_head: dict[str, list], surface: Surface | None = None
+) -> dict:
     """The alignment report ``aligned`` (:func:`cell.nightly.job.align_day`) scored against the
     heads' true poses (by measurement id): the RMS over overlapping pairs of
     :func:`overlap_registration_errors_mm` before and after, its largest pair after, the
@@ -202,8 +214,7 @@ def score_alignment(aligned: dict, true_T_room_head: dict[str, list], surface=No
     lie on, each true pose is first carried to the head frame of the measurements' calibration
     (:func:`head_datum`, whose size is reported: ``head_datum_mm``, ``head_datum_deg``), where
     the points truly were: scored against the mechanical head, two measurements exactly
-    in place would be charged the datum turned by the motion between their views (the demo's
-    0.016 mm RMS off the surface)."""
+    in place would be charged the datum turned by the motion between their views."""
     entries, rows = _scored_measurements(aligned, true_T_room_head)
     points, normals, datum_points, believed, true, corrections = (
         list(column) for column in zip(*rows, strict=True)

@@ -2,18 +2,33 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from alignment.constraint import motion_about
 from cell.sim.truth import SimTruth
 
+if TYPE_CHECKING:
+    from cell.sim.room.surfaces import Surface
+    from cell.site.model import Site
+    from headdriver.scan import Scan
 
-def transform_error(T_estimate: np.ndarray, T_true: np.ndarray) -> tuple[float, float]:
+
+class TransformError(NamedTuple):
+    """How far one transform lies from another."""
+
+    translation_mm: float
+    rotation_deg: float
+
+
+def transform_error(T_estimate: np.ndarray, T_true: np.ndarray) -> TransformError:
     """(translation mm, rotation deg) between two (4, 4) transforms."""
     delta = np.linalg.inv(T_true) @ np.asarray(T_estimate)
-    return float(np.linalg.norm(T_true[:3, 3] - np.asarray(T_estimate)[:3, 3])), float(
-        np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude())
+    return TransformError(
+        float(np.linalg.norm(T_true[:3, 3] - np.asarray(T_estimate)[:3, 3])),
+        float(np.degrees(Rotation.from_matrix(delta[:3, :3]).magnitude())),
     )
 
 
@@ -36,10 +51,16 @@ def pose_chain_report(truth: SimTruth, pose_record: dict) -> dict[str, float]:
         "platform_error_deg": round(platform_deg, 3),
         "lift_height_error_mm": round(abs(lift_true - pose_record["lift_height_mm"]), 3),
         "hand_eye_error_mm": round(
-            transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[0], 3
+            transform_error(
+                np.array(pose_record["T_flange_head"]), truth.head.T_flange_head
+            ).translation_mm,
+            3,
         ),
         "hand_eye_error_deg": round(
-            transform_error(np.array(pose_record["T_flange_head"]), truth.head.T_flange_head)[1], 4
+            transform_error(
+                np.array(pose_record["T_flange_head"]), truth.head.T_flange_head
+            ).rotation_deg,
+            4,
         ),
         "head_in_room_error_mm": round(head_mm, 2),
         "head_in_room_error_deg": round(head_deg, 3),
@@ -51,8 +72,8 @@ FIT_INLIER_MM = 0.2
 
 
 def surface_rows(
-    surface, points: np.ndarray, T_room_frame: np.ndarray, centre: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    surface: Surface, points: np.ndarray, T_room_frame: np.ndarray, centre: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton rows (m, 6) and misfits (m,) of ``points`` (n, 3), in a frame that
     ``T_room_frame`` (4, 4) puts in the room, against ``surface``: how their distance to it
     changes with a small motion of that frame (rotation vector, then translation, mm) about
@@ -69,7 +90,9 @@ def surface_rows(
     return np.concatenate([np.cross(points - centre, grad), grad], axis=1)[near], -d[near]
 
 
-def rigid_fit_to_surface(surface, points_room: np.ndarray, iterations: int = 4) -> np.ndarray:  # type: ignore[no-untyped-def]
+def rigid_fit_to_surface(
+    surface: Surface, points_room: np.ndarray, iterations: int = 4
+) -> np.ndarray:
     """T (4, 4), room frame: the small rigid motion that best puts ``points_room`` (n, 3) on
     ``surface`` (Gauss-Newton on point-to-surface distance, points within FIT_INLIER_MM). It
     takes out the head-frame datum of an estimated calibration (which hand-eye calibration
@@ -93,7 +116,7 @@ def _distance_figures(distance: np.ndarray, suffix: str = "") -> dict[str, float
     }
 
 
-def relief_report(truth: SimTruth, scan, section: str) -> dict[str, float]:  # type: ignore[no-untyped-def]
+def relief_report(truth: SimTruth, scan: Scan, section: str) -> dict[str, float]:
     """Decoded points (head frame, taken at the head's current pose) against the section's
     true relief: RMS distance, mean (bias) and the fraction beyond 0.2 mm, as they are and
     (``_fitted``) after :func:`rigid_fit_to_surface`, with the size of that fit."""
@@ -113,7 +136,7 @@ def relief_report(truth: SimTruth, scan, section: str) -> dict[str, float]:  # t
     }
 
 
-def true_head_clearance_mm(truth: SimTruth, site) -> float:  # type: ignore[no-untyped-def]
+def true_head_clearance_mm(truth: SimTruth, site: Site) -> float:
     """The head's true clearance now: the least distance of its envelope (where the arm
     really holds it, the platform where it really stands) beyond any wall's or ceiling's
     relief envelope, mm."""

@@ -34,7 +34,8 @@ class VirtualReferee:
         return pose_chain_report(self._truth, pose_record)
 
     def hand_eye_error(self, T_flange_head: np.ndarray) -> tuple[float, float]:
-        """(translation mm, rotation deg) of an estimated ``T_flange_head`` from the head as mounted."""
+        """(translation mm, rotation deg) of an estimated ``T_flange_head`` from the head as
+        mounted."""
         return transform_error(T_flange_head, self._truth.head.T_flange_head)
 
     def head_clearance_mm(self, site: Site) -> float:

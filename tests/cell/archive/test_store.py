@@ -129,8 +129,8 @@ def test_cli_lists_and_shows(tmp_path, capsys) -> None:
     assert main(["archive", "ls", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert (
-        "20261218/P1/lift-0700mm/auto/20261218_140509  north-panel-A  P1 lift 700 auto 1  ok  1000 points"
-        in out
+        "20261218/P1/lift-0700mm/auto/20261218_140509  north-panel-A  P1 lift 700 auto 1  ok  1000 "
+        "points" in out
     )
     assert "failed: no answer" in out and "2 measurements" in out
     assert main(["archive", "show", str(folder), "--verify"]) == 0

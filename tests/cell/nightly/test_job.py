@@ -2,7 +2,8 @@
 known misalignments of the arm's size, on a local Dask cluster of one worker: new aligned
 nodes whose poses put the measurements at least twice closer to where they belong (the pose
 graph weighs each overlap as knowing the two to 0.03 mm against the arm's prior of 1 mm: it
-need not reach the sequence's 0.01 mm on clean relief, docs/decisions/0016), the originals untouched, a second
+need not reach the sequence's 0.01 mm on clean relief, docs/decisions/0016), the originals
+untouched, a second
 run that does nothing, a job interrupted after its alignment that resumes without aligning
 again, a day that gained a measurement aligned into a second revision, and a second
 platform position centimetres off joined into the model."""
@@ -143,7 +144,8 @@ P2_SPANS = ((240.0, 390.0), (300.0, 450.0))
 
 
 def _platform_error() -> np.ndarray:
-    """Where P2 really stood against where it was entered: 21 mm along the wall, 0.6 deg about it."""
+    """Where P2 really stood against where it was entered: 21 mm along the wall, 0.6 deg about
+    it."""
     T = np.eye(4)
     T[:3, :3] = Rotation.from_euler("z", 0.6, degrees=True).as_matrix()
     T[:3, 3] = [21.0, -9.0, 2.0]
@@ -207,7 +209,8 @@ def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(
         _apart_mm(poses[2], poses[3], overlap),
     )
     print(
-        f"P1's neighbours {within:.4f} mm apart; P1 and P2 {across_start:.2f} mm apart as entered, {across:.4f} mm once joined"
+        f"P1's neighbours {within:.4f} mm apart; P1 and P2 {across_start:.2f} mm apart as entered, "
+        f"{across:.4f} mm once joined"
     )
     assert across_start > 15.0 and across < 0.05
     manual = _apart_mm(
@@ -218,7 +221,8 @@ def test_a_second_platform_position_centimetres_off_is_joined_into_the_model(
 
 
 def _apart_mm(T_a: np.ndarray, T_b: np.ndarray, points: np.ndarray) -> float:
-    """RMS distance (mm) between where two measurements, posed ``T_a`` and ``T_b``, put the same surface ``points`` (true, room frame)."""
+    """RMS distance (mm) between where two measurements, posed ``T_a`` and ``T_b``, put the same
+    surface ``points`` (true, room frame)."""
     return float(
         np.sqrt(
             np.mean(

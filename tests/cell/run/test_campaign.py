@@ -101,7 +101,10 @@ def test_cli_prints_one_json_line_and_needs_dry_run(capsys) -> None:
 
 def test_a_platform_position_out_of_reach_is_reported_and_the_rest_planned(tmp_path) -> None:
     site = tmp_path / "far.toml"
-    far = 'distance_mm = 1050             # wall plane to the arm base axis\n\n[[walls.sections.platform_positions]]\nname = "P9"\nalong_mm = 3900\ndistance_mm = 2900'
+    far = (
+        "distance_mm = 1050             # wall plane to the arm base axis\n\n"
+        '[[walls.sections.platform_positions]]\nname = "P9"\nalong_mm = 3900\ndistance_mm = 2900'
+    )
     text = (REPO / "sites" / "demo-cabinet.toml").read_text()
     assert "distance_mm = 1050" in text
     site.write_text(

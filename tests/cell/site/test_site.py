@@ -20,7 +20,8 @@ def test_demo_site_geometry() -> None:
     assert section.size_mm == (1200.0, 1000.0)
     np.testing.assert_allclose(wall.normal, [0, -1, 0])  # the north wall faces south, into the room
     T = wall.T_room_platform(section.platform_positions[0])
-    # the platform stands 1050 mm in front of the wall, opposite the section centre, y towards the wall
+    # the platform stands 1050 mm in front of the wall, opposite the section centre, y towards the
+    # wall
     np.testing.assert_allclose(T[:3, 3], [1600.0, 3200.0 - 1050.0, 0.0])
     np.testing.assert_allclose(T[:3, 1], [0, 1, 0])
     corner = wall.T_room_section(section) @ np.array([0.0, 0.0, 0.0, 1.0])
@@ -50,7 +51,8 @@ def _demo_with(old: str, new: str) -> str:
         ("seed = 7", 'seed = 7\ncolour = "red"', "walls[0].sections[0].colour", "unknown field"),
         (
             "distance_mm = 1050",
-            'distance_mm = 1050\n[[walls.sections.platform_positions]]\nname = "P1"\nalong_mm = 100\ndistance_mm = 1000',
+            'distance_mm = 1050\n[[walls.sections.platform_positions]]\nname = "P1"\nalong_mm = '
+            "100\ndistance_mm = 1000",
             "walls[0].sections[0].platform_positions",
             "repeated: P1",
         ),
@@ -67,13 +69,15 @@ def _demo_with(old: str, new: str) -> str:
             "shortest first",
         ),
         (
-            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", '
+            '"column-lower-left", "column-lower-right"]',
             'colour = ["head-left", "head-middle", "column-upper-left"]',
             "lights.colour",
             "at least three distinct lights of the cell",
         ),
         (
-            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+            'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", '
+            '"column-lower-left", "column-lower-right"]',
             'colour = ["head-left", "head-right"]',
             "lights.colour",
             "at least three",
@@ -136,7 +140,8 @@ def test_the_sites_colour_lights_reach_every_measurement(tmp_path: Path) -> None
         _write(
             tmp_path,
             _demo_with(
-                'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", "column-lower-left", "column-lower-right"]',
+                'colour = ["head-left", "head-right", "column-upper-left", "column-upper-right", '
+                '"column-lower-left", "column-lower-right"]',
                 'colour = ["column-lower-right", "head-left", "head-right", "column-upper-left"]',
             ),
         )

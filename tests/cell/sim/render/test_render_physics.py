@@ -263,7 +263,8 @@ def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell
         1.0 / depth - 1.0 / optics.focus_mm
     )
     assert defocus.max() - defocus.min() > 0.2, "the tilted plate should span a range of defocus"
-    # the camera's own PSF (pixel area and lens), carried into projector columns by the plane's mapping
+    # the camera's own PSF (pixel area and lens), carried into projector columns by the plane's
+    # mapping
     u_map = geometry.projector_px[:, 0].reshape(view.shape)
     du_dy, du_dx = np.gradient(u_map)
     sigma = np.hypot(defocus, CAMERA_PSF_PX * np.hypot(du_dx, du_dy).ravel()[rows])
@@ -280,7 +281,8 @@ def test_fringe_on_known_plane_matches_analytic_intensity(plate_cell: tuple[Cell
         error = np.abs(rendered - expected) / white  # relative to the pixel's full-white signal
         print(f"frame {index}: radiance error median {np.median(error):.2e} max {error.max():.2e}")
         assert np.median(error) < 1e-3 and error.max() < 1e-2, (
-            f"frame {index}: rendered fringe off the analytic intensity by median {np.median(error):.2e}, "
+            f"frame {index}: rendered fringe off the analytic intensity by median "
+            f"{np.median(error):.2e}, "
             f"max {error.max():.2e} of the full-white signal"
         )
 
@@ -477,7 +479,8 @@ def test_shadow_of_relief_under_a_side_light(section_cell: Cell) -> None:
         agreements.append(np.mean(np.concatenate([dark[blocked], ~dark[free]])))
         summaries.append(
             f"{light.name}: {blocked.sum()} blocked ({np.sum(~dark[blocked])} of them lit), "
-            f"{free.sum()} clear ({np.sum(dark[free])} of them dark): agreement {agreements[-1]:.2%}"
+            f"{free.sum()} clear ({np.sum(dark[free])} of them dark): agreement "
+            f"{agreements[-1]:.2%}"
         )
         assert free.sum() >= 2000, summaries[-1]
         shadowed = max(shadowed, int(blocked.sum()))
@@ -534,7 +537,8 @@ def test_glossy_highlight_saturates_long_exposure_matte_does_not(section_cell: C
         image = capture(cell, frame, 500.0).ravel()
         saturated = image >= max_dn
         summary = (
-            f"frame {frame}: {np.sum(matte & band)} matte and {np.sum(glossy & band)} glossy pixels "
+            f"frame {frame}: {np.sum(matte & band)} matte and {np.sum(glossy & band)} glossy "
+            f"pixels "
             f"of diffuse response 0.1-0.8; saturated: {np.sum(saturated & matte & band)} matte, "
             f"{np.sum(saturated & glossy & band)} glossy"
         )

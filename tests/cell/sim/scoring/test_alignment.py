@@ -13,7 +13,8 @@ WAVE_MM, WAVE_LENGTH_MM = 2.0, 12.0
 
 
 class WavySurface:
-    """z = 2 sin(x / 12) cos(y / 12) mm in the room frame, a carving's relief (viewers on the -z side)."""
+    """z = 2 sin(x / 12) cos(y / 12) mm in the room frame, a carving's relief (viewers on the -z
+    side)."""
 
     @staticmethod
     def height(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -72,7 +73,8 @@ def test_the_calibrations_head_datum_is_found_from_the_true_surface() -> None:
         Rotation.from_matrix(found[:3, :3] @ T_HEAD_CALIBRATED[:3, :3].T).magnitude()
     )
     print(
-        f"head datum: found {np.round(found[:3, 3], 4)} mm, off by {np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]):.5f} mm, "
+        f"head datum: found {np.round(found[:3, 3], 4)} mm, off by "
+        f"{np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]):.5f} mm, "
         f"{rotation_deg:.5f} deg"
     )
     assert np.linalg.norm(found[:3, 3] - T_HEAD_CALIBRATED[:3, 3]) < 0.001 and rotation_deg < 0.0003
@@ -91,6 +93,7 @@ def test_measurements_in_place_score_as_in_place_once_carried_to_the_calibration
         points, in_place, [T @ datum for T in VIEWS], unchanged
     )
     print(
-        f"views in place: {np.round(mechanical, 4)} mm apart against the mechanical head, {np.round(carried, 5)} against the calibration's"
+        f"views in place: {np.round(mechanical, 4)} mm apart against the mechanical head, "
+        f"{np.round(carried, 5)} against the calibration's"
     )
     assert len(mechanical) == 3 and min(mechanical) > 0.003 and max(carried) < 0.0005
