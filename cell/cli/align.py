@@ -8,6 +8,8 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
+from cell.cli.options import command_parser
+
 DESCRIPTION = """The nightly alignment of a day's measurements: per station the automatic
 sequence (ICP stages: initial, main, data layer, detailed) into a pose graph, the manual
 measurements attached one by one, the stations joined into one model. Runs on a local Dask
@@ -20,11 +22,11 @@ Exit codes: 0 done; 2 a problem to mend (no archive, no measurements that day)."
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "align",
         help="align a day's measurements into new nodes and one model (the nightly job)",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
         "archive",

@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from cell.cli.options import command_parser
+
 DESCRIPTION = """The dated archive (YYYYMMDD/position/height/auto|manual/measurement), read only.
   ls ARCHIVE [--day D]        every measurement (of one day), a line each
   show FOLDER [--verify]      one measurement's record, checked against its checksums
@@ -16,11 +18,8 @@ Exit codes: 0 done; 2 a problem to mend (no archive there, a checksum that does 
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
-        "archive",
-        help="find measurements in the dated archive",
-        description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+    parser = command_parser(
+        commands, "archive", help="find measurements in the dated archive", description=DESCRIPTION
     )
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
     listing = actions.add_parser("ls", help="every measurement, a line each")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cell.cli.options import add_cell_options, add_section_option, scale_of, site_of
+from cell.cli.options import add_cell_options, add_section_option, command_parser, scale_of, site_of
 
 DESCRIPTION = """Sets the cell up at the section's first station, faces the spot (--at, else the
 section's centre) and takes one full measurement: the fringe sequence at every exposure, then
@@ -16,11 +16,11 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "capture",
         help="take one raw capture and write it to a folder",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser)
     parser.add_argument(

@@ -12,6 +12,7 @@ from cell.cli.options import (
     add_head_calibration_option,
     add_json_option,
     add_section_option,
+    command_parser,
     site_of,
 )
 
@@ -28,11 +29,11 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "colour-check",
         help="the colour pipeline against colours it was not fitted on (virtual cell)",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the charts up itself; required)")
     add_section_option(parser, "section to measure and put the charts up before")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from cell.cli.options import command_parser
+
 DESCRIPTION = """Decodes a raw capture folder (written by `cell capture`, or another system's
 frames described the same way: docs/raw-capture-format.md) with a head calibration into a
 scan: phase and Gray code at every exposure, the HDR choice, the phase filter and
@@ -16,11 +18,11 @@ cameras, an existing --out)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "decode",
         help="decode a raw capture folder into a scan (PLY, head frame)",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
         "capture",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cell.cli.options import add_cell_options
+from cell.cli.options import add_cell_options, command_parser
 from cell.site.parse import default_site_path
 
 DEMO_SCALE = 0.25
@@ -22,11 +22,11 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "demo",
         help="the main job on the virtual cell, ending in report.json",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim=None, scale_default=DEMO_SCALE)
     parser.add_argument(

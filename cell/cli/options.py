@@ -12,6 +12,31 @@ from cell.site.parse import default_site_path, load_site
 DEFAULT_SECTION = "north-panel-A"
 
 
+def command_parser(
+    subparsers: argparse._SubParsersAction, name: str, *, help: str, description: str
+) -> argparse.ArgumentParser:
+    """A command's parser: ``help`` its line in `cell --help`, ``description`` (what it does,
+    writes and exits with) its `cell NAME --help`, laid out as written."""
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        name,
+        help=help,
+        description=description,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    return parser
+
+
+def add_site_argument(parser: argparse.ArgumentParser) -> None:
+    """The site file as an optional positional argument."""
+    parser.add_argument(
+        "site",
+        type=Path,
+        nargs="?",
+        default=None,
+        help="site file (default: sites/demo-cabinet.toml)",
+    )
+
+
 def add_cell_options(
     parser: argparse.ArgumentParser,
     *,

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from cell.cli.options import add_json_option, site_of
+from cell.cli.options import add_json_option, add_site_argument, command_parser, site_of
 
 DESCRIPTION = """Plans every section of a site and quotes it; nothing moves. Each section is
 shared among its stations (every platform position at every lift height); each station gets
@@ -19,19 +19,13 @@ Exit codes: 0 done; 2 a problem to mend (a malformed site file, no --dry-run).""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "plan",
         help="plan a whole site (every section) and quote it, nothing moved",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument(
-        "site",
-        type=Path,
-        nargs="?",
-        default=None,
-        help="site file (default: sites/demo-cabinet.toml)",
-    )
+    add_site_argument(parser)
     parser.add_argument(
         "--dry-run", action="store_true", help="plan and report only (required in this version)"
     )

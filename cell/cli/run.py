@@ -10,12 +10,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cell.calibrate.files import COLOUR_NAME, HEAD_NAME
+from cell.cli.options import add_site_argument, command_parser
 from cell.run.plan import RunError
 
 if TYPE_CHECKING:
     from cell.run.session import RunSession
 
 PAUSED_EXIT = 3
+
 DESCRIPTION = f"""Scans one section: at each station (platform position and lift height) its
 automatic poses, then manual ones (aimed at the holes coverage left, and any clicked ones);
 between platform positions it waits for the operator. Every pose is checked for reach, joint
@@ -32,19 +34,13 @@ with --resume); 130 interrupted (devices safe)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "run",
         help="scan one section: every station's automatic poses, then the manual ones",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument(
-        "site",
-        type=Path,
-        nargs="?",
-        default=None,
-        help="site file (default: sites/demo-cabinet.toml)",
-    )
+    add_site_argument(parser)
     parser.add_argument("--section", required=True, help="the section to scan")
     parser.add_argument("--sim", action="store_true", help="use the virtual cell")
     parser.add_argument(

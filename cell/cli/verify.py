@@ -11,6 +11,7 @@ from cell.cli.options import (
     add_head_calibration_option,
     add_json_option,
     add_section_option,
+    command_parser,
     scale_of,
     site_of,
 )
@@ -27,11 +28,11 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
-    parser = commands.add_parser(
+    parser = command_parser(
+        commands,
         "verify",
         help="acceptance test after VDI/VDE 2634-2 on the virtual cell",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it places the artefacts itself; required)")
     add_section_option(parser, "section to measure and stand the artefacts before")

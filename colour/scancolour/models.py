@@ -81,7 +81,8 @@ def _report(rgb: np.ndarray, xyz: np.ndarray, form: ModelForm, xy: np.ndarray) -
         reason = (
             f"{form.terms} terms > {len(rgb)} patches - {MIN_DEGREES_OF_FREEDOM} degrees of freedom"
         )
-        return FitReport(form.name, form.terms, *([float("nan")] * 4), skipped=reason)  # type: ignore[misc, arg-type]  # mypy cannot count the list: four dE2000 values
+        nan = float("nan")  # no dE2000 figures: the form was not fitted
+        return FitReport(form.name, form.terms, nan, nan, nan, nan, skipped=reason)
     train = delta_e2000(
         fit_checked(rgb, xyz, form, xy, DEFAULT_OBSERVER).apply(rgb), xyz, illuminant_xy=xy
     )

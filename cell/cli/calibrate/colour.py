@@ -11,6 +11,7 @@ from cell.cli.options import (
     add_cell_options,
     add_head_calibration_option,
     add_section_option,
+    command_parser,
     scale_of,
     site_of,
 )
@@ -31,11 +32,8 @@ message says what)."""
 
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
-    parser = kinds.add_parser(
-        "colour",
-        help="the colour models from a ColorChecker",
-        description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+    parser = command_parser(
+        kinds, "colour", help="the colour models from a ColorChecker", description=DESCRIPTION
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the chart up itself)")
     add_section_option(parser, "section in front of which the chart stands")

@@ -12,6 +12,7 @@ from cell.cli.options import (
     add_head_calibration_option,
     add_json_option,
     add_section_option,
+    command_parser,
     scale_of,
     site_of,
 )
@@ -32,11 +33,11 @@ Exit codes: 0 done; 2 a problem to mend (the message says what)."""
 
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
-    parser = kinds.add_parser(
+    parser = command_parser(
+        kinds,
         "hand-eye",
         help="the head on the arm's flange, from board views",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the board up itself)")
     add_section_option(parser, "section in front of which the board stands")

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from cell.calibrate.files import HEAD_NAME
-from cell.cli.options import add_cell_options, add_section_option, scale_of, site_of
+from cell.cli.options import add_cell_options, add_section_option, command_parser, scale_of, site_of
 
 DESCRIPTION = f"""Calibrates the head from views of the ChArUco board: both cameras, the
 projector, and the cameras' poses (on the virtual cell the board is put up automatically).
@@ -19,11 +19,8 @@ says what)."""
 
 
 def add_parser(kinds: argparse._SubParsersAction) -> None:
-    parser = kinds.add_parser(
-        "head",
-        help="the head from ChArUco board views",
-        description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+    parser = command_parser(
+        kinds, "head", help="the head from ChArUco board views", description=DESCRIPTION
     )
     add_cell_options(parser, sim="use the virtual cell (it puts the board up itself)")
     add_section_option(parser, "section in front of which the board stands")
