@@ -99,8 +99,7 @@ def measure(
         truth.head.T_flange_head, head.id, np.eye(4), {"source": "virtual truth"}
     )
     true_poses: dict[str, list] = {}
-    devices.connect()
-    try:
+    with devices:
         colour = calibrate_colour_job(
             devices,
             site,
@@ -120,8 +119,6 @@ def measure(
             ),
         )
         session.execute_on(devices, Processing(head, colour, hand_eye, settings_for(site)), hooks)
-    finally:
-        devices.close()
     return true_poses, truth.room.sections[SECTION]
 
 

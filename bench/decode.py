@@ -51,10 +51,10 @@ def _write_capture(scale: float, out: Path, seed: int) -> Path:
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=scale, seed=seed)
-    devices.connect()
-    _, folder = take_capture(
-        devices, site, CaptureRequest("north-panel-A", None, None, out), source="virtual"
-    )
+    with devices:
+        _, folder = take_capture(
+            devices, site, CaptureRequest("north-panel-A", None, None, out), source="virtual"
+        )
     head = truth.head  # the benchmark times decoding, not calibration: use the head as built
     HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector).save(
         out.parent / "head.json"
@@ -72,16 +72,16 @@ def _write_colour_calibration(out: Path) -> Path:
 
     site = load_site(REPO / "sites" / "demo-cabinet.toml")
     devices, truth = build_virtual_cell(site, scale=0.25, seed=5)
-    devices.connect()
     head = truth.head
     calibration = HeadCalibration("virtual-truth", head.cameras, head.T_head_cams, head.projector)
-    colour = calibrate_colour_job(
-        devices,
-        site,
-        calibration,
-        section="north-panel-A",
-        place_chart=VirtualStagehand(truth).place_colour_chart,
-    )
+    with devices:
+        colour = calibrate_colour_job(
+            devices,
+            site,
+            calibration,
+            section="north-panel-A",
+            place_chart=VirtualStagehand(truth).place_colour_chart,
+        )
     VirtualStagehand(truth).remove_artefact(colour.chart)
     colour.save(out)
     return out

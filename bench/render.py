@@ -30,14 +30,13 @@ def render_once(scale: float) -> dict[str, float]:
     site = load_site(SITE)
     station = Station.first_of(site, "north-panel-A")
     devices, _ = build_virtual_cell(site, scale=scale)
-    devices.connect()
-    set_up(devices, station)
-    width, height = station.section.size_mm
-    face_spot(devices, station, width / 2, height / 2)
-    started = time.perf_counter()
-    capture = acquire(devices, MeasurementSettings())
-    elapsed = time.perf_counter() - started
-    devices.close()
+    with devices:
+        set_up(devices, station)
+        width, height = station.section.size_mm
+        face_spot(devices, station, width / 2, height / 2)
+        started = time.perf_counter()
+        capture = acquire(devices, MeasurementSettings())
+        elapsed = time.perf_counter() - started
     return {"seconds": elapsed, "frames": len(capture.frames)}
 
 
