@@ -24,10 +24,18 @@ DEMO_SCALE = 0.15
 END_TO_END = Path(__file__).resolve().parent / "virtual_cell"
 
 
+SHARED_FIXTURES = ("demo_output", "run_calibrations")
+"""Session fixtures that take minutes: under pytest-xdist (``-n 2 --dist loadgroup``) the tests
+that use one run in one worker, so that it is made once."""
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if END_TO_END in Path(str(item.fspath)).parents:
             item.add_marker(pytest.mark.virtual_cell)
+        shared = [name for name in SHARED_FIXTURES if name in getattr(item, "fixturenames", ())]
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(shared[0]))
 
 
 @pytest.fixture(scope="session")
