@@ -6,6 +6,7 @@ The one module outside ``cell/sim`` that imports the simulator, and only when th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
@@ -97,15 +98,32 @@ class VirtualCell:
     referee: Referee
 
 
-def open_cell(site: Site, *, sim: bool, scale: float = 1.0, seed: int | None = None) -> OpenedCell:
-    """The cell the user chose; the virtual cell renders at ``scale`` with ``seed``."""
-    if not sim:
+def open_cell(
+    site: Site,
+    *,
+    sim: bool,
+    scale: float = 1.0,
+    seed: int | None = None,
+    hardware: Path | None = None,
+) -> OpenedCell:
+    """The cell the user chose: the virtual one (rendering at ``scale`` with ``seed``), or the
+    real one of the ``hardware`` file."""
+    if sim:
+        virtual = open_virtual_cell(site, scale=scale, seed=seed)
+        return OpenedCell(virtual.devices, virtual.stagehand, virtual.referee)
+    if hardware is None:
         raise HardwareUnavailableError(
-            "the drivers for the real arm, lift, projector, cameras and lights are not in this "
-            "version of scancell yet; run with --sim to use the virtual cell"
+            "no hardware file: give --hardware FILE for the real cell (docs/hardware-file.md), "
+            "or run with --sim to use the virtual cell"
         )
-    virtual = open_virtual_cell(site, scale=scale, seed=seed)
-    return OpenedCell(virtual.devices, virtual.stagehand, virtual.referee)
+    from cell.hardware.file import load_hardware
+
+    load_hardware(hardware)
+    raise HardwareUnavailableError(
+        f"{hardware}: this version drives the lift and the light controller "
+        f"(`cell doctor --hardware {hardware}` checks them and the arm's controller), but not yet "
+        "the arm, the cameras or the projector; run with --sim to use the virtual cell"
+    )
 
 
 def open_virtual_cell(site: Site, *, scale: float = 1.0, seed: int | None = None) -> VirtualCell:

@@ -55,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     u, v = args.at if args.at else (None, None)
     request = CaptureRequest(args.section, u, v, args.out)
     source = "virtual" if args.sim else "hardware"
-    with open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed).devices as devices:
+    with open_cell(
+        site, sim=args.sim, scale=scale_of(args), seed=args.seed, hardware=args.hardware
+    ).devices as devices:
         _, folder = take_capture(devices, site, request, source=source, hand_eye=hand_eye)
     print(folder)
     return 0

@@ -35,7 +35,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         help="the colour pipeline against colours it was not fitted on (virtual cell)",
         description=DESCRIPTION,
     )
-    add_cell_options(parser, sim="use the virtual cell (it puts the charts up itself; required)")
+    add_cell_options(
+        parser, sim="use the virtual cell (it puts the charts up itself; required)", hardware=False
+    )
     add_section_option(parser, "section to measure and put the charts up before")
     add_head_calibration_option(parser, "head calibration")
     parser.add_argument(

@@ -25,9 +25,10 @@ from cell.cli import (
     run,
     verify,
 )
+from cell.fields import FileFieldError
 from cell.measure.point_colour import ColourCaptureError
 from cell.run.plan import RunError
-from cell.site.schema import SiteFileError, UnknownSiteName
+from cell.site.schema import UnknownSiteName
 from headdriver.calibration.file import CalibrationFileError
 from headdriver.calibration.solve import CalibrationError
 from headdriver.capture_io import CaptureFormatError
@@ -50,7 +51,7 @@ COMMANDS = (
     doctor,
 )
 KNOWN_ERRORS = (
-    SiteFileError,
+    FileFieldError,
     UnknownSiteName,
     CaptureFormatError,
     CalibrationFileError,

@@ -42,8 +42,10 @@ def add_cell_options(
     *,
     sim: str | None = "use the virtual cell",
     scale_default: float = 1.0,
+    hardware: bool = True,
 ) -> None:
-    """--site, --scale and --seed (the virtual cell's), and --sim with the help ``sim``."""
+    """--site, --scale and --seed (the virtual cell's), --sim with the help ``sim``, and
+    (unless ``hardware`` is False: virtual-only commands) --hardware."""
     parser.add_argument(
         "--site", type=Path, default=None, help="site file (default: sites/demo-cabinet.toml)"
     )
@@ -56,6 +58,13 @@ def add_cell_options(
     parser.add_argument("--seed", type=int, default=None, help="virtual cell seed (default 2026)")
     if sim is not None:
         parser.add_argument("--sim", action="store_true", help=sim)
+    if sim is not None and hardware:
+        parser.add_argument(
+            "--hardware",
+            type=Path,
+            default=None,
+            help="the real cell's hardware file (docs/hardware-file.md)",
+        )
 
 
 def add_section_option(parser: argparse.ArgumentParser, help: str) -> None:

@@ -44,6 +44,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--section", required=True, help="the section to scan")
     parser.add_argument("--sim", action="store_true", help="use the virtual cell")
     parser.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="the real cell's hardware file (docs/hardware-file.md)",
+    )
+    parser.add_argument(
         "--scale",
         type=float,
         default=None,
@@ -181,6 +187,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             head=args.calibration,
             colour=args.colour_calibration,
+            hardware=args.hardware,
         )
     except RunPaused as paused:
         print(f"paused: {paused}", file=sys.stderr)

@@ -34,7 +34,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         help="acceptance test after VDI/VDE 2634-2 on the virtual cell",
         description=DESCRIPTION,
     )
-    add_cell_options(parser, sim="use the virtual cell (it places the artefacts itself; required)")
+    add_cell_options(
+        parser,
+        sim="use the virtual cell (it places the artefacts itself; required)",
+        hardware=False,
+    )
     add_section_option(parser, "section to measure and stand the artefacts before")
     add_head_calibration_option(
         parser,

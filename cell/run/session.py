@@ -102,14 +102,18 @@ class RunSession:
         seed: int | None,
         head: Path,
         colour: Path | None,
+        hardware: Path | None = None,
     ) -> dict:
-        """Open the cell, run, close it; the report."""
+        """Open the cell (the virtual one, or that of the ``hardware`` file), run, close it;
+        the report."""
         from cell.backends import open_cell
 
         processing = load_processing(
             self.site, head, colour, self.hand_eye, source="virtual" if sim else "hardware"
         )
-        with open_cell(self.site, sim=sim, scale=scale, seed=seed).devices as devices:
+        with open_cell(
+            self.site, sim=sim, scale=scale, seed=seed, hardware=hardware
+        ).devices as devices:
             return self.execute_on(devices, processing, hooks)
 
     def execute_on(

@@ -10,6 +10,7 @@ from typing import cast
 import numpy as np
 
 from cell.design import LIGHT_NAMES
+from cell.fields import Fields
 from cell.site.model import (
     DEFAULT_LIFT_HEIGHTS_MM,
     MAX_LIFT_MM,
@@ -22,7 +23,7 @@ from cell.site.model import (
     Site,
     Wall,
 )
-from cell.site.schema import Fields, SiteFileError
+from cell.site.schema import SiteFileError
 
 REPO_SITES = Path(__file__).resolve().parents[2] / "sites"
 DEFAULT_SITE = "demo-cabinet.toml"
@@ -43,7 +44,7 @@ def load_site(path: Path | str) -> Site:
         raise SiteFileError(path, "(file)", "does not exist; site files live in sites/") from None
     except tomllib.TOMLDecodeError as exc:
         raise SiteFileError(path, "(syntax)", f"is not valid TOML: {exc}") from None
-    return _parse_site(Fields(path, "", data), path)
+    return _parse_site(Fields(path, "", data, SiteFileError), path)
 
 
 def _parse_site(top: Fields, path: Path) -> Site:

@@ -55,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
 
     head = head_calibration(args.calibration)
     site = site_of(args)
-    cell = open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed)
+    cell = open_cell(
+        site, sim=args.sim, scale=scale_of(args), seed=args.seed, hardware=args.hardware
+    )
     with cell.devices as devices:
         place = cell.stagehand.place_colour_chart if cell.stagehand is not None else None
         calibration = calibrate_colour_job(

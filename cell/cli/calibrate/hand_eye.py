@@ -63,7 +63,9 @@ def run(args: argparse.Namespace) -> int:
 
     head = head_calibration(args.calibration, "the board's pose is measured through it")
     site = site_of(args)
-    cell = open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed)
+    cell = open_cell(
+        site, sim=args.sim, scale=scale_of(args), seed=args.seed, hardware=args.hardware
+    )
     place = cell.stagehand.place_charuco if cell.stagehand is not None else None
     with cell.devices as devices:
         calibration = calibrate_hand_eye_job(

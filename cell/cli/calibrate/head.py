@@ -41,7 +41,9 @@ def run(args: argparse.Namespace) -> int:
     from cell.calibrate.head import calibrate_head_job
 
     site = site_of(args)
-    cell = open_cell(site, sim=args.sim, scale=scale_of(args), seed=args.seed)
+    cell = open_cell(
+        site, sim=args.sim, scale=scale_of(args), seed=args.seed, hardware=args.hardware
+    )
     place = cell.stagehand.place_charuco if cell.stagehand is not None else None
     with cell.devices as devices:
         calibration = calibrate_head_job(
