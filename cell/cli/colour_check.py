@@ -13,6 +13,7 @@ from cell.cli.options import (
     add_json_option,
     add_section_option,
     command_parser,
+    scale_of,
     site_of,
 )
 
@@ -63,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         raise HardwareUnavailableError("the colour check puts virtual charts up; run it with --sim")
     head = head_calibration(args.calibration)
     site = site_of(args)
-    cell = open_virtual_cell(site, scale=args.scale or 1.0, seed=args.seed)
+    cell = open_virtual_cell(site, scale=scale_of(args), seed=args.seed)
     colour_file = args.colour_calibration or colour_beside(args.calibration)
     hand_eye = hand_eye_beside(args.calibration)
     with cell.devices as devices:
@@ -91,5 +92,5 @@ def run(args: argparse.Namespace) -> int:
             section=args.section,
             hand_eye=hand_eye,
         )
-    print(json.dumps({"scale": args.scale or 1.0, **result}, indent=None if args.json else 1))
+    print(json.dumps({"scale": scale_of(args), **result}, indent=None if args.json else 1))
     return 0

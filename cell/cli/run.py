@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cell.calibrate.files import COLOUR_NAME, HEAD_NAME
-from cell.cli.options import add_site_argument, command_parser
+from cell.cli.options import add_site_argument, command_parser, site_of
 from cell.run.plan import RunError
 
 if TYPE_CHECKING:
@@ -201,10 +201,9 @@ def _session(args: argparse.Namespace) -> RunSession:
     from cell.calibrate.files import hand_eye_calibration
     from cell.calibrate.hand_eye.file import DEFAULT_NAME as HAND_EYE_NAME
     from cell.run.session import RunSession
-    from cell.site.parse import default_site_path, load_site
     from planning.view_plan import PlanSettings
 
-    site = load_site(args.site or default_site_path())
+    site = site_of(args)
     hand_eye = hand_eye_calibration(
         args.hand_eye, default=Path(args.calibration).parent / HAND_EYE_NAME
     )

@@ -9,6 +9,7 @@ from cell.design import LIGHT_NAMES
 from cell.hardware.file import HardwareFile
 from cell.hardware.lift import SerialLift
 from cell.hardware.lights import SerialLights
+from cell.hardware.serial_driver import SerialDriver
 from cell.hardware.ur_preflight import preflight
 from headdriver.device import Device, DeviceError
 
@@ -47,7 +48,7 @@ def _check_arm(host: str) -> DeviceCheck:
     )
 
 
-def _check_serial(device: SerialLift | SerialLights) -> DeviceCheck:
+def _check_serial(device: SerialDriver) -> DeviceCheck:
     try:
         device.connect(timeout_s=CONNECT_TIMEOUT_S)
     except DeviceError as exc:

@@ -8,7 +8,7 @@ import time
 
 from cell.devices.lift import Lift, LiftLimitError
 from cell.hardware.file import SerialDevice
-from cell.hardware.identity import Identity, identify, line_for
+from cell.hardware.serial_driver import SerialDriver
 from headdriver.device import DeviceError, DeviceTimeoutError
 
 MODEL = "SCANCELL-LIFT"
@@ -21,38 +21,27 @@ class LiftFaultError(DeviceError):
     """The lift reports a fault of its own (drive, brake, end switch)."""
 
 
-class SerialLift(Lift):
+class SerialLift(SerialDriver, Lift):
     """The lift at ``config`` (its port and expected serial number)."""
 
+    MODEL = MODEL
+
     def __init__(self, config: SerialDevice, name: str = "lift") -> None:
-        super().__init__(name)
-        self.config = config
-        self._line = line_for(name, config)
+        super().__init__(config, name)
         self._travel = (0.0, 0.0)
-        self.identity: Identity | None = None
 
     @property
     def travel_mm(self) -> tuple[float, float]:
         return self._travel
 
-    def _connect(self, timeout_s: float) -> None:
-        self._line.open()
-        try:
-            self.identity = identify(self._line, self.config, MODEL)
-            self._travel = self._line.query(
-                "TRAVEL?", lambda w: (float(w[0]), float(w[1])), "TRAVEL"
-            )
-        except BaseException:
-            self._line.close()
-            raise
+    def _set_up(self) -> None:
+        self._travel = self._line.query("TRAVEL?", lambda w: (float(w[0]), float(w[1])), "TRAVEL")
 
-    def _close(self) -> None:
+    def _make_safe(self) -> None:
         try:
             self.stop()
         except DeviceError:
             pass
-        finally:
-            self._line.close()
 
     def move_to(self, height_mm: float, *, timeout_s: float = 120.0) -> None:
         self._require_connected()

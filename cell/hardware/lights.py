@@ -4,48 +4,39 @@
 from __future__ import annotations
 
 from cell.hardware.file import SerialDevice
-from cell.hardware.identity import Identity, WrongDeviceError, identify, line_for
+from cell.hardware.serial_driver import SerialDriver, WrongDeviceError
 from headdriver.device import DeviceError
 from headdriver.interfaces import Lights
 
 MODEL = "SCANCELL-LIGHTS"
 
 
-class SerialLights(Lights):
+class SerialLights(SerialDriver, Lights):
     """The controller at ``config``, switching the lights ``names`` (the cell's design)."""
 
+    MODEL = MODEL
+
     def __init__(self, config: SerialDevice, names: tuple[str, ...], name: str = "lights") -> None:
-        super().__init__(name)
-        self.config, self._names = config, tuple(names)
-        self._line = line_for(name, config)
-        self.identity: Identity | None = None
+        super().__init__(config, name)
+        self._names = tuple(names)
 
     @property
     def names(self) -> tuple[str, ...]:
         return self._names
 
-    def _connect(self, timeout_s: float) -> None:
-        self._line.open()
-        try:
-            self.identity = identify(self._line, self.config, MODEL)
-            channels = self._line.query("CHANNELS?", tuple, "CHANNELS")
-            missing = sorted(set(self._names) - set(channels))
-            if missing:
-                raise WrongDeviceError(
-                    self.name,
-                    f"has no channel {', '.join(missing)} (it has {', '.join(channels)})",
-                    "Wire the lights as the cell's design names them.",
-                )
-            self.all_off()
-        except BaseException:
-            self._line.close()
-            raise
+    def _set_up(self) -> None:
+        channels = self._line.query("CHANNELS?", tuple, "CHANNELS")
+        missing = sorted(set(self._names) - set(channels))
+        if missing:
+            raise WrongDeviceError(
+                self.name,
+                f"has no channel {', '.join(missing)} (it has {', '.join(channels)})",
+                "Wire the lights as the cell's design names them.",
+            )
+        self.all_off()
 
-    def _close(self) -> None:
-        try:
-            self.all_off()
-        finally:
-            self._line.close()
+    def _make_safe(self) -> None:
+        self.all_off()
 
     def switch_on(self, name: str) -> None:
         self._require_connected()

@@ -8,8 +8,8 @@ import logging
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
 
@@ -58,6 +58,31 @@ def _capture_both(
     return list(pool.map(lambda camera: camera.capture(exposure_ms), devices.cameras))
 
 
+@dataclass
+class _Shots:
+    """The frames of one measurement as they are taken: both cameras at once, each frame kept
+    with its record, progress after each shot of ``total``."""
+
+    pool: ThreadPoolExecutor
+    devices: CellDevices
+    progress: Progress | None
+    total: int
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+    records: list[FrameRecord] = field(default_factory=list)
+    done: int = 0
+
+    def take(self, exposure_ms: float, name: str, kind: str, label: str, **record: Any) -> None:
+        """Both cameras at ``exposure_ms``, each frame kept as ``<camera>/<name>.png``."""
+        images = _capture_both(self.pool, self.devices, exposure_ms)
+        for camera, image in zip(self.devices.cameras, images, strict=True):
+            file = f"{camera.name}/{name}.png"
+            self.images[file] = image
+            self.records.append(FrameRecord(file, camera.name, kind, exposure_ms, **record))
+        self.done += 1
+        if self.progress:
+            self.progress(self.done, self.total, label)
+
+
 def acquire(
     devices: CellDevices, settings: MeasurementSettings, *, progress: Progress | None = None
 ) -> RawCapture:
@@ -69,83 +94,43 @@ def acquire(
     total = len(frames) * len(settings.exposures_ms) + (
         (len(lights) + 1) * len(settings.colour_exposures_ms) if lights else 0
     )
-    images: dict[str, np.ndarray] = {}
-    records: list[FrameRecord] = []
     started = time.time()
     try:
         devices.lights.all_off()
         devices.projector.load_sequence([f.render(*devices.projector.resolution) for f in frames])
         with ThreadPoolExecutor(max_workers=len(devices.cameras)) as pool:
-            done = _fringe_images(pool, devices, settings, frames, images, records, progress, total)
+            shots = _Shots(pool, devices, progress, total)
+            _fringe_images(shots, settings, len(frames))
             devices.projector.off()
-            _colour_images(pool, devices, settings, lights, images, records, progress, done, total)
+            _colour_images(shots, settings, tuple(lights))
     finally:
         devices.lights.all_off()
         devices.projector.off()
     metadata = _metadata(devices, settings, frames, started)
-    return RawCapture(metadata, records, images)
+    return RawCapture(metadata, shots.records, shots.images)
 
 
-def _fringe_images(
-    pool: ThreadPoolExecutor,
-    devices: CellDevices,
-    settings: MeasurementSettings,
-    frames: tuple[PatternFrame, ...],
-    images: dict[str, np.ndarray],
-    records: list[FrameRecord],
-    progress: Progress | None,
-    total: int,
-) -> int:
-    done = 0
+def _fringe_images(shots: _Shots, settings: MeasurementSettings, frame_count: int) -> None:
     for e, exposure in enumerate(settings.exposures_ms):
-        for index in range(len(frames)):
-            devices.projector.show(index)
-            for camera, image in zip(
-                devices.cameras, _capture_both(pool, devices, exposure), strict=True
-            ):
-                file = f"{camera.name}/fringe_e{e}_f{index:02d}.png"
-                images[file] = image
-                records.append(
-                    FrameRecord(file, camera.name, "fringe", exposure, pattern_index=index)
-                )
-            done += 1
-            if progress:
-                progress(done, total, f"fringes at {exposure:g} ms")
-    return done
+        for index in range(frame_count):
+            shots.devices.projector.show(index)
+            label = f"fringes at {exposure:g} ms"
+            shots.take(exposure, f"fringe_e{e}_f{index:02d}", "fringe", label, pattern_index=index)
 
 
-def _colour_images(
-    pool: ThreadPoolExecutor,
-    devices: CellDevices,
-    settings: MeasurementSettings,
-    lights: tuple[str, ...],
-    images: dict[str, np.ndarray],
-    records: list[FrameRecord],
-    progress: Progress | None,
-    done: int,
-    total: int,
-) -> None:
-    for light in ((None,) + tuple(lights)) if lights else ():
+def _colour_images(shots: _Shots, settings: MeasurementSettings, lights: tuple[str, ...]) -> None:
+    for light in ((None,) + lights) if lights else ():
         if light is not None:
-            devices.lights.switch_on(light)
+            shots.devices.lights.switch_on(light)
         for e, exposure in enumerate(settings.colour_exposures_ms):
-            for camera, image in zip(
-                devices.cameras, _capture_both(pool, devices, exposure), strict=True
-            ):
-                file = f"{camera.name}/colour_e{e}_{light or 'ambient'}.png"
-                images[file] = image
-                kind = "colour" if light is not None else "ambient"
-                records.append(FrameRecord(file, camera.name, kind, exposure, light=light))
-            done += 1
-            if progress:
-                progress(
-                    done,
-                    total,
-                    f"colour under {light} at {exposure:g} ms"
-                    if light
-                    else f"ambient light only at {exposure:g} ms",
-                )
-        devices.lights.all_off()
+            label = (
+                f"colour under {light} at {exposure:g} ms"
+                if light
+                else f"ambient light only at {exposure:g} ms"
+            )
+            kind = "colour" if light is not None else "ambient"
+            shots.take(exposure, f"colour_e{e}_{light or 'ambient'}", kind, label, light=light)
+        shots.devices.lights.all_off()
 
 
 def _metadata(

@@ -9,7 +9,8 @@ from scipy.spatial.transform import Rotation
 
 from cell.design import CellDesign
 from cell.devices.lift import Lift, LiftLimitError
-from cell.devices.platform import Platform, PlatformPosition
+from cell.devices.platform import PlatformPosition
+from cell.hardware.platform import OperatorPlatform
 from cell.sim.faults import FaultPlan
 
 LIFT_STOP_SIGMA_MM = 0.3
@@ -73,7 +74,7 @@ class VirtualLift(Lift):
         return T
 
 
-class VirtualPlatform(Platform):
+class VirtualPlatform(OperatorPlatform):
     """The platform. The position the operator enters (tape measure, floor marks) is off from
     where it really stands by ``PLATFORM_SIGMA_MM`` per axis and ``PLATFORM_YAW_SIGMA_DEG`` of
     yaw (1 sigma): centimetres, as docs/design.md ("The cell") says."""
@@ -81,27 +82,16 @@ class VirtualPlatform(Platform):
     def __init__(self, *, seed: int, name: str = "platform") -> None:
         super().__init__(name)
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x91A7]))
-        self._entered: PlatformPosition | None = None
         self._true = np.eye(4)
 
-    def _connect(self, timeout_s: float) -> None:
-        pass
-
-    def _close(self) -> None:
-        pass
-
     def confirm_position(self, position: PlatformPosition) -> None:
-        self._require_connected()
+        super().confirm_position(position)
         error = np.eye(4)
         error[:3, :3] = Rotation.from_euler(
             "z", np.radians(PLATFORM_YAW_SIGMA_DEG) * self._rng.standard_normal()
         ).as_matrix()
         error[:2, 3] = PLATFORM_SIGMA_MM * self._rng.standard_normal(2)
-        self._entered = position
         self._true = position.T_room_platform @ error
-
-    def position(self) -> PlatformPosition | None:
-        return self._entered
 
     def true_T_room_platform(self) -> np.ndarray:
         """Where the platform really stands (simulator scoring only)."""

@@ -12,9 +12,9 @@ import pytest
 from cell.design import LIGHT_NAMES
 from cell.devices.lift import LiftLimitError
 from cell.hardware.file import SerialDevice
-from cell.hardware.identity import WrongDeviceError
 from cell.hardware.lift import LiftFaultError, SerialLift
 from cell.hardware.lights import SerialLights
+from cell.hardware.serial_driver import WrongDeviceError
 from cell.sim.emulators.line_device import LineDeviceEmulator
 from cell.sim.emulators.serial_devices import LiftEmulator, LightsEmulator
 from headdriver.device import DeviceError, DeviceTimeoutError
